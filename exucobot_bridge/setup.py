@@ -1,0 +1,32 @@
+"""ament_python package exucobot_bridge (colcon on a Jazzy install, pip -e in the embedded venv)."""
+
+from glob import glob
+
+from setuptools import find_packages, setup
+
+PACKAGE = "exucobot_bridge"
+
+setup(
+    name=PACKAGE,
+    version="0.1.0",
+    packages=find_packages(exclude=["test", "test.*"]),
+    package_data={PACKAGE: ["py.typed"]},
+    data_files=[
+        ("share/ament_index/resource_index/packages", [f"resource/{PACKAGE}"]),
+        (f"share/{PACKAGE}", ["package.xml"]),
+        (f"share/{PACKAGE}/config", glob("config/*.yaml")),
+        (f"share/{PACKAGE}/launch", glob("launch/*.launch.py")),
+    ],
+    install_requires=["setuptools"],
+    zip_safe=True,
+    maintainer="exuCobot developers",
+    maintainer_email="dev@exucobot.org",
+    description="exuCobot bridge: MBS node, Franka bridge with its 1 kHz trajectory core",
+    license="BSD-3-Clause",
+    tests_require=["pytest"],
+    entry_points={
+        "console_scripts": [
+            f"demo_probe = {PACKAGE}.nodes.demo_probe:main",
+        ],
+    },
+)

@@ -1,0 +1,41 @@
+# What the 1 kHz streaming loop of franka_bridge reports (decimated, e.g. 10-50 Hz).
+std_msgs/Header header
+
+# playout state of the trajectory core: WAITING_FOR_FILL, PLAYING, HOLDING, RAMPING_DOWN, STOPPED
+string state
+# samples currently buffered [1]
+uint32 buffer_fill
+# buffer fill the playout regulates towards [1]
+uint32 buffer_target
+# buffer ran empty while playing (counted per episode) [1]
+uint64 underruns
+# samples that arrived after their sequence was already played [1]
+uint64 late_samples
+# samples received twice [1]
+uint64 duplicate_samples
+# samples dropped because the buffer was full (oldest first) [1]
+uint64 dropped_samples
+# samples rejected by validation (NaN, bad duration, outside workspace, infeasible jump) [1]
+uint64 rejected_samples
+# reason of the last rejection, empty if none
+string last_reject_reason
+# distance between reference and measured end-effector position [m]
+float64 drift
+# commands changed by the limit guard [1]
+uint64 limit_clamps
+# playout time scale applied by the clock-skew regulation [1] (1.0 = none)
+float64 skew_factor
+
+# loop period statistics over the last report window [s]
+float64 loop_period_mean
+float64 loop_period_p99
+float64 loop_period_max
+# ticks in the window that took longer than 1.5 periods [1]
+uint64 loop_overruns
+
+# robot mode as the backend reports it (e.g. "move", "idle", "reflex", "user_stopped")
+string robot_mode
+# libfranka's control_command_success_rate [1], 1.0 on the mock
+float64 command_success_rate
+# name and text of the last robot error, empty if none
+string last_error

@@ -1,0 +1,1 @@
+"""exuCobot VR sync: mirrored Exudyn scene driven by MbsState (issue #7)."""
