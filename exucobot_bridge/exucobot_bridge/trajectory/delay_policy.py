@@ -1,0 +1,160 @@
+"""What to do when the next sample is not there in time (thesis §3.4.2), as selectable policies.
+
+- Underrun: hold the last commanded velocity (thesis), but only for `hold_timeout_s`; then ramp
+  to zero with a jerk-limited profile (`plan_ramp_to_zero`), instead of coasting forever.
+- Resume, `ResumePolicy.FULL_DURATION`: the late sample's segment is evaluated as if it had come
+  on time (thesis principle 2); the guard absorbs the velocity step, the position drifts.
+- Resume, `ResumePolicy.CATCH_UP`: Ruckig plans from the current commanded state to the late
+  sample's state, taking at least the remaining segment time (`minimum_duration`) and longer if
+  the limits require it (position interface) - the "more sophisticated principle" the thesis
+  could not implement. The time lost is then recovered by the clock-skew regulator.
+- Drift, `DriftPolicy.REFERENCE`: each segment starts at the previous reference end (thesis
+  `allowDrift_ = true`); `DriftPolicy.MEASURED` adds a bounded velocity correction towards the
+  measured position (see `drift_correction`).
+
+Ruckig limits are per axis; to respect the robot's norm limits they are the norm limits times
+`fraction` / √3.
+"""
+
+from __future__ import annotations
+
+import enum
+import math
+from collections.abc import Sequence
+
+from ruckig import ControlInterface, InputParameter, Result, Ruckig, Trajectory
+
+from exucobot_bridge.trajectory.limit_profiles import LimitProfile
+
+_SQRT3 = math.sqrt(3.0)
+
+
+class ResumePolicy(enum.Enum):
+    FULL_DURATION = "full_duration"
+    CATCH_UP = "catch_up"
+
+
+class DriftPolicy(enum.Enum):
+    REFERENCE = "reference"
+    MEASURED = "measured"
+
+
+class HoldSegment:
+    """Constant velocity from a position: what the robot does during an underrun hold."""
+
+    __slots__ = ("duration_s", "position", "velocity")
+
+    def __init__(self, position: Sequence[float], velocity: Sequence[float], duration_s: float):
+        self.position = tuple(position)
+        self.velocity = tuple(velocity)
+        self.duration_s = duration_s
+
+    def evaluate_into(self, t_s: float, out: list[float]) -> None:
+        p, v = self.position, self.velocity
+        for i in range(3):
+            out[i] = p[i] + v[i] * t_s
+            out[3 + i] = v[i]
+            out[6 + i] = 0.0
+            out[9 + i] = 0.0
+
+
+class RuckigSegment:
+    """A planned Ruckig trajectory with the segment interface (jerk by finite difference)."""
+
+    __slots__ = ("_trajectory", "duration_s")
+
+    _JERK_STEP_S = 1e-5
+
+    def __init__(self, trajectory: Trajectory) -> None:
+        self._trajectory = trajectory
+        self.duration_s = float(trajectory.duration)
+
+    def evaluate_into(self, t_s: float, out: list[float]) -> None:
+        t = min(max(t_s, 0.0), self.duration_s)
+        p, v, a = self._trajectory.at_time(t)
+        h = self._JERK_STEP_S
+        _, _, a_before = self._trajectory.at_time(max(t - h, 0.0))
+        for i in range(3):
+            out[i] = p[i] + v[i] * (t_s - t)  # beyond the end: continue at the final velocity
+            out[3 + i] = v[i]
+            out[6 + i] = a[i]
+            out[9 + i] = (a[i] - a_before[i]) / h if t > 0.0 else 0.0
+
+
+class RuckigPlanner:
+    """Plans catch-up and stop trajectories within `fraction` of the profile's limits."""
+
+    def __init__(self, profile: LimitProfile, fraction: float = 0.9) -> None:
+        self._otg = Ruckig(3)
+        self._input = InputParameter(3)
+        f = fraction / _SQRT3
+        self.max_velocity = f * profile.translation_velocity_m_s
+        self.max_acceleration = f * profile.translation_acceleration_m_s2
+        self.max_jerk = f * profile.translation_jerk_m_s3
+        self._input.max_velocity = [self.max_velocity] * 3
+        self._input.max_acceleration = [self.max_acceleration] * 3
+        self._input.max_jerk = [self.max_jerk] * 3
+        self.failures = 0
+
+    def _start(self, state: Sequence[float]) -> InputParameter:
+        inp = self._input
+        inp.current_position = list(state[0:3])
+        inp.current_velocity = list(state[3:6])
+        inp.current_acceleration = list(state[6:9])
+        return inp
+
+    def _calculate(self, inp: InputParameter) -> RuckigSegment | None:
+        trajectory = Trajectory(3)
+        try:
+            result = self._otg.calculate(inp, trajectory)
+        except RuntimeError:  # ruckig raises on invalid input (e.g. target beyond limits)
+            result = Result.ErrorInvalidInput
+        if result not in (Result.Working, Result.Finished):
+            self.failures += 1
+            return None
+        return RuckigSegment(trajectory)
+
+    def catch_up(
+        self, current: Sequence[float], target: Sequence[float], minimum_duration_s: float
+    ) -> RuckigSegment | None:
+        """Position-interface plan from state `current` to state `target` (9 floats each)."""
+        inp = self._start(current)
+        inp.control_interface = ControlInterface.Position
+        vmax = self.max_velocity
+        inp.target_position = list(target[0:3])
+        inp.target_velocity = [min(vmax, max(-vmax, x)) for x in target[3:6]]
+        amax = self.max_acceleration
+        inp.target_acceleration = [min(amax, max(-amax, x)) for x in target[6:9]]
+        inp.minimum_duration = max(minimum_duration_s, 0.0)
+        return self._calculate(inp)
+
+    def ramp_to_zero(self, current: Sequence[float]) -> RuckigSegment | None:
+        """Velocity-interface plan from state `current` to rest (zero velocity, acceleration)."""
+        inp = self._start(current)
+        inp.control_interface = ControlInterface.Velocity
+        inp.target_velocity = [0.0, 0.0, 0.0]
+        inp.target_acceleration = [0.0, 0.0, 0.0]
+        inp.minimum_duration = None
+        return self._calculate(inp)
+
+
+def stop_time_bound_s(speed_m_s: float, acceleration_m_s2: float, jerk_m_s3: float) -> float:
+    """Upper bound on a per-axis jerk-limited stop from rest acceleration at `speed_m_s`."""
+    return speed_m_s / acceleration_m_s2 + acceleration_m_s2 / jerk_m_s3
+
+
+def drift_correction(
+    reference: Sequence[float],
+    measured: Sequence[float],
+    gain_per_s: float,
+    max_speed_m_s: float,
+) -> tuple[float, float, float]:
+    """Velocity gain·(reference - measured), norm-limited to `max_speed_m_s` (m/s)."""
+    cx = gain_per_s * (reference[0] - measured[0])
+    cy = gain_per_s * (reference[1] - measured[1])
+    cz = gain_per_s * (reference[2] - measured[2])
+    n = math.sqrt(cx * cx + cy * cy + cz * cz)
+    if n > max_speed_m_s:
+        f = max_speed_m_s / n
+        return (cx * f, cy * f, cz * f)
+    return (cx, cy, cz)

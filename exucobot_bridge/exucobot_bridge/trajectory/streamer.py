@@ -1,0 +1,324 @@
+"""The façade the 1 kHz loop calls: samples in (`offer`), one feasible twist out (`tick`).
+
+Data flow per tick: jitter buffer → segment (quintic/cubic, or a Ruckig catch-up/stop plan) →
+optional drift correction → limit guard → command. States:
+
+    WAITING_FOR_FILL --fill reaches target--> PLAYING --segment ends, buffer empty--> HOLDING
+    HOLDING --sample arrives--> PLAYING (resume policy)   HOLDING --hold_timeout_s--> RAMPING_DOWN
+    RAMPING_DOWN --sample arrives--> PLAYING   RAMPING_DOWN --at rest--> WAITING_FOR_FILL
+    any --request_stop--> RAMPING_DOWN --at rest--> STOPPED (final; later samples ignored)
+
+Time is passed in as integer ns of the loop's (robot's) clock. The reference advances by the
+elapsed time times the clock-skew factor; the guard judges every command at `tick_s`, as the
+robot does. Nothing here raises on bad samples: they are counted with their reason.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+
+import numpy as np
+
+from exucobot_bridge.trajectory.clock_skew import ArrivalJitter, SkewRegulator
+from exucobot_bridge.trajectory.delay_policy import (
+    DriftPolicy,
+    HoldSegment,
+    ResumePolicy,
+    RuckigPlanner,
+    drift_correction,
+)
+from exucobot_bridge.trajectory.jitter_buffer import InsertResult, JitterBuffer
+from exucobot_bridge.trajectory.limit_guard import LimitGuard
+from exucobot_bridge.trajectory.limit_profiles import LimitProfile
+from exucobot_bridge.trajectory.quintic import Segment, cubic_segment, quintic_segment
+from exucobot_bridge.trajectory.reference_sample import ReferenceSample
+from exucobot_bridge.trajectory.streamer_config import (
+    StreamerConfig,
+    StreamerState,
+    StreamerStats,
+    TickOutput,
+)
+from exucobot_bridge.trajectory.validation import SampleValidator, Workspace
+
+__all__ = ["Streamer", "StreamerConfig", "StreamerState", "StreamerStats", "TickOutput"]
+
+_W, _P, _H, _R, _S = (
+    StreamerState.WAITING_FOR_FILL,
+    StreamerState.PLAYING,
+    StreamerState.HOLDING,
+    StreamerState.RAMPING_DOWN,
+    StreamerState.STOPPED,
+)
+
+
+def _state_of(sample: ReferenceSample) -> list[float]:
+    return [*sample.position_base_m, *sample.velocity_base_m_s, *sample.acceleration_base_m_s2]
+
+
+class Streamer:
+    """Turns reference samples into one feasible Cartesian twist per tick.
+
+    start_position_base_m: (3,) current end-effector position (m, base frame); the robot is
+    assumed at rest. `tick` returns the same `TickOutput` instance every call (overwritten).
+    """
+
+    def __init__(
+        self,
+        config: StreamerConfig,
+        profile: LimitProfile,
+        start_position_base_m: Sequence[float] | np.ndarray,
+    ) -> None:
+        self.config = config
+        self.profile = profile
+        c = config
+        start = tuple(float(x) for x in start_position_base_m)
+        self._buffer = JitterBuffer(c.capacity)
+        self._validator = SampleValidator(
+            profile,
+            Workspace(
+                c.workspace_box_min_base_m,
+                c.workspace_box_max_base_m,
+                c.workspace_center_base_m,
+                c.workspace_radius_m,
+            ),
+            c.max_duration_s,
+            start,  # type: ignore[arg-type]
+            c.start_tolerance_m,
+        )
+        self._guard = LimitGuard(profile, c.tick_s, c.limit_scale)
+        self._planner = RuckigPlanner(profile, c.ruckig_fraction)
+        self._skew = SkewRegulator(c.skew_bound, c.skew_gain_per_s)
+        self._jitter = ArrivalJitter()
+        self._make = quintic_segment if c.interpolation == "quintic" else cubic_segment
+        self._catch_up = ResumePolicy(c.resume_policy) is ResumePolicy.CATCH_UP
+        self._measured_drift = DriftPolicy(c.drift_policy) is DriftPolicy.MEASURED
+        self._out = TickOutput()
+        self._ref = [0.0] * 12  # reference p, v, a, j of this tick
+        self._ref[0:3] = start
+        self._cmd_position = list(start)
+        self._state = _W
+        self._segment: Segment = HoldSegment(start, (0.0, 0.0, 0.0), math.inf)
+        self._segment_t_s = 0.0
+        self._end_state: list[float] = [*start, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0]
+        self._end_sequence: int | None = None
+        self._end_sim_time_s = 0.0
+        self._overdue_s = 0.0  # time since the last segment ended, during HOLDING/RAMPING_DOWN
+        self._stop_requested = False
+        self._last_now_ns: int | None = None
+        self._target_fill = c.target_fill
+        self._mean_duration_s = 0.0
+        self._drift_m = 0.0
+        self._underruns = self._rejected = self._catch_ups = self._gaps = self._ignored = 0
+        self._last_reason: str | None = None
+        self._by_reason: dict[str, int] = {}
+
+    # ---------------------------------------------------------------- producer side (consumer)
+    def offer(self, sample: ReferenceSample, now_ns: int) -> None:
+        """Admit `sample` (arrived at `now_ns`) into the jitter buffer, or count why not."""
+        if self._stop_requested:
+            self._ignored += 1
+            return
+        reason = self._validator.check(sample)
+        if reason is not None:
+            self._rejected += 1
+            self._last_reason = f"sequence {sample.sequence}: {reason.value}"
+            self._by_reason[reason.name] = self._by_reason.get(reason.name, 0) + 1
+            return
+        if self._buffer.insert(sample) in (InsertResult.DUPLICATE, InsertResult.LATE):
+            return
+        self._jitter.observe(now_ns, sample.duration_s)
+        m = self._mean_duration_s
+        self._mean_duration_s = (
+            sample.duration_s if m == 0.0 else m + 0.05 * (sample.duration_s - m)
+        )
+        if self.config.adapt_target_fill:
+            c = self.config
+            self._target_fill = self._jitter.target_fill(
+                self._mean_duration_s, c.min_target_fill, c.max_target_fill
+            )
+
+    def request_stop(self, now_ns: int) -> None:
+        """Ramp to zero velocity (jerk-limited); then STOPPED. Later samples are ignored."""
+        self._stop_requested = True
+        self._buffer.clear()
+        if self._state in (_W, _S) and not any(self._guard.command):
+            self._state = _S
+            return
+        self._start_ramp()
+
+    # ---------------------------------------------------------------- the 1 kHz tick
+    def tick(self, now_ns: int, measured_position_base_m: np.ndarray | None = None) -> TickOutput:
+        """Advance to `now_ns` and return the command for this tick (never raises on data)."""
+        c = self.config
+        last = self._last_now_ns
+        dt = c.tick_s if last is None else min(max((now_ns - last) * 1e-9, 0.0), 1.0)
+        self._last_now_ns = now_ns
+        state = self._state
+        ref = self._ref
+        if state is _P:
+            self._segment_t_s += dt * self._skew.factor
+            self._advance_segments()
+        elif state is _H or state is _R:
+            self._overdue_s += dt
+            self._segment_t_s += dt
+            if len(self._buffer) and not self._stop_requested:
+                self._resume()
+            elif state is _H and self._overdue_s >= c.hold_timeout_s:
+                self._start_ramp()
+            elif state is _R and self._segment_t_s >= self._segment.duration_s:
+                self._state = _S if self._stop_requested else _W
+        if self._state is _W and len(self._buffer) >= self._target_fill:
+            self._start_playout()
+        state = self._state
+        if state is _W or state is _S:
+            ref[0:3] = self._cmd_position
+            ref[3:12] = [0.0] * 9
+            vx = vy = vz = 0.0
+        else:
+            self._segment.evaluate_into(self._segment_t_s, ref)
+            vx, vy, vz = ref[3], ref[4], ref[5]
+        est = self._cmd_position if measured_position_base_m is None else measured_position_base_m
+        ex, ey, ez = ref[0] - est[0], ref[1] - est[1], ref[2] - est[2]
+        self._drift_m = math.sqrt(ex * ex + ey * ey + ez * ez)
+        if self._measured_drift and (state is _P or state is _H):
+            cx, cy, cz = drift_correction(ref, est, c.drift_gain_per_s, c.max_drift_correction_m_s)
+            vx, vy, vz = vx + cx, vy + cy, vz + cz
+        guard = self._guard
+        clamped = guard.limit(vx, vy, vz)
+        cmd = guard.command
+        p = self._cmd_position
+        p[0] += cmd[0] * c.tick_s
+        p[1] += cmd[1] * c.tick_s
+        p[2] += cmd[2] * c.tick_s
+        if state is _P:
+            fill = len(self._buffer) + max(0.0, 1.0 - self._segment_t_s / self._segment.duration_s)
+            self._skew.update(fill, self._target_fill - 0.5, self._mean_duration_s, dt)
+        out = self._out
+        out.twist_base[:] = cmd
+        out.position_base_m[:] = ref[0:3]
+        out.velocity_base_m_s[:] = ref[3:6]
+        out.acceleration_base_m_s2[:] = ref[6:9]
+        out.jerk_base_m_s3[:] = ref[9:12]
+        out.commanded_position_base_m[:] = p
+        out.state = state
+        out.clamped = clamped
+        out.now_ns = now_ns
+        return out
+
+    # ---------------------------------------------------------------- transitions
+    def _span_s(self, sample: ReferenceSample) -> float:
+        """Segment length up to `sample`; spans lost sequences (sim-time difference)."""
+        duration = sample.duration_s
+        last = self._end_sequence
+        if last is not None and sample.sequence > last + 1:
+            self._gaps += 1
+            span = sample.sim_time_s - self._end_sim_time_s
+            gap = sample.sequence - last
+            duration = span if duration < span <= duration * gap * 1.5 else duration * gap
+        self._end_sequence = sample.sequence
+        self._end_sim_time_s = sample.sim_time_s
+        return duration
+
+    def _segment_to(self, sample: ReferenceSample, start: list[float]) -> Segment:
+        return self._make(start, _state_of(sample), self._span_s(sample))
+
+    def _advance_segments(self) -> None:
+        while self._segment_t_s >= self._segment.duration_s:
+            sample = self._buffer.pop()
+            overdue = self._segment_t_s - self._segment.duration_s
+            if sample is None:
+                self._underruns += 1
+                self._state = _H
+                end = self._end_state
+                self._segment = HoldSegment(end[0:3], self._guard.command[0:3], math.inf)
+                self._segment_t_s = self._overdue_s = overdue
+                return
+            start = self._end_state
+            self._segment = self._segment_to(sample, start)
+            self._end_state = _state_of(sample)
+            self._segment_t_s = overdue
+
+    def _start_playout(self) -> None:
+        sample = self._buffer.pop()
+        assert sample is not None
+        start = [*self._cmd_position, *self._guard.command[0:3], 0.0, 0.0, 0.0]
+        self._end_sequence = None
+        self._state = _P
+        self._skew.reset(float(self._target_fill))
+        if self._catch_up:
+            self._plan_catch_up(start, sample, 0.0)
+        else:
+            self._segment = self._segment_to(sample, start)
+            self._end_state = _state_of(sample)
+            self._segment_t_s = 0.0
+
+    def _current_state(self) -> list[float]:
+        ref, g = self._ref, self._guard
+        self._segment.evaluate_into(self._segment_t_s, ref)
+        return [*ref[0:3], *g.command[0:3], *g.acceleration[0:3]]
+
+    def _plan_catch_up(
+        self, current: list[float], sample: ReferenceSample, remaining: float
+    ) -> None:
+        """Ruckig from `current` to `sample`, at least its span plus `remaining` (s) long."""
+        remaining += self._span_s(sample)
+        plan = self._planner.catch_up(current, _state_of(sample), max(remaining, 0.0))
+        if plan is None:  # fall back to a polynomial over the remaining time
+            plan = self._make(current, _state_of(sample), max(remaining, self.config.tick_s))
+        else:
+            self._catch_ups += 1
+        self._segment = plan
+        self._end_state = _state_of(sample)
+        self._segment_t_s = 0.0
+
+    def _resume(self) -> None:
+        sample = self._buffer.pop()
+        assert sample is not None
+        self._state = _P
+        if self._catch_up:
+            self._plan_catch_up(self._current_state(), sample, -self._overdue_s)
+        else:  # thesis principle 2: as if the sample had come on time
+            self._segment = self._segment_to(sample, self._end_state)
+            self._end_state = _state_of(sample)
+            self._segment_t_s = self._overdue_s
+            self._advance_segments()
+
+    def _start_ramp(self) -> None:
+        current = (
+            self._current_state()
+            if self._state is not _W
+            else [*self._cmd_position, *self._guard.command[0:3], *self._guard.acceleration[0:3]]
+        )
+        plan = self._planner.ramp_to_zero(current)
+        self._state = _R
+        self._segment = plan if plan is not None else HoldSegment(current[0:3], (0, 0, 0), 0.0)
+        self._segment_t_s = 0.0
+
+    # ---------------------------------------------------------------- statistics
+    @property
+    def state(self) -> StreamerState:
+        return self._state
+
+    @property
+    def stats(self) -> StreamerStats:
+        b = self._buffer
+        return StreamerStats(
+            state=self._state,
+            fill=len(b),
+            target_fill=self._target_fill,
+            underruns=self._underruns,
+            late=b.late,
+            duplicates=b.duplicates,
+            dropped_overflow=b.dropped_overflow,
+            rejected=self._rejected,
+            last_reject_reason=self._last_reason,
+            rejected_by_reason=dict(self._by_reason),
+            drift_m=self._drift_m,
+            clamps=self._guard.clamps,
+            skew_factor=self._skew.factor,
+            catch_ups=self._catch_ups,
+            planner_failures=self._planner.failures,
+            sequence_gaps=self._gaps,
+            ignored_after_stop=self._ignored,
+        )

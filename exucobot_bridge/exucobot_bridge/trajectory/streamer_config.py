@@ -1,0 +1,225 @@
+"""Frozen, self-validating configuration of the `Streamer` and its output/statistics types."""
+
+from __future__ import annotations
+
+import enum
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from exucobot_bridge.errors import ConfigError
+
+Vector3 = tuple[float, float, float]
+
+
+class StreamerState(enum.Enum):
+    """Playout state; see `Streamer` for the transitions."""
+
+    WAITING_FOR_FILL = "waiting_for_fill"
+    PLAYING = "playing"
+    HOLDING = "holding"
+    RAMPING_DOWN = "ramping_down"
+    STOPPED = "stopped"
+
+
+def _check(ok: bool, name: str, value: object, valid: str) -> None:
+    if not ok:
+        raise ConfigError(f"StreamerConfig.{name} = {value!r} is invalid; valid: {valid}")
+
+
+@dataclass(frozen=True)
+class StreamerConfig:
+    """Parameters of the 1 kHz trajectory streamer (SI units; positions in the robot base frame).
+
+    target_fill: samples buffered before playout starts and kept buffered (thesis: 3).
+    capacity: jitter-buffer capacity; overflow drops the oldest sample.
+    hold_timeout_s: how long an underrun holds the last velocity before ramping to zero.
+    resume_policy: 'full_duration' (thesis principle 2) or 'catch_up' (Ruckig, within limits).
+    drift_policy: 'reference' (segments chain at reference ends) or 'measured' (bounded
+        correction towards the measured position, or the commanded one if none is given).
+    max_drift_correction_m_s, drift_gain_per_s: bound and gain of that correction.
+    skew_bound, skew_gain_per_s: playout-rate regulation to keep the fill at target.
+    adapt_target_fill, min_target_fill, max_target_fill: adapt target to arrival jitter.
+    interpolation: 'quintic' (p, v, a continuous) or 'cubic' (p, v continuous; comparison).
+    tick_s: robot command period. max_duration_s: longest admissible sample duration.
+    limit_scale: fraction of the robot's limits the guard enforces (margin for rounding).
+    ruckig_fraction: fraction of the norm limits used by catch-up and stop ramps.
+    workspace_*: admissible sample positions, a box and a sphere (Panda reach ~0.855 m from
+        the shoulder at z = 0.333 m). start_tolerance_m: first sample's distance to start.
+    """
+
+    target_fill: int = 3
+    capacity: int = 16
+    hold_timeout_s: float = 0.1
+    resume_policy: str = "catch_up"
+    drift_policy: str = "reference"
+    max_drift_correction_m_s: float = 0.05
+    drift_gain_per_s: float = 2.0
+    skew_bound: float = 0.02
+    skew_gain_per_s: float = 0.5
+    adapt_target_fill: bool = False
+    min_target_fill: int = 2
+    max_target_fill: int = 8
+    interpolation: str = "quintic"
+    tick_s: float = 0.001
+    max_duration_s: float = 0.25
+    limit_scale: float = 0.95
+    ruckig_fraction: float = 0.9
+    workspace_box_min_base_m: Vector3 = (-0.9, -0.9, 0.0)
+    workspace_box_max_base_m: Vector3 = (0.9, 0.9, 1.3)
+    workspace_center_base_m: Vector3 = (0.0, 0.0, 0.333)
+    workspace_radius_m: float = 0.855
+    start_tolerance_m: float = 0.05
+
+    def __post_init__(self) -> None:
+        _check(
+            1 <= self.target_fill <= self.capacity,
+            "target_fill",
+            self.target_fill,
+            f"integer in [1, capacity={self.capacity}]",
+        )
+        _check(1 <= self.capacity <= 4096, "capacity", self.capacity, "integer in [1, 4096]")
+        _check(0.0 <= self.hold_timeout_s <= 5.0, "hold_timeout_s", self.hold_timeout_s, "[0, 5] s")
+        _check(
+            self.resume_policy in ("full_duration", "catch_up"),
+            "resume_policy",
+            self.resume_policy,
+            "'full_duration' or 'catch_up'",
+        )
+        _check(
+            self.drift_policy in ("reference", "measured"),
+            "drift_policy",
+            self.drift_policy,
+            "'reference' or 'measured'",
+        )
+        _check(
+            0.0 <= self.max_drift_correction_m_s <= 0.5,
+            "max_drift_correction_m_s",
+            self.max_drift_correction_m_s,
+            "[0, 0.5] m/s",
+        )
+        _check(
+            0.0 <= self.drift_gain_per_s <= 100.0,
+            "drift_gain_per_s",
+            self.drift_gain_per_s,
+            "[0, 100] 1/s",
+        )
+        _check(0.0 <= self.skew_bound <= 0.1, "skew_bound", self.skew_bound, "[0, 0.1]")
+        _check(
+            0.0 <= self.skew_gain_per_s <= 10.0,
+            "skew_gain_per_s",
+            self.skew_gain_per_s,
+            "[0, 10] 1/s",
+        )
+        _check(
+            1 <= self.min_target_fill <= self.max_target_fill <= self.capacity,
+            "min_target_fill/max_target_fill",
+            (self.min_target_fill, self.max_target_fill),
+            f"1 <= min <= max <= capacity={self.capacity}",
+        )
+        _check(
+            self.interpolation in ("quintic", "cubic"),
+            "interpolation",
+            self.interpolation,
+            "'quintic' or 'cubic'",
+        )
+        _check(1e-4 <= self.tick_s <= 0.01, "tick_s", self.tick_s, "[0.0001, 0.01] s")
+        _check(
+            self.tick_s < self.max_duration_s <= 5.0,
+            "max_duration_s",
+            self.max_duration_s,
+            "(tick_s, 5] s",
+        )
+        _check(0.0 < self.limit_scale <= 1.0, "limit_scale", self.limit_scale, "(0, 1]")
+        _check(0.0 < self.ruckig_fraction <= 1.0, "ruckig_fraction", self.ruckig_fraction, "(0, 1]")
+        for name in (
+            "workspace_box_min_base_m",
+            "workspace_box_max_base_m",
+            "workspace_center_base_m",
+        ):
+            v = getattr(self, name)
+            _check(
+                len(v) == 3 and all(math.isfinite(float(x)) for x in v),
+                name,
+                v,
+                "three finite floats (m)",
+            )
+        lo, hi = self.workspace_box_min_base_m, self.workspace_box_max_base_m
+        _check(
+            all(lo[i] < hi[i] for i in range(3)),
+            "workspace_box_min_base_m",
+            lo,
+            f"each component below workspace_box_max_base_m={hi}",
+        )
+        _check(
+            0.0 < self.workspace_radius_m <= 2.0,
+            "workspace_radius_m",
+            self.workspace_radius_m,
+            "(0, 2] m",
+        )
+        _check(
+            0.0 <= self.start_tolerance_m <= 1.0,
+            "start_tolerance_m",
+            self.start_tolerance_m,
+            "[0, 1] m",
+        )
+
+
+@dataclass(frozen=True)
+class StreamerStats:
+    """Snapshot of the streamer's counters (taken when `Streamer.stats` is read)."""
+
+    state: StreamerState
+    fill: int
+    target_fill: int
+    underruns: int
+    late: int
+    duplicates: int
+    dropped_overflow: int
+    rejected: int
+    last_reject_reason: str | None
+    rejected_by_reason: dict[str, int]
+    drift_m: float
+    clamps: int
+    skew_factor: float
+    catch_ups: int
+    planner_failures: int
+    sequence_gaps: int
+    ignored_after_stop: int
+
+
+@dataclass
+class TickOutput:
+    """Result of one tick. The streamer reuses ONE instance and overwrites it every tick:
+    copy what you keep (`copy()`).
+
+    twist_base: (6,) command [vx, vy, vz (m/s), wx, wy, wz (rad/s)], feasible by the robot's
+        backward-Euler judgement. The reference (for logging): position_base_m (3,),
+        velocity_base_m_s, acceleration_base_m_s2, jerk_base_m_s3; commanded_position_base_m is
+        the integral of the commands. clamped: the guard changed the command this tick.
+    """
+
+    twist_base: np.ndarray = field(default_factory=lambda: np.zeros(6))
+    position_base_m: np.ndarray = field(default_factory=lambda: np.zeros(3))
+    velocity_base_m_s: np.ndarray = field(default_factory=lambda: np.zeros(3))
+    acceleration_base_m_s2: np.ndarray = field(default_factory=lambda: np.zeros(3))
+    jerk_base_m_s3: np.ndarray = field(default_factory=lambda: np.zeros(3))
+    commanded_position_base_m: np.ndarray = field(default_factory=lambda: np.zeros(3))
+    state: StreamerState = StreamerState.WAITING_FOR_FILL
+    clamped: bool = False
+    now_ns: int = 0
+
+    def copy(self) -> TickOutput:
+        """An independent copy (the streamer's instance changes on the next tick)."""
+        return TickOutput(
+            self.twist_base.copy(),
+            self.position_base_m.copy(),
+            self.velocity_base_m_s.copy(),
+            self.acceleration_base_m_s2.copy(),
+            self.jerk_base_m_s3.copy(),
+            self.commanded_position_base_m.copy(),
+            self.state,
+            self.clamped,
+            self.now_ns,
+        )
