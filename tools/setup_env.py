@@ -71,7 +71,8 @@ def run(cmd: list[str], what: str, env: dict[str, str] | None = None, cwd: Path 
         print(proc.stdout, file=sys.stderr)
         raise SetupError(f"{what} failed (exit {proc.returncode}): {' '.join(cmd[:4])} ...")
     if not quiet:
-        lines = [ln for ln in proc.stdout.splitlines() if ln and "is ignored: it is neither" not in ln]
+        lines = [ln for ln in proc.stdout.splitlines()
+                 if ln and "is ignored: it is neither" not in ln]
         for ln in lines[-3:]:
             print(f"    {ln}")
     return proc.stdout
@@ -84,9 +85,8 @@ def pip_install(venv_python: Path, args: list[str], what: str) -> None:
         return
     out = proc.stdout
     missing = re.findall(r"No matching distribution found for (\S+)", out)
-    unreachable = re.findall(r"(?:Max retries exceeded with url: (\S+)|Failed to establish a new "
-                             r"connection|Temporary failure in name resolution|Network is unreachable)",
-                             out)
+    unreachable = re.search(r"Max retries exceeded|Failed to establish a new connection|"
+                            r"Temporary failure in name resolution|Network is unreachable", out)
     tail = "\n".join(out.strip().splitlines()[-8:])
     if missing or unreachable:
         names = ", ".join(missing) or "the requested packages"

@@ -1,0 +1,86 @@
+"""The ament layout `ros2 run` relies on, checked with ament_index_python (no ros2 CLI needed).
+
+Two installs are checked: the embedded venv (tools/setup_env.py) and a real `colcon build` of this
+repository against the Jazzy wheels, as a Jazzy install would build it.
+"""
+
+from __future__ import annotations
+
+import os
+import shutil
+import subprocess
+import sys
+from importlib.metadata import entry_points
+from pathlib import Path
+
+import pytest
+from ament_index_python.packages import (
+    PackageNotFoundError,
+    get_package_prefix,
+    get_package_share_directory,
+)
+from support.setup_env_module import load_setup_env
+
+ROOT = Path(__file__).resolve().parent.parent
+VENV = Path(sys.prefix)
+PYTHON_PACKAGES = ("exucobot_bridge", "exucobot_vr")
+
+
+def executables_of(package: str) -> list[str]:
+    return sorted(ep.name for ep in entry_points(group="console_scripts")
+                  if ep.value.startswith(f"{package}."))
+
+
+def check_layout(prefix_path: str, monkeypatch: pytest.MonkeyPatch) -> None:
+    monkeypatch.setenv("AMENT_PREFIX_PATH", prefix_path)
+    for package in (*PYTHON_PACKAGES, "exucobot_interfaces"):
+        prefix = Path(get_package_prefix(package))
+        share = Path(get_package_share_directory(package))
+        assert (share / "package.xml").is_file(), f"{package}: share/package.xml missing"
+        assert f"<name>{package}</name>" in (share / "package.xml").read_text()
+        if package in PYTHON_PACKAGES:
+            for exe in executables_of(package):
+                path = prefix / "lib" / package / exe
+                assert path.is_file() and os.access(path, os.X_OK), f"{path} not executable"
+    assert (Path(get_package_share_directory("exucobot_bridge")) / "config").is_dir()
+    with pytest.raises(PackageNotFoundError):
+        get_package_prefix("exucobot_no_such_package")
+
+
+def test_bridge_declares_executables() -> None:
+    assert "demo_probe" in executables_of("exucobot_bridge")
+
+
+def test_venv_has_the_ament_layout_of_every_package(monkeypatch) -> None:
+    check_layout(str(VENV), monkeypatch)
+    for exe in executables_of("exucobot_bridge"):
+        assert (VENV / "bin" / exe).resolve() == (VENV / "lib" / "exucobot_bridge" / exe).resolve()
+
+
+@pytest.fixture(scope="module")
+def colcon_install(tmp_path_factory) -> Path:
+    base = tmp_path_factory.mktemp("colcon")
+    cmake_args = [a for a in load_setup_env().interface_cmake_args(VENV, Path(sys.executable), base)
+                  if not a.startswith("-DCMAKE_INSTALL_PREFIX=")]
+    env = dict(os.environ, AMENT_PREFIX_PATH=str(VENV), CMAKE_PREFIX_PATH=str(VENV),
+               PATH=f"{VENV / 'bin'}{os.pathsep}{os.environ['PATH']}")
+    src = base / "src"
+    src.mkdir()
+    for package in (*PYTHON_PACKAGES, "exucobot_interfaces"):
+        shutil.copytree(ROOT / package, src / package, symlinks=True,
+                        ignore=shutil.ignore_patterns("__pycache__", "*.egg-info"))
+    shutil.copytree(ROOT / "config", base / "config")  # exucobot_bridge/config links to ../config
+    cmd = [str(VENV / "bin" / "colcon"), "build", "--base-paths", str(src),
+           "--build-base", str(base / "build"), "--install-base", str(base / "install"),
+           "--event-handlers", "console_cohesion-", "--cmake-args", *cmake_args]
+    proc = subprocess.run(cmd, cwd=base, env=env, capture_output=True, text=True, timeout=600)
+    assert proc.returncode == 0, f"colcon build failed:\n{proc.stdout[-3000:]}{proc.stderr[-3000:]}"
+    return base / "install"
+
+
+def test_colcon_build_installs_the_layout_ros2_run_uses(colcon_install, monkeypatch) -> None:
+    prefixes = [str(colcon_install / p) for p in (*PYTHON_PACKAGES, "exucobot_interfaces")]
+    check_layout(os.pathsep.join(prefixes), monkeypatch)
+    config = colcon_install / "exucobot_bridge" / "share" / "exucobot_bridge" / "config"
+    assert sorted(p.name for p in config.glob("*.yaml")) == sorted(
+        p.name for p in (ROOT / "config").glob("*.yaml"))
