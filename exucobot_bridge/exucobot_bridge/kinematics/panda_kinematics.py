@@ -12,6 +12,7 @@ Node code never touches `pin.Model` / `pin.Data`; everything goes through `Panda
 
 from __future__ import annotations
 
+import math
 import site
 import sys
 from dataclasses import dataclass
@@ -143,6 +144,9 @@ class PandaKinematics:
         self.dq_max_rad_s = np.asarray(limits.joints.dq_max_rad_s, dtype=float)
         self.singularity_threshold = float(singularity_threshold)
         self.reach_limit_m = float(limits.reach_m if reach_limit_m is None else reach_limit_m)
+        self._inv_dq_max = 1.0 / self.dq_max_rad_s
+        self._q_mid = 0.5 * (self.q_max_rad + self.q_min_rad)
+        self._q_half = 0.5 * (self.q_max_rad - self.q_min_rad)
         self._q = np.full(N_JOINTS, np.nan)
         self._jacobian = np.zeros((6, N_JOINTS))
         self.update(READY_Q_RAD)
@@ -187,13 +191,13 @@ class PandaKinematics:
     def manipulability(self) -> float:
         """Yoshikawa manipulability sqrt(det(J J^T)) at the last update."""
         jjt = self._jacobian @ self._jacobian.T
-        return float(np.sqrt(max(np.linalg.det(jjt), 0.0)))
+        return math.sqrt(max(float(np.linalg.det(jjt)), 0.0))
 
     def damped_pinv(self, damping: float) -> np.ndarray:
         """(7, 6) damped least-squares inverse J^T (J J^T + damping² I)^-1 at the last update."""
         jac = self._jacobian
         gram = jac @ jac.T
-        gram[np.diag_indices(6)] += damping * damping
+        gram.flat[::7] += damping * damping  # diagonal of the 6x6
         return np.linalg.solve(gram, jac).T
 
     def joint_velocity_for(
@@ -209,12 +213,15 @@ class PandaKinematics:
         second term pulls the redundant joint toward `nullspace_target_q` (gain in 1/s) without
         (to first order) moving the EE.
         """
-        pinv = self.damped_pinv(damping)
-        dq = pinv @ np.asarray(twist_base, dtype=float)
-        if nullspace_target_q is not None and nullspace_gain != 0.0:
-            pull = nullspace_gain * (np.asarray(nullspace_target_q, dtype=float) - self._q)
-            dq += pull - pinv @ (self._jacobian @ pull)
-        return dq
+        jac = self._jacobian
+        gram = jac @ jac.T
+        gram.flat[::7] += damping * damping
+        twist = np.asarray(twist_base, dtype=float)
+        if nullspace_target_q is None or nullspace_gain == 0.0:
+            return jac.T @ np.linalg.solve(gram, twist)
+        # J⁺ twist + pull - J⁺ J pull = pull + J⁺ (twist - J pull): one solve instead of two
+        pull = nullspace_gain * (np.asarray(nullspace_target_q, dtype=float) - self._q)
+        return pull + jac.T @ np.linalg.solve(gram, twist - jac @ pull)
 
     def check_cartesian_velocity(
         self,
@@ -229,13 +236,14 @@ class PandaKinematics:
         self.update(q_rad)
         jac = self._jacobian
         gram = jac @ jac.T
-        manip = float(np.sqrt(max(np.linalg.det(gram), 0.0)))
-        gram[np.diag_indices(6)] += damping * damping
-        dq = jac.T @ np.linalg.solve(gram, np.asarray(twist_base, dtype=float))
-        ratio = float(np.max(np.abs(dq) / self.dq_max_rad_s))
-        q_next = self._q + dq * dt_s
-        position_ok = bool(np.all(q_next >= self.q_min_rad) and np.all(q_next <= self.q_max_rad))
-        reach = float(np.linalg.norm(self._data.oMf[self._flange_id].translation - SHOULDER_BASE_M))
+        manip = math.sqrt(max(float(np.linalg.det(gram)), 0.0))
+        gram.flat[::7] += damping * damping  # diagonal of the 6x6
+        dq = jac.T @ np.linalg.solve(gram, twist_base)
+        ratio = float((np.abs(dq) * self._inv_dq_max).max())
+        # |q + dq dt - mid| <= half-range, one comparison for both bounds
+        position_ok = bool((np.abs(self._q + dq * dt_s - self._q_mid) <= self._q_half).all())
+        offset = self._data.oMf[self._flange_id].translation - SHOULDER_BASE_M
+        reach = math.sqrt(float(offset @ offset))
         return JointCheck(
             dq_rad_s=dq,
             velocity_ratio=ratio,
