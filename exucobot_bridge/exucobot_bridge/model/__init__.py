@@ -1,1 +1,39 @@
+"""Programming interface for Exudyn models driven through the robot (thesis RobotVrInterface).
 
+A user model is a module with ``build(mbs, params) -> ModelBuild``; :class:`InteractiveModel`
+loads it, adds the force at the UIP, the pre-step hook and the step-wise solver, and exposes
+the UIP motion and the system state. :class:`RealtimePacer` keeps it in real time.
+"""
+
+from exucobot_bridge.model.errors import (
+    ModelBuildError,
+    ModelLoadError,
+    ModelStateError,
+    SolverError,
+    WrenchError,
+)
+from exucobot_bridge.model.interactive_model import InteractiveModel
+from exucobot_bridge.model.model_build import ModelBuild, PreStepHook
+from exucobot_bridge.model.model_config import AXIS_NAMES, ModelConfig
+from exucobot_bridge.model.model_loader import bundled_model_names, load_model_module
+from exucobot_bridge.model.model_state import SystemStateArrays, UipState
+from exucobot_bridge.model.realtime_pacer import PacingReport, RealtimePacer
+
+__all__ = [
+    "AXIS_NAMES",
+    "InteractiveModel",
+    "ModelBuild",
+    "ModelBuildError",
+    "ModelConfig",
+    "ModelLoadError",
+    "ModelStateError",
+    "PacingReport",
+    "PreStepHook",
+    "RealtimePacer",
+    "SolverError",
+    "SystemStateArrays",
+    "UipState",
+    "WrenchError",
+    "bundled_model_names",
+    "load_model_module",
+]
