@@ -411,7 +411,7 @@ class MockPanda:
         """State from the kinematics at the measured q (`update` already done)."""
         position, rotation = self._kin.ee_pose()
         if self._user_profile is not None:
-            user = np.asarray(self._user_profile(self._time_ns * 1e-9), dtype=float)
+            user = np.asarray(self._user_profile(self._time_ns / 1e9), dtype=float)
             if user.shape != (6,) or not np.all(np.isfinite(user)):
                 raise ValueError(f"user wrench profile returned {user!r}, want 6 finite values")
         else:

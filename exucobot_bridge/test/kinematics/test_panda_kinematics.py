@@ -94,8 +94,6 @@ def test_ee_pose_matches_dh_parameters_anywhere_in_the_joint_range(kin, u) -> No
     assert np.allclose(rotation, expected[:3, :3], atol=1e-6)
 
 
-
-
 def rotation_log(rotation: np.ndarray) -> np.ndarray:
     """Rotation vector of a (small) rotation matrix."""
     angle = np.arccos(np.clip((np.trace(rotation) - 1.0) / 2.0, -1.0, 1.0))
