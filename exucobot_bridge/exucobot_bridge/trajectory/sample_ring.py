@@ -16,6 +16,10 @@ in program order, which x86-64 guarantees (TSO); weakly ordered CPUs (ARM) would
 Full ring: `push` returns False and the producer counts the drop (the producer cannot drop the
 oldest record without writing `tail`); the jitter buffer behind the consumer applies the
 drop-oldest policy with its own, smaller capacity.
+
+Python < 3.13: a process that attaches to an existing `SharedMemory` by name registers it with
+its own resource tracker, which unlinks the segment when that process exits; attachers should
+call `multiprocessing.resource_tracker.unregister(shm._name, "shared_memory")`.
 """
 
 from __future__ import annotations
