@@ -31,6 +31,7 @@ import numpy as np
 from exudyn.itemInterface import LoadForceVector, ObjectGround, VObjectGround
 from numpy.typing import ArrayLike, NDArray
 
+from exucobot_bridge.errors import ConfigError
 from exucobot_bridge.model.errors import (
     ModelBuildError,
     ModelStateError,
@@ -59,6 +60,7 @@ class InteractiveModel:
         model_name: name used in error messages; defaults to the module's name.
 
     Raises:
+        ConfigError: a model parameter is invalid (raised by the model, passed through).
         ModelBuildError: naming the model if ``build`` raises, returns something else than a
             ModelBuild, gives an invalid or unsupported UIP marker, or assembly fails.
     """
@@ -188,7 +190,8 @@ class InteractiveModel:
             self._applied_force_mbs_n = masked
 
     def add_pre_step_hook(self, hook: PreStepHook) -> None:
-        """Call ``hook(sim_time_s)`` before every integration step (before the first step)."""
+        """Call ``hook(t_s)`` before every integration step, ``t_s`` being the time that step
+        will reach; register hooks before the first step."""
         if self._solver is not None:
             raise ModelStateError(f"model '{self._name}': add pre-step hooks before the first step")
         self._hooks.append(hook)
@@ -293,6 +296,8 @@ class InteractiveModel:
     def _call_build(self, module: ModuleType) -> ModelBuild:
         try:
             result = module.build(self._mbs, self._params)
+        except ConfigError:
+            raise  # a model parameter is invalid; the message names the model and parameter
         except Exception as exc:
             raise ModelBuildError(
                 f"model '{self._name}': build(mbs, params) raised {type(exc).__name__}: {exc}"

@@ -22,7 +22,8 @@ from numpy.typing import ArrayLike
 from exucobot_bridge.frames.rotation import as_rotation_matrix
 
 PreStepHook = Callable[[float], None]
-"""Called with the simulation time (s) at the start of every integration step."""
+"""Called before every integration step with the time (s) that step will reach (Exudyn passes
+the end time of the step to its PreStepUserFunction; the first call gets one step size)."""
 
 
 @dataclass(frozen=True)
@@ -45,7 +46,7 @@ class ModelBuild:
     """Extra Exudyn graphicsData (e.g. ``exudyn.graphics.CheckerBoard(...)``) shown on a ground
     object for rendering only (VR mirror); bodies carry their own graphics."""
     pre_step: PreStepHook | None = None
-    """Optional model hook called with sim time (s) before every step (e.g. a driven input)."""
+    """Optional model hook called before every step (see PreStepHook), e.g. a driven input."""
     initial_state: str = "at rest"
     """One-line description of the initial state for logs (the UIP's initial position is read
     from the assembled system, not repeated here)."""

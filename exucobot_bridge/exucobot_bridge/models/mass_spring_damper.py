@@ -60,7 +60,7 @@ def build(mbs: Any, params: Mapping[str, object]) -> ModelBuild:
     node = mbs.AddNode(NodePoint(referenceCoordinates=[0.0, 0.0, rest_z_m]))
     mbs.AddObject(
         ObjectMassPoint(
-            physicsMass=mass,
+            mass=mass,
             nodeNumber=node,
             visualization=VObjectMassPoint(
                 graphicsData=[graphics.Sphere(radius=0.03, color=graphics.color.blue)]
