@@ -1,1 +1,1 @@
-
+"""Panda kinematics: one Pinocchio wrapper, `panda_kinematics.PandaKinematics`."""

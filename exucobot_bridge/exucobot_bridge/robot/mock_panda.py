@@ -27,6 +27,7 @@ robot brakes, later commands are ignored (the returned state carries the error) 
 from __future__ import annotations
 
 import math
+import numbers
 from collections.abc import Callable
 from dataclasses import dataclass, replace
 
@@ -135,7 +136,7 @@ class MockPandaConfig:
         }
         for name, (low, high) in ranges.items():
             value = getattr(self, name)
-            if not isinstance(value, int | float) or not math.isfinite(value):
+            if not isinstance(value, numbers.Real) or not math.isfinite(value):
                 raise ConfigError(f"{name}={value!r} must be a finite number")
             if not low <= value <= high:
                 raise ConfigError(f"{name}={value!r} is outside [{low}, {high}]")
@@ -150,9 +151,9 @@ class MockPandaConfig:
                     f"{name}={tuple(q)} leaves the {self.limits.name} joint range "
                     f"[{tuple(q_min)}, {tuple(q_max)}]"
                 )
-        if not isinstance(self.start_time_ns, int) or self.start_time_ns < 0:
+        if not isinstance(self.start_time_ns, numbers.Integral) or self.start_time_ns < 0:
             raise ConfigError(f"start_time_ns={self.start_time_ns!r} must be an integer >= 0")
-        if not isinstance(self.seed, int):
+        if not isinstance(self.seed, numbers.Integral):
             raise ConfigError(f"seed={self.seed!r} must be an integer")
 
 
@@ -244,8 +245,8 @@ class MockPanda:
         if self._mode == MODE_REFLEX:
             return self._brake_tick()
         twist = np.asarray(twist_base, dtype=float)
-        if twist.shape != (6,):
-            return self._stop(COMMAND_NOT_FINITE, f"twist must have shape (6,), got {twist.shape}")
+        if twist.shape != (6,):  # a programming error, not a robot event: state unchanged
+            raise ValueError(f"twist_base must have shape (6,), got {twist.shape}")
         if not np.all(np.isfinite(twist)):
             return self._stop(COMMAND_NOT_FINITE, f"twist {twist} is not finite")
         return self._move_tick(twist)

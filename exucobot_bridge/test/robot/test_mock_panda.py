@@ -255,6 +255,14 @@ def test_a_non_finite_command_stops_the_motion() -> None:
     assert mock.state.robot_mode == MODE_REFLEX
 
 
+def test_a_twist_of_the_wrong_shape_is_a_programming_error_that_leaves_the_motion_running() -> None:
+    mock = MockPanda()
+    mock.start()
+    with pytest.raises(ValueError, match=r"shape \(6,\)"):
+        mock.step(np.zeros(3))
+    assert mock.state.robot_mode == MODE_MOVE
+
+
 def test_after_an_error_commands_are_ignored_until_recover() -> None:
     mock = MockPanda(MockPandaConfig(**QUIET))
     mock.start()
