@@ -23,6 +23,8 @@ from exucobot_bridge.robot.static_offsets import (
     StaticOffsetModel,
 )
 from exucobot_bridge.trajectory.limit_profiles import PANDA
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 DT = 1e-3
 QUIET = {"force_noise_std_n": 0.0, "torque_noise_std_nm": 0.0, "static_offset_scale": 0.0}
@@ -382,3 +384,22 @@ def test_same_seed_and_commands_give_identical_states() -> None:
 def test_config_rejects_a_bad_value_naming_the_field(field: str, value: object) -> None:
     with pytest.raises(ConfigError, match=field):
         MockPandaConfig(**{field: value})
+
+
+@settings(max_examples=8, deadline=None)
+@given(
+    st.lists(st.floats(-1.0, 1.0), min_size=6, max_size=6),
+    st.floats(0.5, 3.0),
+    st.integers(0, 2**31),
+)
+def test_smooth_commands_within_the_limits_never_trip_an_error(amplitude, frequency_hz, seed):
+    # up to 0.15 m/s and 0.3 rad/s, sinusoidal at 0.5-3 Hz, faded in: well inside every limit
+    scale = np.array([0.15] * 3 + [0.3] * 3) / math.sqrt(3.0)
+    peak = np.asarray(amplitude) * scale
+    mock = MockPanda(MockPandaConfig(seed=seed))
+    mock.start()
+    for k in range(800):
+        phase = 2.0 * math.pi * frequency_hz * k * DT
+        state = mock.step(peak * smooth_ramp(k, 200) * math.sin(phase))
+    assert state.error is None
+    assert mock.finish().robot_mode == MODE_IDLE
