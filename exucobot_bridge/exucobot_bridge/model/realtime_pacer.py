@@ -124,7 +124,9 @@ class RealtimePacer:
         """Advance ``simulation`` to the current real-time target and report the lag."""
         before_ns = self._clock_ns()
         sim_before = simulation.sim_time_s
-        simulation.advance_to(self.target_sim_time_s(before_ns))
+        # never compute more than resync_lag_s in one call (a long stall would block the caller)
+        target_s = min(self.target_sim_time_s(before_ns), sim_before + self._resync_lag_s)
+        simulation.advance_to(target_s)
         after_ns = self._clock_ns()
         sim_after = simulation.sim_time_s
         compute_s = (after_ns - before_ns) * 1e-9

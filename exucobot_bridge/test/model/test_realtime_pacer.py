@@ -71,9 +71,9 @@ def test_a_realtime_factor_of_two_runs_the_simulation_twice_as_fast():
     simulation = FakeSimulation(clock, cost_ns=0)
     pacer = RealtimePacer(clock, realtime_factor=2.0)
     pacer.start()
-    clock.now_ns += 500_000_000
+    clock.now_ns += 200_000_000
     report = pacer.advance(simulation)
-    assert report.sim_time_s == pytest.approx(1.0)
+    assert report.sim_time_s == pytest.approx(0.4)
     assert math.isinf(report.compute_realtime_factor)
 
 
@@ -93,3 +93,16 @@ def test_using_the_pacer_before_start_is_an_error():
 def test_invalid_pacer_settings_are_rejected_naming_them(kwargs, message):
     with pytest.raises(ConfigError, match=message):
         RealtimePacer(FakeClock(), **kwargs)
+
+
+def test_after_a_long_stall_one_call_computes_at_most_the_resync_lag():
+    clock = FakeClock()
+    simulation = FakeSimulation(clock, cost_ns=10_000)
+    pacer = RealtimePacer(clock, max_lag_s=0.05, resync_lag_s=0.5)
+    pacer.start()
+    clock.now_ns += 10_000_000_000  # 10 s stall (e.g. the process was suspended)
+    report = pacer.advance(simulation)
+    assert report.sim_time_s == pytest.approx(0.5)
+    assert report.resynced and report.behind
+    clock.now_ns += 33_333_333
+    assert not pacer.advance(simulation).behind
