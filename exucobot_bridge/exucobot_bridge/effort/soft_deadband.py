@@ -18,7 +18,10 @@ def soft_deadband(value: ArrayLike, threshold: ArrayLike) -> NDArray[np.float64]
         threshold: same unit, broadcastable to ``value``, >= 0.
     """
     x = np.asarray(value, dtype=float)
-    return np.sign(x) * np.maximum(np.abs(x) - np.asarray(threshold, dtype=float), 0.0)
+    result: NDArray[np.float64] = np.sign(x) * np.maximum(
+        np.abs(x) - np.asarray(threshold, dtype=float), 0.0
+    )
+    return result
 
 
 def clamp_norm(vector: ArrayLike, max_norm: float) -> NDArray[np.float64]:

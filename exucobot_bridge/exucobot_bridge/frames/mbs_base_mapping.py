@@ -94,23 +94,27 @@ class MbsBaseMapping:
 
     def position_to_base(self, position_mbs_m: ArrayLike) -> Vector3:
         """Point in the MBS frame (m) -> point in the base frame (m): rotated and offset."""
-        return self.rotation @ np.asarray(position_mbs_m, dtype=float) + np.array(
+        result: Vector3 = self.rotation @ np.asarray(position_mbs_m, dtype=float) + np.array(
             self.offset_base_m
         )
+        return result
 
     def position_to_mbs(self, position_base_m: ArrayLike) -> Vector3:
         """Inverse of :meth:`position_to_base`."""
-        return self.rotation.T @ (
+        result: Vector3 = self.rotation.T @ (
             np.asarray(position_base_m, dtype=float) - np.array(self.offset_base_m)
         )
+        return result
 
     def vector_to_base(self, vector_mbs: ArrayLike) -> Vector3:
         """Free vector (velocity, acceleration, force) MBS -> base: rotated only, same unit."""
-        return self.rotation @ np.asarray(vector_mbs, dtype=float)
+        result: Vector3 = self.rotation @ np.asarray(vector_mbs, dtype=float)
+        return result
 
     def vector_to_mbs(self, vector_base: ArrayLike) -> Vector3:
         """Free vector base -> MBS (e.g. the filtered user force, N): rotated by R^T only."""
-        return self.rotation.T @ np.asarray(vector_base, dtype=float)
+        result: Vector3 = self.rotation.T @ np.asarray(vector_base, dtype=float)
+        return result
 
     def motion_to_base(
         self,

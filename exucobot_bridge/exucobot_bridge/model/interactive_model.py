@@ -43,6 +43,7 @@ from exucobot_bridge.model.model_config import ModelConfig
 from exucobot_bridge.model.model_loader import load_model_module
 from exucobot_bridge.model.model_state import SystemStateArrays, UipState
 
+_Motion = tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]]
 _BODY_MARKERS = ("BodyRigid", "BodyPosition")
 _NODE_MARKERS = ("NodeRigid", "NodePosition")
 _OUTPUT = exu.OutputVariableType
@@ -309,7 +310,7 @@ class InteractiveModel:
             )
         return result
 
-    def _make_uip_reader(self, marker: int) -> Callable[[], tuple[NDArray, NDArray, NDArray]]:
+    def _make_uip_reader(self, marker: int) -> Callable[[], _Motion]:
         n_markers = self._mbs.systemData.NumberOfMarkers()
         if not 0 <= marker < n_markers:
             raise ModelBuildError(
@@ -323,22 +324,22 @@ class InteractiveModel:
             body = info["bodyNumber"]
             local = list(np.asarray(info["localPosition"], dtype=float))
 
-            def read_body() -> tuple[NDArray, NDArray, NDArray]:
+            def read_body() -> _Motion:
                 return (
-                    np.asarray(mbs.GetObjectOutputBody(body, _OUTPUT.Position, local)),
-                    np.asarray(mbs.GetObjectOutputBody(body, _OUTPUT.Velocity, local)),
-                    np.asarray(mbs.GetObjectOutputBody(body, _OUTPUT.Acceleration, local)),
+                    np.asarray(mbs.GetObjectOutputBody(body, _OUTPUT.Position, local), dtype=float),
+                    np.asarray(mbs.GetObjectOutputBody(body, _OUTPUT.Velocity, local), dtype=float),
+                    np.asarray(mbs.GetObjectOutputBody(body, _OUTPUT.Acceleration, local), dtype=float),
                 )
 
             return read_body
         if marker_type in _NODE_MARKERS:
             node = info["nodeNumber"]
 
-            def read_node() -> tuple[NDArray, NDArray, NDArray]:
+            def read_node() -> _Motion:
                 return (
-                    np.asarray(mbs.GetNodeOutput(node, _OUTPUT.Position)),
-                    np.asarray(mbs.GetNodeOutput(node, _OUTPUT.Velocity)),
-                    np.asarray(mbs.GetNodeOutput(node, _OUTPUT.Acceleration)),
+                    np.asarray(mbs.GetNodeOutput(node, _OUTPUT.Position), dtype=float),
+                    np.asarray(mbs.GetNodeOutput(node, _OUTPUT.Velocity), dtype=float),
+                    np.asarray(mbs.GetNodeOutput(node, _OUTPUT.Acceleration), dtype=float),
                 )
 
             return read_node
