@@ -325,22 +325,22 @@ class InteractiveModel:
             local = list(np.asarray(info["localPosition"], dtype=float))
 
             def read_body() -> _Motion:
-                return (
-                    np.asarray(mbs.GetObjectOutputBody(body, _OUTPUT.Position, local), dtype=float),
-                    np.asarray(mbs.GetObjectOutputBody(body, _OUTPUT.Velocity, local), dtype=float),
-                    np.asarray(mbs.GetObjectOutputBody(body, _OUTPUT.Acceleration, local), dtype=float),
+                position, velocity, acceleration = (
+                    np.asarray(mbs.GetObjectOutputBody(body, variable, local), dtype=float)
+                    for variable in (_OUTPUT.Position, _OUTPUT.Velocity, _OUTPUT.Acceleration)
                 )
+                return position, velocity, acceleration
 
             return read_body
         if marker_type in _NODE_MARKERS:
             node = info["nodeNumber"]
 
             def read_node() -> _Motion:
-                return (
-                    np.asarray(mbs.GetNodeOutput(node, _OUTPUT.Position), dtype=float),
-                    np.asarray(mbs.GetNodeOutput(node, _OUTPUT.Velocity), dtype=float),
-                    np.asarray(mbs.GetNodeOutput(node, _OUTPUT.Acceleration), dtype=float),
+                position, velocity, acceleration = (
+                    np.asarray(mbs.GetNodeOutput(node, variable), dtype=float)
+                    for variable in (_OUTPUT.Position, _OUTPUT.Velocity, _OUTPUT.Acceleration)
                 )
+                return position, velocity, acceleration
 
             return read_node
         supported = ", ".join(f"Marker{kind}" for kind in _BODY_MARKERS + _NODE_MARKERS)
