@@ -1,0 +1,91 @@
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from exucobot_bridge.errors import ConfigError
+from exucobot_bridge.trajectory.limit_guard import (
+    LimitGuard,
+    backward_euler_peaks,
+    within_limits,
+)
+from exucobot_bridge.trajectory.limit_profiles import FR3, PANDA
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+wish = st.floats(-5.0, 5.0, allow_nan=False)
+twists = st.lists(st.tuples(wish, wish, wish, wish, wish, wish), min_size=1, max_size=300)
+
+
+def _run(guard: LimitGuard, wishes) -> np.ndarray:
+    out = np.zeros((len(wishes), 6))
+    for i, w in enumerate(wishes):
+        guard.limit(*w)
+        out[i] = guard.command
+    return out
+
+
+@settings(max_examples=150, deadline=None)
+@given(wishes=twists, robot=st.sampled_from([PANDA, FR3]))
+def test_no_wish_sequence_produces_a_command_the_robot_would_reject(wishes, robot):
+    guard = LimitGuard(robot, 0.001, limit_scale=0.95)
+    assert within_limits(backward_euler_peaks(_run(guard, wishes)), robot)
+
+
+@settings(max_examples=50, deadline=None)
+@given(direction=st.tuples(wish, wish, wish).filter(lambda d: np.linalg.norm(d) > 0.1))
+def test_a_step_to_a_huge_velocity_saturates_at_the_scaled_limits_without_violating(direction):
+    guard = LimitGuard(PANDA, 0.001, limit_scale=0.95)
+    target = 10.0 * np.asarray(direction) / np.linalg.norm(direction)
+    commands = _run(guard, [(*target, 0.0, 0.0, 0.0)] * 400)
+    peaks = backward_euler_peaks(commands)
+    assert peaks["translation_velocity"] <= 0.95 * 1.7 + 1e-9
+    assert peaks["translation_velocity"] > 0.9 * 1.7  # it does get there
+    assert peaks["translation_acceleration"] <= 0.95 * 13.0 + 1e-9
+    assert peaks["translation_jerk"] <= 0.95 * 6500.0 + 1e-6
+    assert guard.clamps == 400
+
+
+def test_a_feasible_wish_passes_unchanged_and_is_not_counted():
+    guard = LimitGuard(PANDA)
+    for k in range(100):
+        assert not guard.limit(0.001 * k, 0.0, 0.0)
+        assert guard.command[0] == pytest.approx(0.001 * k)
+    assert guard.clamps == 0
+
+
+def test_every_clamp_is_counted_by_kind():
+    guard = LimitGuard(PANDA)
+    guard.limit(1.0, 0.0, 0.0)  # 1 m/s in 1 ms: jerk clamp (and nothing else)
+    assert (guard.clamps, guard.clamps_jerk) == (1, 1)
+
+
+def test_rotation_is_held_at_zero_unless_asked_and_limited_like_translation():
+    guard = LimitGuard(PANDA)
+    commands = _run(guard, [(0.0, 0.0, 0.0, 0.0, 0.0, 100.0)] * 200)
+    peaks = backward_euler_peaks(commands)
+    assert peaks["rotation_velocity"] <= 2.5 and peaks["rotation_jerk"] <= 12500.0
+    assert peaks["translation_velocity"] == 0.0
+
+
+def test_the_guard_brakes_in_time_before_the_velocity_limit():
+    # the wish accelerates at 13 m/s² towards 5 m/s; the guard must start braking early
+    # (limit_scale just below 1: at exactly 1.0 rounding alone gives 13.00000000000001 m/s²)
+    guard = LimitGuard(PANDA, limit_scale=0.999)
+    wishes = [(min(5.0, 13.0 * 0.001 * k), 0.0, 0.0, 0.0, 0.0, 0.0) for k in range(1, 400)]
+    peaks = backward_euler_peaks(_run(guard, wishes))
+    assert within_limits(peaks, PANDA)
+    assert peaks["translation_velocity"] > 0.99 * 1.7
+
+
+def test_limit_scale_outside_0_1_is_a_config_error():
+    with pytest.raises(ConfigError, match=r"limit_scale must be in \(0, 1\]"):
+        LimitGuard(PANDA, limit_scale=1.5)
+
+
+def test_backward_euler_peaks_flag_a_command_jump_the_robot_rejects():
+    commands = np.zeros((3, 6))
+    commands[1, 0] = 0.01  # up by 10 m/s² for one 1 ms step, then down again
+    peaks = backward_euler_peaks(commands)
+    assert peaks["translation_acceleration"] == pytest.approx(10.0)
+    assert peaks["translation_jerk"] == pytest.approx(20000.0)
+    assert not within_limits(peaks, PANDA)

@@ -1,0 +1,162 @@
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+from exucobot_bridge.errors import ConfigError
+from exucobot_bridge.trajectory.limit_guard import backward_euler_peaks, within_limits
+from exucobot_bridge.trajectory.limit_profiles import FR3, PANDA
+from exucobot_bridge.trajectory.reference_sample import ReferenceSample
+from exucobot_bridge.trajectory.streamer import (
+    Streamer,
+    StreamerConfig,
+    TickOutput,
+)
+from hypothesis import HealthCheck, given, settings
+from hypothesis import strategies as st
+
+from .conftest import CENTER_BASE_M, Sinusoid, run_streamer
+
+MS = 1_000_000
+
+
+@pytest.mark.parametrize(
+    ("field", "value", "message"),
+    [
+        ("target_fill", 0, r"target_fill = 0 is invalid; valid: integer in \[1, capacity=16\]"),
+        ("resume_policy", "rewind", r"resume_policy = 'rewind'.*'full_duration' or 'catch_up'"),
+        ("drift_policy", "gps", r"drift_policy = 'gps'.*'reference' or 'measured'"),
+        ("interpolation", "linear", r"interpolation = 'linear'.*'quintic' or 'cubic'"),
+        ("skew_bound", 0.5, r"skew_bound = 0.5 is invalid; valid: \[0, 0.1\]"),
+        ("hold_timeout_s", -1.0, r"hold_timeout_s = -1.0"),
+        ("workspace_radius_m", 0.0, r"workspace_radius_m = 0.0"),
+    ],
+)
+def test_an_invalid_config_value_names_the_field_and_the_valid_range(field, value, message):
+    with pytest.raises(ConfigError, match=message):
+        StreamerConfig(**{field: value})
+
+
+def _lag_error(resume: str, drift: str, wave: Sinusoid) -> tuple[np.ndarray, Streamer, dict]:
+    """|commanded - reference 3 periods earlier| per tick over 4 s of a 30 Hz stream."""
+    period = 1 / 30
+    config = StreamerConfig(resume_policy=resume, drift_policy=drift)
+    streamer = Streamer(config, PANDA, CENTER_BASE_M)
+    arrivals = [(round(k * period * 1e9), wave.sample(k, period)) for k in range(1, 125)]
+    run = run_streamer(streamer, arrivals, 4000)
+    delayed = np.array([wave.state(i * 1e-3 - 3 * period)[0:3] for i in range(4000)])
+    return np.linalg.norm(run["commanded"] - delayed, axis=1), streamer, run
+
+
+def test_playout_waits_for_the_target_fill_then_follows_the_reference_three_periods_late():
+    error, streamer, run = _lag_error("catch_up", "reference", Sinusoid(0.05, 0.5))
+    first_playing = int(np.argmax(run["state"] == "PLAYING"))
+    assert first_playing == 100  # the third sample arrives at 100 ms (thesis: 3 x 33 ms)
+    assert set(run["state"][:first_playing]) == {"WAITING_FOR_FILL"}
+    assert np.max(error[600:3900]) < 0.002
+    assert within_limits(backward_euler_peaks(run["twist"]), PANDA)
+    assert streamer.stats.clamps == 0
+
+
+def test_a_start_in_motion_makes_catch_up_lag_then_recover_while_full_duration_drifts():
+    wave = Sinusoid(0.1, 1.0)  # already at 0.63 m/s when the robot starts from rest
+    catch_up, s1, _ = _lag_error("catch_up", "reference", wave)
+    full, s2, _ = _lag_error("full_duration", "reference", wave)
+    corrected, s3, _ = _lag_error("full_duration", "measured", wave)
+    assert s1.stats.clamps == 0 and s1.stats.catch_ups >= 1
+    assert catch_up[3500] < 0.5 * np.max(catch_up[500:1000])  # skew regulation recovers time
+    assert s2.stats.clamps > 0  # the velocity step of principle 2 is absorbed by the guard
+    assert np.min(full[1000:3900]) > 0.01  # and leaves a drift that stays (thesis)
+    assert np.max(corrected[2500:3900]) < 0.002  # the bounded correction removes it
+
+
+def test_tick_returns_the_same_output_object_and_copy_detaches_it(sinusoid):
+    streamer = Streamer(StreamerConfig(), PANDA, CENTER_BASE_M)
+    first = streamer.tick(0)
+    kept = first.copy()
+    second = streamer.tick(MS)
+    assert second is first and isinstance(kept, TickOutput)
+    assert kept.twist_base is not first.twist_base
+
+
+def test_bad_samples_never_raise_and_are_counted_with_their_reason(sinusoid):
+    period = 1 / 30
+    streamer = Streamer(StreamerConfig(), PANDA, CENTER_BASE_M)
+    good = [(round(k * period * 1e9), sinusoid.sample(k, period)) for k in range(1, 30)]
+    bad = [
+        (5 * MS, ReferenceSample(100, 0.0, 0.03, 0, (math.nan, 0.0, 0.4))),
+        (6 * MS, ReferenceSample(101, 0.0, -1.0, 0, CENTER_BASE_M)),
+        (7 * MS, ReferenceSample(102, 0.0, 0.03, 0, (5.0, 0.0, 0.4))),
+    ]
+    run = run_streamer(streamer, good + bad, 900)
+    stats = streamer.stats
+    assert stats.rejected == 3
+    assert stats.rejected_by_reason == {
+        "NON_FINITE": 1,
+        "DURATION_NOT_POSITIVE": 1,
+        "OUTSIDE_WORKSPACE": 1,
+    }
+    assert stats.last_reject_reason == "sequence 102: position outside the workspace"
+    assert "PLAYING" in set(run["state"])
+
+
+def test_request_stop_ramps_to_zero_within_limits_and_stays_stopped(sinusoid):
+    period = 1 / 30
+    streamer = Streamer(StreamerConfig(), PANDA, CENTER_BASE_M)
+    arrivals = [(round(k * period * 1e9), sinusoid.sample(k, period)) for k in range(1, 100)]
+    run = run_streamer(
+        streamer,
+        arrivals,
+        1500,
+        on_tick=lambda i, now, s: s.request_stop(now) if i == 500 else None,
+    )
+    assert run["state"][499] == "PLAYING"
+    speed = np.linalg.norm(run["twist"][499, :3])
+    assert speed > 0.1
+    stopped = int(np.argmax(run["state"] == "STOPPED"))
+    # per-axis Ruckig limits at 0.9/√3 of the norm limits: v/A + 2A/J bounds the stop time
+    a, j = 0.9 * 13.0 / math.sqrt(3), 0.9 * 6500.0 / math.sqrt(3)
+    assert (stopped - 500) * 1e-3 <= speed / a + 2 * a / j + 0.002
+    assert np.all(run["twist"][stopped:] == 0.0)
+    assert within_limits(backward_euler_peaks(run["twist"]), PANDA)
+    assert streamer.stats.ignored_after_stop > 0
+
+
+arrival_noise = st.lists(
+    st.tuples(
+        st.integers(0, 120),  # delay in ms (gaps and bursts)
+        st.sampled_from(["normal", "normal", "normal", "duplicate", "drop"]),
+    ),
+    min_size=45,
+    max_size=45,
+)
+
+
+@settings(max_examples=25, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(
+    noise=arrival_noise,
+    resume=st.sampled_from(["full_duration", "catch_up"]),
+    interpolation=st.sampled_from(["quintic", "cubic"]),
+    robot=st.sampled_from([PANDA, FR3]),
+    rate_hz=st.sampled_from([30.0, 100.0, 300.0]),
+)
+def test_random_arrival_patterns_never_produce_a_command_outside_the_limits(
+    noise, resume, interpolation, robot, rate_hz
+):
+    # 0.1 m at 1.5 Hz: up to 0.94 m/s and 8.9 m/s², a demanding but admissible reference
+    wave = Sinusoid(amplitude_m=0.1, frequency_hz=1.5, direction=(0.6, 0.0, 0.8))
+    period = 1.0 / rate_hz
+    arrivals = []
+    for k, (delay_ms, kind) in enumerate(noise, start=1):
+        if kind == "drop":
+            continue
+        at = round(k * period * 1e9) + delay_ms * MS  # delays reorder samples too
+        arrivals.append((at, wave.sample(k, period)))
+        if kind == "duplicate":
+            arrivals.append((at + 3 * MS, wave.sample(k, period)))
+    config = StreamerConfig(resume_policy=resume, interpolation=interpolation)
+    streamer = Streamer(config, robot, CENTER_BASE_M)
+    run = run_streamer(streamer, arrivals, int(45 * period * 1000) + 400)
+    assert within_limits(backward_euler_peaks(run["twist"]), robot)
+    assert np.all(np.isfinite(run["twist"]))
