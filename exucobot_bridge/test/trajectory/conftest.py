@@ -7,6 +7,7 @@ from collections.abc import Callable, Iterable
 
 import numpy as np
 import pytest
+
 from exucobot_bridge.trajectory.reference_sample import ReferenceSample
 
 CENTER_BASE_M = (0.4, 0.0, 0.4)

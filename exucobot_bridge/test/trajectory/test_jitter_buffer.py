@@ -1,11 +1,12 @@
 from __future__ import annotations
 
 import pytest
+from hypothesis import given
+from hypothesis import strategies as st
+
 from exucobot_bridge.errors import ConfigError
 from exucobot_bridge.trajectory.jitter_buffer import InsertResult, JitterBuffer
 from exucobot_bridge.trajectory.reference_sample import ReferenceSample
-from hypothesis import given
-from hypothesis import strategies as st
 
 
 def _s(seq: int) -> ReferenceSample:

@@ -2,6 +2,9 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
 from exucobot_bridge.errors import ConfigError
 from exucobot_bridge.trajectory.limit_guard import (
     LimitGuard,
@@ -9,8 +12,6 @@ from exucobot_bridge.trajectory.limit_guard import (
     within_limits,
 )
 from exucobot_bridge.trajectory.limit_profiles import FR3, PANDA
-from hypothesis import given, settings
-from hypothesis import strategies as st
 
 wish = st.floats(-5.0, 5.0, allow_nan=False)
 twists = st.lists(st.tuples(wish, wish, wish, wish, wish, wish), min_size=1, max_size=300)

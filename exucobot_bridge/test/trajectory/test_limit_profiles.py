@@ -3,6 +3,7 @@ from __future__ import annotations
 import dataclasses
 
 import pytest
+
 from exucobot_bridge.errors import ExucobotBridgeError
 from exucobot_bridge.trajectory.limit_profiles import FR3, PANDA, profile_for
 

@@ -3,9 +3,10 @@ from __future__ import annotations
 import math
 
 import pytest
-from exucobot_bridge.trajectory.quintic import cubic_segment, quintic_segment
 from hypothesis import given, settings
 from hypothesis import strategies as st
+
+from exucobot_bridge.trajectory.quintic import cubic_segment, quintic_segment
 
 from .conftest import Sinusoid
 

@@ -9,11 +9,11 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+
+import exucobot_bridge
 from exucobot_bridge.errors import ConfigError
 from exucobot_bridge.trajectory.reference_sample import ReferenceSample
 from exucobot_bridge.trajectory.sample_ring import RECORD_WORDS, SampleRing
-
-import exucobot_bridge
 
 N_SAMPLES = 2000
 

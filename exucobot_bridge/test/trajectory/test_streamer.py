@@ -4,6 +4,9 @@ import math
 
 import numpy as np
 import pytest
+from hypothesis import HealthCheck, given, settings
+from hypothesis import strategies as st
+
 from exucobot_bridge.errors import ConfigError
 from exucobot_bridge.trajectory.limit_guard import backward_euler_peaks, within_limits
 from exucobot_bridge.trajectory.limit_profiles import FR3, PANDA
@@ -13,8 +16,6 @@ from exucobot_bridge.trajectory.streamer import (
     StreamerConfig,
     TickOutput,
 )
-from hypothesis import HealthCheck, given, settings
-from hypothesis import strategies as st
 
 from .conftest import CENTER_BASE_M, Sinusoid, run_streamer
 
@@ -63,7 +64,7 @@ def test_a_start_in_motion_makes_catch_up_lag_then_recover_while_full_duration_d
     wave = Sinusoid(0.1, 1.0)  # already at 0.63 m/s when the robot starts from rest
     catch_up, s1, _ = _lag_error("catch_up", "reference", wave)
     full, s2, _ = _lag_error("full_duration", "reference", wave)
-    corrected, s3, _ = _lag_error("full_duration", "measured", wave)
+    corrected, _, _ = _lag_error("full_duration", "measured", wave)
     assert s1.stats.clamps == 0 and s1.stats.catch_ups >= 1
     assert catch_up[3500] < 0.5 * np.max(catch_up[500:1000])  # skew regulation recovers time
     assert s2.stats.clamps > 0  # the velocity step of principle 2 is absorbed by the guard

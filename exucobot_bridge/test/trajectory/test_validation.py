@@ -3,6 +3,7 @@ from __future__ import annotations
 import math
 
 import pytest
+
 from exucobot_bridge.trajectory.limit_profiles import PANDA
 from exucobot_bridge.trajectory.reference_sample import ReferenceSample
 from exucobot_bridge.trajectory.validation import RejectReason, SampleValidator, Workspace

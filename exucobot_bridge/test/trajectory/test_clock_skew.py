@@ -1,0 +1,91 @@
+from __future__ import annotations
+
+import random
+
+import numpy as np
+import pytest
+
+from exucobot_bridge.errors import ConfigError
+from exucobot_bridge.trajectory.clock_skew import ArrivalJitter, SkewRegulator
+from exucobot_bridge.trajectory.limit_profiles import PANDA
+from exucobot_bridge.trajectory.streamer import Streamer, StreamerConfig
+
+from .conftest import CENTER_BASE_M, Sinusoid
+
+PERIOD = 1 / 30
+
+
+def _simulate(skew: float, minutes: float, skew_bound: float, tick_s: float = 0.01):
+    """Streamer fed by a simulation whose clock runs (1 + skew) times the robot's.
+
+    The 1 kHz loop is simulated with a coarse `tick_s` (the regulator and buffer only see
+    elapsed time and fill, so 10 ms ticks exercise the same code 10x faster). Arrival jitter is
+    uniform in [0, 8] ms. Returns the fill after every tick and the final stats.
+    """
+    rng = random.Random(1)
+    wave = Sinusoid(0.05, 0.2)
+    config = StreamerConfig(tick_s=tick_s, skew_bound=skew_bound, capacity=16)
+    streamer = Streamer(config, PANDA, CENTER_BASE_M)
+    n_ticks = int(minutes * 60 / tick_s)
+    tick_ns = round(tick_s * 1e9)
+    fills = np.zeros(n_ticks, dtype=np.int64)
+    k = 1
+    next_arrival_ns = round(PERIOD / (1 + skew) * 1e9)
+    for i in range(n_ticks):
+        now = i * tick_ns
+        while next_arrival_ns <= now:
+            streamer.offer(wave.sample(k, PERIOD), now)
+            k += 1
+            next_arrival_ns = round(k * PERIOD / (1 + skew) * 1e9 + rng.uniform(0, 8e6))
+        streamer.tick(now)
+        fills[i] = len(streamer._buffer)
+    return fills, streamer.stats
+
+
+@pytest.mark.parametrize("skew", [0.005, -0.005])
+def test_a_half_percent_clock_skew_over_30_minutes_keeps_the_fill_bounded(skew):
+    fills, stats = _simulate(skew, 30.0, skew_bound=0.02)
+    steady = fills[1000:]  # after the first 10 s
+    assert steady.min() >= 1 and steady.max() <= 4  # target 3: 2..3 buffered in steady state
+    assert stats.underruns == 0 and stats.dropped_overflow == 0
+    assert stats.skew_factor == pytest.approx(1 + skew, abs=0.003)
+
+
+def test_without_skew_regulation_the_same_skew_overflows_within_five_minutes():
+    _, stats = _simulate(0.005, 5.0, skew_bound=0.0)
+    assert stats.dropped_overflow > 0
+
+
+def test_the_regulator_factor_stays_within_its_bound():
+    regulator = SkewRegulator(skew_bound=0.02, gain_per_s=0.5)
+    for fill in (0.0, 100.0):
+        for _ in range(5000):
+            factor = regulator.update(fill, 2.5, 0.033, 0.001)
+        assert 0.98 <= factor <= 1.02
+        assert factor == pytest.approx(0.98 if fill == 0.0 else 1.02)
+
+
+def test_skew_bound_out_of_range_is_a_config_error():
+    with pytest.raises(ConfigError, match=r"skew_bound must be in \[0, 0.5\)"):
+        SkewRegulator(skew_bound=0.7)
+
+
+def test_adaptive_target_fill_grows_with_arrival_jitter_within_its_bounds():
+    jitter = ArrivalJitter(decay_time_s=30.0)
+    t = 0
+    for _ in range(100):
+        t += round(PERIOD * 1e9)
+        jitter.observe(t, PERIOD)
+    assert jitter.target_fill(PERIOD, 2, 8) == 2  # regular arrivals: the lower bound
+    jitter.observe(t + round(4 * PERIOD * 1e9), PERIOD)  # one 100 ms late arrival
+    assert jitter.target_fill(PERIOD, 2, 8) == 4
+    jitter.observe(t + round(40 * PERIOD * 1e9), PERIOD)
+    assert jitter.target_fill(PERIOD, 2, 8) == 8  # capped
+
+
+def test_the_streamer_adapts_its_target_fill_when_asked():
+    wave = Sinusoid(0.05, 0.2)
+    streamer = Streamer(StreamerConfig(adapt_target_fill=True), PANDA, CENTER_BASE_M)
+    for k in range(1, 60):  # perfectly regular 30 Hz
+        streamer.offer(wave.sample(k, PERIOD), round(k * PERIOD * 1e9))
+    assert streamer.stats.target_fill == 2
