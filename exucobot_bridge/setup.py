@@ -27,6 +27,9 @@ setup(
     entry_points={
         "console_scripts": [
             f"demo_probe = {PACKAGE}.nodes.demo_probe:main",
+            f"franka_bridge = {PACKAGE}.nodes.franka_bridge:main",
+            f"mock_panda = {PACKAGE}.nodes.franka_bridge:main_mock",
+            f"mbs_sim = {PACKAGE}.nodes.mbs_sim:main",
         ],
     },
 )

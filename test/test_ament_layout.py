@@ -69,7 +69,7 @@ def colcon_install(tmp_path_factory) -> Path:
     for package in (*PYTHON_PACKAGES, "exucobot_interfaces"):
         shutil.copytree(ROOT / package, src / package, symlinks=True,
                         ignore=shutil.ignore_patterns("__pycache__", "*.egg-info"))
-    shutil.copytree(ROOT / "config", base / "config")  # exucobot_bridge/config links to ../config
+    shutil.copytree(ROOT / "config", src / "config")  # exucobot_bridge/config links to ../config
     cmd = [str(VENV / "bin" / "colcon"), "build", "--base-paths", str(src),
            "--build-base", str(base / "build"), "--install-base", str(base / "install"),
            "--event-handlers", "console_cohesion-", "--cmake-args", *cmake_args]

@@ -1,0 +1,34 @@
+# The haptic loop on one machine: mbs_sim (pendulum) + franka_bridge (mock Panda).
+# Use with: <executable> --ros-args --params-file config/haptic.yaml
+franka_bridge:
+  ros__parameters:
+    backend: mock            # mock | panda | fr3 (panda/fr3: issue #5)
+    robot: panda             # limit profile: panda | fr3
+    base_frame: panda_link0
+    pose_rate_hz: 250.0      # PoseStamped + JointState
+    wrench_rate_hz: 30.0     # WrenchStamped (franka_ros publishes F_ext at 30 Hz)
+    twist_rate_hz: 50.0
+    status_rate_hz: 10.0
+    auto_recover: false
+    streamer:
+      target_fill: 3
+      hold_timeout_s: 0.1
+      resume_policy: catch_up
+      drift_policy: reference
+      interpolation: quintic
+    mock:
+      collision_force_threshold_n: 40.0
+      collision_torque_threshold_nm: 50.0
+      seed: 0
+
+mbs_sim:
+  ros__parameters:
+    model: pendulum          # bundled name, dotted module or path to a .py model
+    sample_rate_hz: 100.0
+    state_rate_hz: 60.0
+    base_frame: panda_link0
+    locked_axes: []          # e.g. ["x"] to reproduce the thesis's planar pendulum
+    effort:
+      calibration_samples: 30   # 1 s at 30 Hz, robot untouched
+      safety_factor: 10.0
+      max_force_n: 40.0

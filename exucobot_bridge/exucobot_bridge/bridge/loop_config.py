@@ -1,0 +1,100 @@
+"""Configuration of the franka_bridge control loop (picklable: it crosses to the loop process)."""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field, replace
+
+from exucobot_bridge.errors import ConfigError
+from exucobot_bridge.robot.mock_panda import MockPandaConfig
+from exucobot_bridge.trajectory.limit_profiles import LimitProfile
+from exucobot_bridge.trajectory.streamer_config import StreamerConfig
+
+BACKENDS = ("mock", "fr3", "panda")
+
+
+@dataclass(frozen=True)
+class ScriptedPush:
+    """A user push the mock robot feels: `force_base_n` (3,) N from `start_s` for `duration_s`
+    (robot time since the loop started), with 20 ms linear ramps at both ends (a hand is not a
+    step)."""
+
+    force_base_n: tuple[float, float, float]
+    start_s: float
+    duration_s: float
+    ramp_s: float = 0.02
+
+    def __post_init__(self) -> None:
+        if len(self.force_base_n) != 3 or not all(math.isfinite(f) for f in self.force_base_n):
+            raise ConfigError(f"scripted push force_base_n={self.force_base_n!r} must be 3 "
+                              "finite numbers (N)")
+        for name in ("start_s", "duration_s", "ramp_s"):
+            value = getattr(self, name)
+            if not math.isfinite(value) or value < 0.0:
+                raise ConfigError(f"scripted push {name}={value!r} must be finite and >= 0 (s)")
+
+    def force_at(self, t_s: float) -> float:
+        """Scale 0..1 of the push at time t_s."""
+        u = t_s - self.start_s
+        if u <= 0.0 or u >= self.duration_s:
+            return 0.0
+        r = max(self.ramp_s, 1e-9)
+        return min(1.0, u / r, (self.duration_s - u) / r)
+
+
+@dataclass(frozen=True)
+class LoopConfig:
+    """backend: 'mock' | 'fr3' | 'panda'. realtime: pace the mock to the wall clock (tests may run
+    it faster). auto_recover: recover from a robot error by itself after `auto_recover_delay_s`
+    (otherwise only the recover service does). user_wrench_timeout_s: a topic-fed user wrench
+    older than this is treated as zero (hand released). parent_check_ticks: how often the loop
+    checks that its node process is still alive (it ramps to a stop when not).
+
+    envelope_*: the Cartesian translation limits the streamer plays within — the robot's own
+    Cartesian limits narrowed so that the joint limits hold too. The robot also judges the joint
+    motion a Cartesian command implies (`cartesian_motion_generator_joint_*` errors): around the
+    Panda's ready pose the rows of the Jacobian pseudo-inverse reach ~4.4 rad/m, so joint 2
+    (7.5 rad/s², 3750 rad/s³, 2.175 rad/s) allows about 1.7 m/s², 850 m/s³ and 0.5 m/s of
+    end-effector motion. Measured: with the robot's full 6500 m/s³ a stop ramp tripped
+    `cartesian_motion_generator_joint_acceleration_discontinuity` (joint 2 at 1.42x its jerk
+    limit) on the mock Panda, which judges joints like the robot does."""
+
+    backend: str = "mock"
+    streamer: StreamerConfig = field(default_factory=StreamerConfig)
+    mock: MockPandaConfig = field(default_factory=MockPandaConfig)
+    realtime: bool = True
+    auto_recover: bool = False
+    auto_recover_delay_s: float = 1.0
+    scripted_push: ScriptedPush | None = None
+    user_wrench_timeout_s: float = 0.2
+    parent_check_ticks: int = 100
+    stop_timeout_s: float = 1.0
+    envelope_velocity_m_s: float = 0.5
+    envelope_acceleration_m_s2: float = 1.5
+    envelope_jerk_m_s3: float = 750.0
+
+    def __post_init__(self) -> None:
+        if self.backend not in BACKENDS:
+            raise ConfigError(f"unknown backend {self.backend!r}; choose one of: "
+                              f"{', '.join(BACKENDS)}")
+        for name in ("auto_recover_delay_s", "user_wrench_timeout_s", "stop_timeout_s"):
+            value = getattr(self, name)
+            if not math.isfinite(value) or value <= 0.0:
+                raise ConfigError(f"{name}={value!r} must be a positive number of seconds")
+        for name in ("envelope_velocity_m_s", "envelope_acceleration_m_s2", "envelope_jerk_m_s3"):
+            value = getattr(self, name)
+            if not math.isfinite(value) or value <= 0.0:
+                raise ConfigError(f"{name}={value!r} must be a positive number")
+        if self.parent_check_ticks < 1:
+            raise ConfigError(f"parent_check_ticks={self.parent_check_ticks} must be >= 1")
+
+
+def envelope_profile(config: LoopConfig) -> LimitProfile:
+    """The robot's limit profile with translation limits narrowed to the joint-safe envelope."""
+    p = config.mock.limits
+    return replace(
+        p,
+        translation_velocity_m_s=min(p.translation_velocity_m_s, config.envelope_velocity_m_s),
+        translation_acceleration_m_s2=min(p.translation_acceleration_m_s2,
+                                          config.envelope_acceleration_m_s2),
+        translation_jerk_m_s3=min(p.translation_jerk_m_s3, config.envelope_jerk_m_s3))

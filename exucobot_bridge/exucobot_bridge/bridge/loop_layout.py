@@ -1,0 +1,101 @@
+"""Word layout of the shared memory between the franka_bridge node and its loop process.
+
+One `LoopChannels` object maps a single shared-memory block into the four regions both sides use:
+the reference SampleRing (node → loop), the command slot (node → loop), the state slot
+(loop → node, rewritten every tick) and the loop-period histogram (loop → node, counters).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from exucobot_bridge.bridge.seqlock_slot import SeqlockSlot
+from exucobot_bridge.trajectory.sample_ring import SampleRing
+from exucobot_bridge.trajectory.streamer_config import StreamerState
+
+# --- state slot (loop -> node); integer words are read through an int64 view -----------------
+S_TICK, S_ROBOT_TIME_NS, S_WALL_TIME_NS = 0, 1, 2
+S_Q, S_DQ, S_POS, S_QUAT, S_WRENCH, S_TWIST, S_REF_POS = 3, 10, 17, 20, 24, 30, 36
+S_STATE, S_FILL, S_TARGET, S_UNDERRUNS, S_LATE, S_DUPLICATES, S_DROPPED, S_REJECTED = range(39, 47)
+S_DRIFT, S_CLAMPS, S_SKEW, S_MODE, S_SUCCESS, S_ERRORS, S_OVERRUNS = range(47, 54)
+S_PERIOD_LAST, S_PERIOD_MAX, S_RUNNING, S_RING_DROPPED, S_REF_SEQUENCE = range(54, 59)
+STATE_WORDS = 64
+INT_WORDS = (S_TICK, S_ROBOT_TIME_NS, S_WALL_TIME_NS, S_STATE, S_FILL, S_TARGET, S_UNDERRUNS,
+             S_LATE, S_DUPLICATES, S_DROPPED, S_REJECTED, S_CLAMPS, S_MODE, S_ERRORS, S_OVERRUNS,
+             S_RUNNING, S_RING_DROPPED, S_REF_SEQUENCE)
+
+# --- command slot (node -> loop) --------------------------------------------------------------
+C_STOP, C_RECOVER, C_WRENCH, C_WRENCH_WALL_NS = 0, 1, 2, 8
+COMMAND_WORDS = 16
+
+# --- text slot (loop -> node): last robot error, last rejection reason, UTF-8, NUL padded -------
+TEXT_BYTES = 256
+TEXT_FIELDS = ("last_error", "last_reject_reason")
+
+# --- loop period histogram (loop -> node) ---------------------------------------------------
+HIST_BIN_S = 10e-6
+HIST_BINS = 2000  # 0 .. 20 ms; the last bin collects everything longer
+
+STATE_NAMES = tuple(s.name for s in StreamerState)
+ROBOT_MODES = ("idle", "move", "reflex", "user_stopped", "other")
+RING_CAPACITY = 64
+
+
+def mode_code(mode: str) -> int:
+    return ROBOT_MODES.index(mode) if mode in ROBOT_MODES else len(ROBOT_MODES) - 1
+
+
+@dataclass(frozen=True)
+class Regions:
+    ring: int
+    command: int
+    state: int
+    text: int
+    hist: int
+    total: int
+
+
+def regions() -> Regions:
+    def up(n: int) -> int:
+        return (n + 63) // 64 * 64
+
+    ring = 0
+    command = ring + up(SampleRing.nbytes(RING_CAPACITY))
+    state = command + up(SeqlockSlot.nbytes(COMMAND_WORDS))
+    text = state + up(SeqlockSlot.nbytes(STATE_WORDS))
+    hist = text + up(SeqlockSlot.nbytes(TEXT_BYTES * len(TEXT_FIELDS) // 8))
+    return Regions(ring, command, state, text, hist, hist + 8 * HIST_BINS)
+
+
+class LoopChannels:
+    """Views of one shared buffer (zero-filled at creation); create one per process."""
+
+    def __init__(self, buffer: memoryview) -> None:
+        r = regions()
+        if len(buffer) < r.total:
+            raise ValueError(f"loop shared memory has {len(buffer)} bytes, needs {r.total}")
+        self.ring = SampleRing(buffer[r.ring:r.command], RING_CAPACITY)
+        self.command = SeqlockSlot(buffer[r.command:r.state], COMMAND_WORDS)
+        self.state = SeqlockSlot(buffer[r.state:r.text], STATE_WORDS)
+        self.text = SeqlockSlot(buffer[r.text:r.hist], TEXT_BYTES * len(TEXT_FIELDS) // 8)
+        self.period_histogram = np.ndarray((HIST_BINS,), dtype=np.int64,
+                                           buffer=buffer[r.hist:r.total])
+
+    def write_text(self, **fields: str) -> None:
+        """Loop side, rare (on change): replace the named text fields."""
+        current = self.read_text()
+        current.update(fields)
+        raw = bytearray(TEXT_BYTES * len(TEXT_FIELDS))
+        for i, name in enumerate(TEXT_FIELDS):
+            data = current[name].encode()[: TEXT_BYTES - 1]
+            raw[i * TEXT_BYTES: i * TEXT_BYTES + len(data)] = data
+        self.text.write(np.frombuffer(bytes(raw), dtype=np.float64))
+
+    def read_text(self) -> dict[str, str]:
+        out = np.zeros(self.text.words, dtype=np.float64)
+        self.text.read_into(out)
+        raw = out.tobytes()
+        return {name: raw[i * TEXT_BYTES:(i + 1) * TEXT_BYTES].split(b"\0", 1)[0].decode(
+            errors="replace") for i, name in enumerate(TEXT_FIELDS)}

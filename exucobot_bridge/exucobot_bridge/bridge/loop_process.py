@@ -1,0 +1,166 @@
+"""Start the control loop in a process of its own and talk to it through shared memory.
+
+The node process never runs the 1 kHz loop: with an rclpy executor in the same interpreter the
+loop's period suffers (issue #5 measured p99.9 6.3 ms against 3.3 ms alone). `LoopProcess` owns
+the shared memory block; the child only attaches to it.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import gc
+import multiprocessing as mp
+import queue
+import signal
+import time
+from dataclasses import dataclass
+from multiprocessing import resource_tracker, shared_memory
+
+import numpy as np
+
+from exucobot_bridge.bridge import loop_layout as L
+from exucobot_bridge.bridge.loop_config import LoopConfig
+from exucobot_bridge.bridge.loop_layout import LoopChannels
+from exucobot_bridge.errors import ExucobotBridgeError
+from exucobot_bridge.robot.backend import RobotBackend
+from exucobot_bridge.trajectory.reference_sample import ReferenceSample
+
+
+class BackendUnavailableError(ExucobotBridgeError):
+    """The configured robot backend cannot be used on this machine; the message says why."""
+
+
+def make_backend(config: LoopConfig) -> RobotBackend:
+    if config.backend == "mock":
+        from exucobot_bridge.robot.mock_panda import MockPanda
+
+        return MockPanda(config.mock)
+    raise BackendUnavailableError(
+        f"backend {config.backend!r} is not available yet: the panda (panda-python, libfranka "
+        "0.9.2) and fr3 (pylibfranka) backends arrive with issue #5; use backend:=mock")
+
+
+def _loop_main(shm_name: str, config: LoopConfig, error_queue: mp.Queue) -> None:
+    from exucobot_bridge.bridge.control_loop import ControlLoop
+
+    shm = shared_memory.SharedMemory(name=shm_name)
+    # Python < 3.13 registers an attached segment with the resource tracker, which would unlink
+    # it when this process ends; the node process owns (and unlinks) it.
+    resource_tracker.unregister(shm._name, "shared_memory")  # type: ignore[attr-defined]
+    loop = channels = None
+    try:
+        channels = LoopChannels(shm.buf)
+        try:
+            loop = ControlLoop(config, make_backend(config), channels)
+        except Exception as exc:  # reported to the node, which logs it by name
+            error_queue.put(f"{type(exc).__name__}: {exc}")
+            return
+        error_queue.put("")
+        signal.signal(signal.SIGINT, signal.SIG_IGN)  # the node decides when to stop
+        signal.signal(signal.SIGTERM, lambda *_: loop is not None and loop.request_stop())
+        loop.run()
+    finally:
+        loop = channels = None  # drop the numpy views of the segment before closing it
+        gc.collect()
+        with contextlib.suppress(BufferError):
+            shm.close()
+
+
+@dataclass(frozen=True)
+class LoopSnapshot:
+    """The loop's latest published tick, decoded (node side)."""
+
+    version: int
+    record: np.ndarray
+    ints: np.ndarray
+
+    def vec(self, start: int, n: int) -> np.ndarray:
+        return self.record[start:start + n]
+
+    def int(self, index: int) -> int:
+        return int(self.ints[index])
+
+
+class LoopProcess:
+    """Owns the shared memory and the loop process. Node-side API; one writer (the node)."""
+
+    def __init__(self, config: LoopConfig, start_timeout_s: float = 30.0) -> None:
+        self.config = config
+        self._shm = shared_memory.SharedMemory(create=True, size=L.regions().total)
+        self._shm.buf[:] = b"\0" * len(self._shm.buf)
+        self.channels = LoopChannels(self._shm.buf)
+        self._command = np.zeros(L.COMMAND_WORDS)
+        ctx = mp.get_context("spawn")
+        errors: mp.Queue = ctx.Queue()
+        self._process = ctx.Process(target=_loop_main, args=(self._shm.name, config, errors),
+                                    name="exucobot-control-loop", daemon=False)
+        self._process.start()
+        message: str | None = None
+        deadline = time.monotonic() + start_timeout_s
+        while message is None and time.monotonic() < deadline and self._process.is_alive():
+            with contextlib.suppress(queue.Empty):
+                message = errors.get(timeout=0.1)
+        if message is None:
+            exitcode = self._process.exitcode
+            self.close()
+            raise BackendUnavailableError(
+                f"control loop process did not start within {start_timeout_s} s"
+                + (f" (it exited with code {exitcode})" if exitcode is not None else ""))
+        if message:
+            self.close()
+            raise BackendUnavailableError(f"control loop could not start: {message}")
+
+    @property
+    def alive(self) -> bool:
+        return self._process.is_alive()
+
+    def push_sample(self, sample: ReferenceSample) -> bool:
+        """Queue a reference sample for the loop; False if the ring was full (counted)."""
+        return self.channels.ring.push(sample)
+
+    def _write_command(self) -> None:
+        self.channels.command.write(self._command)
+
+    def set_user_wrench(self, wrench_base: np.ndarray, wall_ns: int) -> None:
+        self._command[L.C_WRENCH:L.C_WRENCH + 6] = wrench_base
+        self._command[L.C_WRENCH_WALL_NS] = float(wall_ns)
+        self._write_command()
+
+    def request_recover(self) -> None:
+        self._command[L.C_RECOVER] += 1
+        self._write_command()
+
+    def request_stop(self) -> None:
+        self._command[L.C_STOP] += 1
+        self._write_command()
+
+    def snapshot(self) -> LoopSnapshot:
+        out = np.zeros(L.STATE_WORDS)
+        version = self.channels.state.read_into(out)
+        return LoopSnapshot(version, out, out.view(np.int64))
+
+    def text(self) -> dict[str, str]:
+        return self.channels.read_text()
+
+    def period_histogram(self) -> np.ndarray:
+        return self.channels.period_histogram.copy()
+
+    def close(self, timeout_s: float | None = None) -> None:
+        """Ask the loop to decelerate and finish, wait for it, release the shared memory."""
+        if self._process.is_alive():
+            self.request_stop()
+            self._process.join(timeout_s if timeout_s is not None else
+                               self.config.stop_timeout_s + 2.0)
+        if self._process.is_alive():
+            self._process.terminate()
+            self._process.join(2.0)
+        if self._process.is_alive():
+            self._process.kill()
+            self._process.join()
+        try:
+            self.channels = None  # type: ignore[assignment]
+            time.sleep(0)
+            self._shm.close()
+            self._shm.unlink()
+        except (FileNotFoundError, BufferError):
+            pass

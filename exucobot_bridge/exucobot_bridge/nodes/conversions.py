@@ -1,0 +1,118 @@
+"""The one module that converts between exucobot messages and core values."""
+
+from __future__ import annotations
+
+import numpy as np
+from builtin_interfaces.msg import Time
+from geometry_msgs.msg import PoseStamped, TwistStamped, Vector3, WrenchStamped
+from sensor_msgs.msg import JointState
+
+from exucobot_bridge.bridge import loop_layout as L
+from exucobot_bridge.bridge.loop_process import LoopSnapshot
+from exucobot_bridge.model.model_state import SystemStateArrays
+from exucobot_bridge.trajectory.reference_sample import ReferenceSample
+from exucobot_interfaces.msg import MbsState
+from exucobot_interfaces.msg import ReferenceSample as ReferenceSampleMsg
+
+PANDA_JOINTS = tuple(f"panda_joint{i}" for i in range(1, 8))
+
+
+def time_msg(stamp_ns: int) -> Time:
+    return Time(sec=stamp_ns // 1_000_000_000, nanosec=stamp_ns % 1_000_000_000)
+
+
+def stamp_ns(stamp: Time) -> int:
+    return stamp.sec * 1_000_000_000 + stamp.nanosec
+
+
+def _v3(values) -> Vector3:
+    return Vector3(x=float(values[0]), y=float(values[1]), z=float(values[2]))
+
+
+def _xyz(v: Vector3) -> tuple[float, float, float]:
+    return (v.x, v.y, v.z)
+
+
+def reference_to_msg(sample: ReferenceSample, frame_id: str) -> ReferenceSampleMsg:
+    msg = ReferenceSampleMsg()
+    msg.header.stamp = time_msg(sample.stamp_ns)
+    msg.header.frame_id = frame_id
+    msg.sequence = sample.sequence
+    msg.sim_time = sample.sim_time_s
+    msg.duration = sample.duration_s
+    msg.position = _v3(sample.position_base_m)
+    msg.velocity = _v3(sample.velocity_base_m_s)
+    msg.acceleration = _v3(sample.acceleration_base_m_s2)
+    msg.jerk = _v3(sample.jerk_base_m_s3)
+    return msg
+
+
+def reference_from_msg(msg: ReferenceSampleMsg) -> ReferenceSample:
+    return ReferenceSample(
+        sequence=int(msg.sequence), sim_time_s=float(msg.sim_time), duration_s=float(msg.duration),
+        stamp_ns=stamp_ns(msg.header.stamp), position_base_m=_xyz(msg.position),
+        velocity_base_m_s=_xyz(msg.velocity), acceleration_base_m_s2=_xyz(msg.acceleration),
+        jerk_base_m_s3=_xyz(msg.jerk))
+
+
+def mbs_state_to_msg(state: SystemStateArrays, step: int, stamp: int, frame_id: str) -> MbsState:
+    msg = MbsState()
+    msg.header.stamp = time_msg(stamp)
+    msg.header.frame_id = frame_id
+    msg.sim_time = float(state.sim_time_s)
+    msg.step = int(step)
+    msg.ode2 = np.asarray(state.ode2, dtype=np.float64).tolist()
+    msg.ode2_t = np.asarray(state.ode2_t, dtype=np.float64).tolist()
+    msg.ode1 = np.asarray(state.ode1, dtype=np.float64).tolist()
+    msg.algebraic = np.asarray(state.algebraic, dtype=np.float64).tolist()
+    msg.data = np.asarray(state.data, dtype=np.float64).tolist()
+    return msg
+
+
+def mbs_state_from_msg(msg: MbsState) -> SystemStateArrays:
+    return SystemStateArrays.from_arrays(ode2=msg.ode2, ode2_t=msg.ode2_t, ode1=msg.ode1,
+                                         algebraic=msg.algebraic, data=msg.data,
+                                         sim_time_s=msg.sim_time)
+
+
+def wrench_from_msg(msg: WrenchStamped) -> np.ndarray:
+    f, t = msg.wrench.force, msg.wrench.torque
+    return np.array([f.x, f.y, f.z, t.x, t.y, t.z])
+
+
+def pose_msg(snap: LoopSnapshot, frame_id: str) -> PoseStamped:
+    msg = PoseStamped()
+    msg.header.stamp = time_msg(snap.int(L.S_WALL_TIME_NS))
+    msg.header.frame_id = frame_id
+    p, q = snap.vec(L.S_POS, 3), snap.vec(L.S_QUAT, 4)
+    msg.pose.position.x, msg.pose.position.y, msg.pose.position.z = map(float, p)
+    o = msg.pose.orientation
+    o.x, o.y, o.z, o.w = map(float, q)
+    return msg
+
+
+def joint_state_msg(snap: LoopSnapshot) -> JointState:
+    msg = JointState()
+    msg.header.stamp = time_msg(snap.int(L.S_WALL_TIME_NS))
+    msg.name = list(PANDA_JOINTS)
+    msg.position = snap.vec(L.S_Q, 7).tolist()
+    msg.velocity = snap.vec(L.S_DQ, 7).tolist()
+    return msg
+
+
+def wrench_msg(snap: LoopSnapshot, frame_id: str) -> WrenchStamped:
+    msg = WrenchStamped()
+    msg.header.stamp = time_msg(snap.int(L.S_WALL_TIME_NS))
+    msg.header.frame_id = frame_id
+    w = snap.vec(L.S_WRENCH, 6)
+    msg.wrench.force, msg.wrench.torque = _v3(w[:3]), _v3(w[3:])
+    return msg
+
+
+def twist_msg(snap: LoopSnapshot, frame_id: str) -> TwistStamped:
+    msg = TwistStamped()
+    msg.header.stamp = time_msg(snap.int(L.S_WALL_TIME_NS))
+    msg.header.frame_id = frame_id
+    t = snap.vec(L.S_TWIST, 6)
+    msg.twist.linear, msg.twist.angular = _v3(t[:3]), _v3(t[3:])
+    return msg

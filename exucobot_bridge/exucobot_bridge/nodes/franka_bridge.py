@@ -1,0 +1,183 @@
+"""franka_bridge: ReferenceSample in, 1 kHz Cartesian velocity to the robot, robot state out.
+
+The 1 kHz loop runs in its own process (bridge/loop_process.py); this node only moves messages
+to and from its shared memory. Topics, parameters and QoS: exucobot_bridge/README.md.
+"""
+
+from __future__ import annotations
+
+import time
+
+import numpy as np
+from geometry_msgs.msg import PoseStamped, TwistStamped, WrenchStamped
+from rclpy.node import Node
+from rclpy.qos import QoSProfile, ReliabilityPolicy
+from sensor_msgs.msg import JointState
+from std_srvs.srv import Trigger
+
+from exucobot_bridge.bridge import loop_layout as L
+from exucobot_bridge.bridge.loop_config import LoopConfig, ScriptedPush
+from exucobot_bridge.bridge.loop_process import LoopProcess
+from exucobot_bridge.errors import ConfigError
+from exucobot_bridge.nodes import conversions as conv
+from exucobot_bridge.nodes.node_main import run_node
+from exucobot_bridge.nodes.params import declare_config
+from exucobot_bridge.robot.mock_panda import MockPandaConfig
+from exucobot_bridge.trajectory.limit_profiles import profile_for
+from exucobot_bridge.trajectory.streamer_config import StreamerConfig
+from exucobot_interfaces.msg import ReferenceSample as ReferenceSampleMsg
+from exucobot_interfaces.msg import StreamerStatus
+
+REFERENCE_QOS = QoSProfile(depth=10, reliability=ReliabilityPolicy.BEST_EFFORT)
+STATE_QOS = QoSProfile(depth=10)
+
+
+class FrankaBridge(Node):
+    def __init__(self, force_backend: str | None = None) -> None:
+        super().__init__("franka_bridge")
+        backend = self.declare_parameter("backend", force_backend or "mock").value
+        if force_backend is not None and backend != force_backend:
+            raise ConfigError(f"parameter backend={backend!r}: this executable runs only "
+                              f"backend {force_backend!r}")
+        robot = self.declare_parameter("robot", "panda").value
+        self.frame_id = self.declare_parameter("base_frame", "panda_link0").value
+        rates = {name: float(self.declare_parameter(name, default).value) for name, default in (
+            ("pose_rate_hz", 250.0), ("wrench_rate_hz", 30.0), ("twist_rate_hz", 50.0),
+            ("status_rate_hz", 10.0))}
+        for name, value in rates.items():
+            if not 0.0 < value <= 1000.0:
+                raise ConfigError(f"parameter {name}={value} must be in (0, 1000] Hz")
+        try:
+            profile = profile_for(robot)
+        except Exception as exc:
+            raise ConfigError(f"parameter robot={robot!r}: {exc}") from exc
+        streamer = declare_config(self, "streamer", StreamerConfig)
+        mock = declare_config(self, "mock", MockPandaConfig, overrides={"limits": profile},
+                              skip=("q_start_rad", "q_home_rad", "start_time_ns"))
+        push_force = self.declare_parameter("mock.push_force_n", [0.0, 0.0, 0.0]).value
+        push_start = float(self.declare_parameter("mock.push_start_s", 0.0).value)
+        push_duration = float(self.declare_parameter("mock.push_duration_s", 0.0).value)
+        push = (ScriptedPush(tuple(float(f) for f in push_force), push_start, push_duration)
+                if push_duration > 0.0 else None)
+        self.config = LoopConfig(
+            backend=backend, streamer=streamer, mock=mock, scripted_push=push,
+            auto_recover=bool(self.declare_parameter("auto_recover", False).value),
+            realtime=bool(self.declare_parameter("realtime", True).value))
+        self.loop = LoopProcess(self.config)
+        self.get_logger().info(f"control loop started: backend {backend}, robot {profile.name}")
+        self._pose_pub = self.create_publisher(PoseStamped, "/franka/ee_pose", STATE_QOS)
+        self._joint_pub = self.create_publisher(JointState, "/franka/joint_states", STATE_QOS)
+        self._wrench_pub = self.create_publisher(WrenchStamped, "/franka/external_wrench",
+                                                 STATE_QOS)
+        self._twist_pub = self.create_publisher(TwistStamped, "/franka/commanded_twist",
+                                                STATE_QOS)
+        self._status_pub = self.create_publisher(StreamerStatus, "/franka/status", STATE_QOS)
+        self.create_subscription(ReferenceSampleMsg, "/exucobot/reference", self._on_reference,
+                                 REFERENCE_QOS)
+        self.create_subscription(WrenchStamped, "/franka/user_wrench", self._on_user_wrench,
+                                 STATE_QOS)
+        self.create_service(Trigger, "/franka/recover", self._on_recover)
+        self._last_version = -1
+        self._last_errors = 0
+        self._ring_full = 0
+        self._hist_prev = self.loop.period_histogram()
+        self.create_timer(1.0 / rates["pose_rate_hz"], self._publish_pose)
+        self.create_timer(1.0 / rates["wrench_rate_hz"], self._publish_wrench)
+        self.create_timer(1.0 / rates["twist_rate_hz"], self._publish_twist)
+        self.create_timer(1.0 / rates["status_rate_hz"], self._publish_status)
+
+    # ------------------------------------------------------------------------------ inputs
+    def _on_reference(self, msg: ReferenceSampleMsg) -> None:
+        if msg.header.frame_id and msg.header.frame_id != self.frame_id:
+            self.get_logger().warn(f"reference sample {msg.sequence} in frame "
+                                   f"'{msg.header.frame_id}', expected '{self.frame_id}': dropped",
+                                   throttle_duration_sec=1.0)
+            return
+        if not self.loop.push_sample(conv.reference_from_msg(msg)):
+            self._ring_full += 1
+            self.get_logger().warn("reference ring full: the control loop is not consuming",
+                                   throttle_duration_sec=1.0)
+
+    def _on_user_wrench(self, msg: WrenchStamped) -> None:
+        if self.config.backend != "mock":
+            return
+        wrench = conv.wrench_from_msg(msg)
+        if not np.all(np.isfinite(wrench)):
+            self.get_logger().warn("user wrench with NaN/inf ignored", throttle_duration_sec=1.0)
+            return
+        self.loop.set_user_wrench(wrench, time.time_ns())
+
+    def _on_recover(self, _req: Trigger.Request, res: Trigger.Response) -> Trigger.Response:
+        error = self.loop.text()["last_error"]
+        self.loop.request_recover()
+        res.success = True
+        res.message = f"recovery requested (last error: {error or 'none'})"
+        self.get_logger().info(res.message)
+        return res
+
+    # ------------------------------------------------------------------------------ outputs
+    def _publish_pose(self) -> None:
+        snap = self.loop.snapshot()
+        if snap.version == self._last_version:
+            return
+        self._last_version = snap.version
+        self._pose_pub.publish(conv.pose_msg(snap, self.frame_id))
+        self._joint_pub.publish(conv.joint_state_msg(snap))
+        errors = snap.int(L.S_ERRORS)
+        if errors != self._last_errors:
+            self._last_errors = errors
+            self.get_logger().error(f"robot error: {self.loop.text()['last_error']} — motion "
+                                    "stopped; call /franka/recover")
+        if not self.loop.alive:
+            self.get_logger().error("control loop process is not running",
+                                    throttle_duration_sec=1.0)
+
+    def _publish_wrench(self) -> None:
+        self._wrench_pub.publish(conv.wrench_msg(self.loop.snapshot(), self.frame_id))
+
+    def _publish_twist(self) -> None:
+        self._twist_pub.publish(conv.twist_msg(self.loop.snapshot(), self.frame_id))
+
+    def _publish_status(self) -> None:
+        snap, text = self.loop.snapshot(), self.loop.text()
+        hist = self.loop.period_histogram()
+        window, self._hist_prev = hist - self._hist_prev, hist
+        msg = StreamerStatus()
+        msg.header.stamp = conv.time_msg(snap.int(L.S_WALL_TIME_NS))
+        msg.header.frame_id = self.frame_id
+        msg.state = L.STATE_NAMES[snap.int(L.S_STATE)]
+        msg.buffer_fill, msg.buffer_target = snap.int(L.S_FILL), snap.int(L.S_TARGET)
+        msg.underruns, msg.late_samples = snap.int(L.S_UNDERRUNS), snap.int(L.S_LATE)
+        msg.duplicate_samples = snap.int(L.S_DUPLICATES)
+        msg.dropped_samples = snap.int(L.S_DROPPED) + self._ring_full
+        msg.rejected_samples = snap.int(L.S_REJECTED)
+        msg.last_reject_reason = text["last_reject_reason"]
+        msg.drift, msg.skew_factor = float(snap.record[L.S_DRIFT]), float(snap.record[L.S_SKEW])
+        msg.limit_clamps = snap.int(L.S_CLAMPS)
+        n = int(window.sum())
+        if n:
+            centers = (np.arange(L.HIST_BINS) + 0.5) * L.HIST_BIN_S
+            msg.loop_period_mean = float((window * centers).sum() / n)
+            cumulative = np.cumsum(window)
+            msg.loop_period_p99 = float(centers[np.searchsorted(cumulative, 0.99 * n)])
+            msg.loop_period_max = float(centers[np.nonzero(window)[0][-1]])
+            msg.loop_overruns = int(window[int(1.5e-3 / L.HIST_BIN_S):].sum())
+        msg.robot_mode = L.ROBOT_MODES[snap.int(L.S_MODE)]
+        msg.command_success_rate = float(snap.record[L.S_SUCCESS])
+        msg.last_error = text["last_error"]
+        self._status_pub.publish(msg)
+
+    def close(self) -> None:
+        self.loop.close()
+
+
+def main() -> int:
+    return run_node(FrankaBridge)
+
+
+def main_mock() -> int:
+    return run_node(lambda: FrankaBridge(force_backend="mock"))
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

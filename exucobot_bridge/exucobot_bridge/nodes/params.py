@@ -1,0 +1,60 @@
+"""Declare ROS parameters from a frozen config dataclass, once, with its typed defaults.
+
+`declare_config(node, "streamer", StreamerConfig)` declares `streamer.<field>` for every field of
+a simple type (bool, int, float, str, tuples of numbers or strings) and returns the validated
+dataclass; a bad value raises ConfigError (a ValueError) naming `streamer.<field>`.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import typing
+from typing import Any, TypeVar
+
+from rclpy.node import Node
+
+from exucobot_bridge.errors import ConfigError
+
+T = TypeVar("T")
+_SIMPLE = (bool, int, float, str)
+
+
+def _ros_default(value: Any) -> Any | None:
+    if isinstance(value, _SIMPLE):
+        return value
+    if isinstance(value, tuple) and value and all(isinstance(v, int | float) for v in value):
+        return [float(v) for v in value]
+    if isinstance(value, tuple) and value and all(isinstance(v, str) for v in value):
+        return list(value)
+    return None  # not a ROS parameter (nested config, profile object, empty tuple ...)
+
+
+def declare_config(node: Node, prefix: str, cls: type[T], overrides: dict[str, Any] | None = None,
+                   skip: tuple[str, ...] = ()) -> T:
+    defaults = cls()  # type: ignore[call-arg]
+    hints = typing.get_type_hints(cls)
+    values: dict[str, Any] = dict(overrides or {})
+    for f in dataclasses.fields(cls):  # type: ignore[arg-type]
+        if f.name in skip or f.name in values:
+            continue
+        default = _ros_default(getattr(defaults, f.name))
+        if default is None:
+            continue
+        name = f"{prefix}.{f.name}"
+        value = node.declare_parameter(name, default).value
+        if isinstance(default, list):
+            value = tuple(value)
+        elif hints.get(f.name) is float and isinstance(value, int):
+            value = float(value)
+        values[f.name] = value
+    try:
+        return dataclasses.replace(defaults, **values)  # type: ignore[type-var]
+    except ConfigError as exc:
+        raise ConfigError(f"parameters {prefix}.*: {exc}") from exc
+
+
+def declare_str_list(node: Node, name: str, default: list[str]) -> list[str]:
+    from rcl_interfaces.msg import ParameterDescriptor, ParameterType
+
+    descriptor = ParameterDescriptor(type=ParameterType.PARAMETER_STRING_ARRAY)
+    return list(node.declare_parameter(name, default, descriptor).value or [])

@@ -1,0 +1,111 @@
+"""The closed haptic loop, each node its own process over real Fast DDS, mock Panda as robot.
+
+A scripted 5 N push along +x for 0.3 s reaches the mock Panda's force estimate; franka_bridge
+publishes it; mbs_sim filters it, swings the pendulum, streams the tip; the bridge makes the
+mock robot follow. Checked: the swing, the tracking, the decay, no errors, calibration.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from geometry_msgs.msg import PoseStamped
+from support.ros_processes import Observer, running, start_node
+
+from exucobot_bridge.models.pendulum import DEFAULTS as PENDULUM_DEFAULTS
+from exucobot_bridge.models.pendulum import theory
+from exucobot_interfaces.msg import ReferenceSample, StreamerStatus
+
+PUSH_START_S, PUSH_S, PUSH_N = 3.0, 0.3, 5.0
+RUN_S = 12.0
+
+pytestmark = pytest.mark.dds
+
+
+def series(records, get) -> tuple[np.ndarray, np.ndarray]:
+    t = np.array([r.stamp_s for r in records])
+    return t, np.array([get(r.msg) for r in records])
+
+
+@pytest.fixture(scope="module")
+def pushed_loop(tmp_path_factory):
+    logs = tmp_path_factory.mktemp("haptic_loop")
+    observer = Observer({"/franka/ee_pose": PoseStamped, "/exucobot/reference": ReferenceSample,
+                         "/franka/status": StreamerStatus},
+                        best_effort=("/exucobot/reference",))
+    bridge = start_node("mock_panda", logs, "-p", f"mock.push_force_n:=[{PUSH_N}, 0.0, 0.0]",
+                        "-p", f"mock.push_start_s:={PUSH_START_S}",
+                        "-p", f"mock.push_duration_s:={PUSH_S}")
+    sim = start_node("mbs_sim", logs)
+    try:
+        with running(bridge, sim):
+            observer.wait_for(lambda: len(observer.get("/exucobot/reference")) > 0, 30.0,
+                              "the first reference sample")
+            t_first = observer.get("/exucobot/reference")[0].stamp_s
+            observer.wait_for(lambda: observer.get("/exucobot/reference")[-1].stamp_s
+                              > t_first + RUN_S, RUN_S + 10.0, f"{RUN_S} s of reference")
+        yield observer, bridge, sim
+    finally:
+        observer.close()
+    assert bridge.popen.returncode == 0, bridge.log()
+    assert sim.popen.returncode == 0, sim.log()
+
+
+def test_push_swings_the_pendulum_along_the_push(pushed_loop) -> None:
+    observer, _, _ = pushed_loop
+    _, ref = series(observer.get("/exucobot/reference"),
+                    lambda m: (m.position.x, m.position.y, m.position.z))
+    dx = ref[:, 0] - ref[0, 0]
+    # impulse 1.5 N·s on ~6 kg at ω0 = 4.43 rad/s: first swing ≈ 5 cm
+    assert 0.02 < dx.max() < 0.10, f"peak +x swing {dx.max():.4f} m"
+    assert np.abs(ref[:, 1] - ref[0, 1]).max() < 0.005, "no swing sideways to the push"
+
+
+def test_measured_end_effector_follows_the_reference(pushed_loop) -> None:
+    observer, _, _ = pushed_loop
+    t_ref, ref = series(observer.get("/exucobot/reference"), lambda m: m.position.x)
+    t_ee, ee = series(observer.get("/franka/ee_pose"), lambda m: m.pose.position.x)
+    grid = np.arange(t_ref[0] + 0.5, t_ref[-1] - 0.5, 0.001)
+    r, e = np.interp(grid, t_ref, ref), np.interp(grid, t_ee, ee)
+    lags = np.arange(0, 300)  # ms
+    errors = [np.sqrt(np.mean((r[: len(r) - k] - e[k:]) ** 2)) for k in lags]
+    best = int(np.argmin(errors))
+    assert errors[best] < 0.002, f"RMS tracking error {errors[best] * 1e3:.2f} mm at {best} ms"
+    assert best < 150, f"measured motion lags the reference by {best} ms"
+
+
+def test_swing_decays_as_the_damping_predicts(pushed_loop) -> None:
+    observer, _, _ = pushed_loop
+    t, x = series(observer.get("/exucobot/reference"), lambda m: m.position.x)
+    x = x - x[0]
+    after = t > t[np.argmax(x)] - 0.01
+    t, x = t[after], x[after]
+    peaks = [i for i in range(1, len(x) - 1) if x[i] >= x[i - 1] and x[i] > x[i + 1]
+             and x[i] > 0.003]
+    assert len(peaks) >= 3, f"expected several swings, found {len(peaks)} peaks"
+    decrements = np.log(x[peaks[:-1]] / x[peaks[1:]])
+    expected = theory(dict(PENDULUM_DEFAULTS)).log_decrement
+    assert np.all(np.abs(decrements - expected) < 0.25 * expected), (
+        f"log decrements {np.round(decrements, 3)} vs {expected:.3f} predicted")
+    periods = np.diff(t[peaks])
+    assert np.all(np.abs(periods - theory(dict(PENDULUM_DEFAULTS)).damped_period_s) < 0.1)
+
+
+def test_loop_runs_without_robot_error_or_steady_state_underrun(pushed_loop) -> None:
+    observer, _, _ = pushed_loop
+    status = [r.msg for r in observer.get("/franka/status")]
+    assert status, "no StreamerStatus received"
+    assert all(s.last_error == "" for s in status), status[-1].last_error
+    playing = [s for s in status if s.state == "PLAYING"]
+    assert playing, "the streamer never played"
+    assert playing[-1].underruns == playing[0].underruns, "underrun while playing"
+    assert playing[-1].rejected_samples == 0, playing[-1].last_reject_reason
+
+
+def test_calibration_keeps_the_untouched_pendulum_at_rest(pushed_loop) -> None:
+    observer, _, _ = pushed_loop
+    records = observer.get("/exucobot/reference")
+    t0 = records[0].stamp_s
+    before_push = [r.msg for r in records if r.stamp_s < t0 + 1.0]
+    p = np.array([(m.position.x, m.position.y, m.position.z) for m in before_push])
+    assert np.abs(p - p[0]).max() < 0.001, "static wrench offsets moved the pendulum"

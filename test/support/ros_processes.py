@@ -1,0 +1,124 @@
+"""Start exucobot executables as real processes and observe their topics from the test."""
+
+from __future__ import annotations
+
+import contextlib
+import os
+import signal
+import subprocess
+import sys
+import threading
+import time
+from collections.abc import Callable, Iterator
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import rclpy
+from rclpy.executors import SingleThreadedExecutor
+from rclpy.qos import QoSProfile, ReliabilityPolicy
+
+ROOT = Path(__file__).resolve().parents[2]
+BIN = Path(sys.prefix) / "bin"
+CONFIG = ROOT / "config" / "haptic.yaml"
+
+
+@dataclass
+class NodeProcess:
+    name: str
+    popen: subprocess.Popen
+    log_path: Path
+
+    def log(self) -> str:
+        return self.log_path.read_text(errors="replace")
+
+    def stop(self, sig: int = signal.SIGINT, timeout_s: float = 15.0) -> int:
+        if self.popen.poll() is None:
+            self.popen.send_signal(sig)
+            try:
+                self.popen.wait(timeout_s)
+            except subprocess.TimeoutExpired:
+                self.popen.kill()
+                self.popen.wait()
+        return self.popen.returncode
+
+
+def start_node(executable: str, log_dir: Path, *ros_args: str,
+               params_file: Path | None = CONFIG) -> NodeProcess:
+    args = [str(BIN / executable), "--ros-args"]
+    if params_file is not None:
+        args += ["--params-file", str(params_file)]
+    args += list(ros_args)
+    log_path = log_dir / f"{executable}.log"
+    out = log_path.open("w")
+    popen = subprocess.Popen(args, stdout=out, stderr=subprocess.STDOUT, env=dict(os.environ))
+    return NodeProcess(executable, popen, log_path)
+
+
+@dataclass
+class Recorded:
+    stamp_s: float
+    msg: Any
+
+
+@dataclass
+class Observer:
+    """A node in the test process recording every message of the topics it is given."""
+
+    topics: dict[str, type]
+    best_effort: tuple[str, ...] = ()
+    messages: dict[str, list[Recorded]] = field(default_factory=dict)
+
+    def __post_init__(self) -> None:
+        self.context = rclpy.Context()
+        rclpy.init(context=self.context)
+        self.node = rclpy.create_node("test_observer", context=self.context)
+        self.executor = SingleThreadedExecutor(context=self.context)
+        self.executor.add_node(self.node)
+        self._lock = threading.Lock()
+        for topic, msg_type in self.topics.items():
+            self.messages[topic] = []
+            qos = QoSProfile(depth=100, reliability=ReliabilityPolicy.BEST_EFFORT
+                             if topic in self.best_effort else ReliabilityPolicy.RELIABLE)
+            self.node.create_subscription(msg_type, topic, self._recorder(topic), qos)
+        self._stop = threading.Event()
+        self._thread = threading.Thread(target=self._spin, daemon=True)
+        self._thread.start()
+
+    def _recorder(self, topic: str) -> Callable[[Any], None]:
+        def record(msg: Any) -> None:
+            with self._lock:
+                self.messages[topic].append(Recorded(time.monotonic(), msg))
+        return record
+
+    def _spin(self) -> None:
+        while not self._stop.is_set():
+            self.executor.spin_once(timeout_sec=0.05)
+
+    def get(self, topic: str) -> list[Recorded]:
+        with self._lock:
+            return list(self.messages[topic])
+
+    def wait_for(self, predicate: Callable[[], bool], timeout_s: float, what: str) -> None:
+        deadline = time.monotonic() + timeout_s
+        while time.monotonic() < deadline:
+            if predicate():
+                return
+            time.sleep(0.05)
+        raise AssertionError(f"timed out after {timeout_s} s waiting for {what}")
+
+    def close(self) -> None:
+        self._stop.set()
+        self._thread.join(2.0)
+        self.executor.shutdown()
+        self.node.destroy_node()
+        rclpy.shutdown(context=self.context)
+
+
+@contextlib.contextmanager
+def running(*procs: NodeProcess) -> Iterator[tuple[NodeProcess, ...]]:
+    try:
+        yield procs
+    finally:
+        for p in reversed(procs):
+            p.stop()
