@@ -2,6 +2,9 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+from hypothesis import given
+from hypothesis import strategies as st
+
 from exucobot_bridge.effort import (
     EffortFilter,
     EffortFilterConfig,
@@ -10,8 +13,6 @@ from exucobot_bridge.effort import (
     soft_deadband,
 )
 from exucobot_bridge.errors import ConfigError
-from hypothesis import given
-from hypothesis import strategies as st
 
 # thesis Table 3.1: static wrench offsets [fx, fy, fz (N), tx, ty, tz (N·m)] at three poses
 TABLE_3_1_OFFSETS = {

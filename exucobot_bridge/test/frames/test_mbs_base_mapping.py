@@ -2,10 +2,11 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-from exucobot_bridge.errors import ConfigError
-from exucobot_bridge.frames import MbsBaseMapping
 from hypothesis import given
 from hypothesis import strategies as st
+
+from exucobot_bridge.errors import ConfigError
+from exucobot_bridge.frames import MbsBaseMapping
 
 
 def rotation_z(angle_rad: float) -> np.ndarray:

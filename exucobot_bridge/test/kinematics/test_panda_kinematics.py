@@ -6,6 +6,9 @@ import time
 
 import numpy as np
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
 from exucobot_bridge.kinematics.panda_kinematics import (
     READY_Q_RAD,
     KinematicsError,
@@ -13,8 +16,6 @@ from exucobot_bridge.kinematics.panda_kinematics import (
     find_panda_urdf,
 )
 from exucobot_bridge.trajectory.limit_profiles import PANDA
-from hypothesis import given, settings
-from hypothesis import strategies as st
 
 # Franka's published modified (Craig) DH parameters (frankaemika docs, "Robot and interface
 # specifications"): a_{i-1}, d_i, alpha_{i-1} for joints 1..7, then the flange (d = 0.107).

@@ -4,6 +4,7 @@ import textwrap
 
 import numpy as np
 import pytest
+
 from exucobot_bridge.errors import ConfigError, ExucobotBridgeError
 from exucobot_bridge.model import (
     InteractiveModel,

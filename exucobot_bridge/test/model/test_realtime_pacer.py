@@ -3,6 +3,7 @@ from __future__ import annotations
 import math
 
 import pytest
+
 from exucobot_bridge.errors import ConfigError
 from exucobot_bridge.model import RealtimePacer
 

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import numpy as np
+
 from exucobot_bridge.effort import EffortFilter, EffortFilterConfig
 from exucobot_bridge.frames import MbsBaseMapping
 from exucobot_bridge.model import InteractiveModel

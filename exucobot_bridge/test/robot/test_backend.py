@@ -6,6 +6,7 @@ import dataclasses
 
 import numpy as np
 import pytest
+
 from exucobot_bridge.errors import ExucobotBridgeError
 from exucobot_bridge.robot.backend import (
     CARTESIAN_REFLEX,

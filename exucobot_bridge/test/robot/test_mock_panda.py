@@ -7,6 +7,9 @@ import math
 
 import numpy as np
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
 from exucobot_bridge.errors import ConfigError
 from exucobot_bridge.kinematics.panda_kinematics import READY_Q_RAD, PandaKinematics
 from exucobot_bridge.robot.backend import (
@@ -23,8 +26,6 @@ from exucobot_bridge.robot.static_offsets import (
     StaticOffsetModel,
 )
 from exucobot_bridge.trajectory.limit_profiles import PANDA
-from hypothesis import given, settings
-from hypothesis import strategies as st
 
 DT = 1e-3
 QUIET = {"force_noise_std_n": 0.0, "torque_noise_std_nm": 0.0, "static_offset_scale": 0.0}

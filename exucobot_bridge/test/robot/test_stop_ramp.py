@@ -3,10 +3,11 @@
 from __future__ import annotations
 
 import numpy as np
-from exucobot_bridge.robot.stop_ramp import stop_ramp
-from exucobot_bridge.trajectory.limit_profiles import FR3, PANDA
 from hypothesis import given, settings
 from hypothesis import strategies as st
+
+from exucobot_bridge.robot.stop_ramp import stop_ramp
+from exucobot_bridge.trajectory.limit_profiles import FR3, PANDA
 
 DT = 1e-3
 
