@@ -10,10 +10,11 @@ from __future__ import annotations
 import numpy as np
 import pytest
 from geometry_msgs.msg import PoseStamped
-from support.ros_processes import Observer, running, start_node
 
+from exucobot_bridge.analysis.tracking import tracking
 from exucobot_bridge.models.pendulum import DEFAULTS as PENDULUM_DEFAULTS
 from exucobot_bridge.models.pendulum import theory
+from exucobot_bridge.runtime.processes import Observer, running, start_node
 from exucobot_interfaces.msg import ReferenceSample, StreamerStatus
 
 PUSH_START_S, PUSH_S, PUSH_N = 3.0, 0.3, 5.0
@@ -65,13 +66,10 @@ def test_measured_end_effector_follows_the_reference(pushed_loop) -> None:
     observer, _, _ = pushed_loop
     t_ref, ref = series(observer.get("/exucobot/reference"), lambda m: m.position.x)
     t_ee, ee = series(observer.get("/franka/ee_pose"), lambda m: m.pose.position.x)
-    grid = np.arange(t_ref[0] + 0.5, t_ref[-1] - 0.5, 0.001)
-    r, e = np.interp(grid, t_ref, ref), np.interp(grid, t_ee, ee)
-    lags = np.arange(0, 300)  # ms
-    errors = [np.sqrt(np.mean((r[: len(r) - k] - e[k:]) ** 2)) for k in lags]
-    best = int(np.argmin(errors))
-    assert errors[best] < 0.002, f"RMS tracking error {errors[best] * 1e3:.2f} mm at {best} ms"
-    assert best < 150, f"measured motion lags the reference by {best} ms"
+    result = tracking(t_ref, ref, t_ee, ee, max_lag_s=0.3)
+    assert result.peak_reference_m > 0.02, "nothing to track"
+    assert result.rms_error_m < 0.002, f"RMS tracking error {result.rms_error_m * 1e3:.2f} mm"
+    assert result.delay_s < 0.15, f"measured motion lags the reference by {result.delay_s} s"
 
 
 def test_swing_decays_as_the_damping_predicts(pushed_loop) -> None:

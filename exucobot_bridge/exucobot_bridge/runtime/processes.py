@@ -18,9 +18,15 @@ import rclpy
 from rclpy.executors import SingleThreadedExecutor
 from rclpy.qos import QoSProfile, ReliabilityPolicy
 
-ROOT = Path(__file__).resolve().parents[2]
 BIN = Path(sys.prefix) / "bin"
-CONFIG = ROOT / "config" / "haptic.yaml"
+
+
+def default_config() -> Path:
+    """config/haptic.yaml as installed (share/exucobot_bridge/config), else the source tree."""
+    installed = Path(sys.prefix) / "share" / "exucobot_bridge" / "config" / "haptic.yaml"
+    if installed.is_file():
+        return installed
+    return Path(__file__).resolve().parents[3] / "config" / "haptic.yaml"
 
 
 @dataclass
@@ -44,8 +50,10 @@ class NodeProcess:
 
 
 def start_node(executable: str, log_dir: Path, *ros_args: str,
-               params_file: Path | None = CONFIG) -> NodeProcess:
+               params_file: Path | str | None = "default") -> NodeProcess:
     args = [str(BIN / executable), "--ros-args"]
+    if params_file == "default":
+        params_file = default_config()
     if params_file is not None:
         args += ["--params-file", str(params_file)]
     args += list(ros_args)
@@ -58,6 +66,7 @@ def start_node(executable: str, log_dir: Path, *ros_args: str,
 @dataclass
 class Recorded:
     stamp_s: float
+    """Wall-clock time of receipt (time.time()), s."""
     msg: Any
 
 
@@ -88,7 +97,7 @@ class Observer:
     def _recorder(self, topic: str) -> Callable[[Any], None]:
         def record(msg: Any) -> None:
             with self._lock:
-                self.messages[topic].append(Recorded(time.monotonic(), msg))
+                self.messages[topic].append(Recorded(time.time(), msg))
         return record
 
     def _spin(self) -> None:

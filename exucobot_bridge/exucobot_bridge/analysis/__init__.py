@@ -1,0 +1,1 @@
+"""ROS-free analysis of recorded runs: delay, tracking error, statistics."""

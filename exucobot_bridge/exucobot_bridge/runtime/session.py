@@ -1,0 +1,125 @@
+"""One headless haptic session: mock Panda + mbs_sim as processes, observed, summarised.
+
+Used by `make demo`, the benchmarks and the integration tests; nothing here is a mock except
+the robot hardware (the mock Panda inside franka_bridge).
+"""
+
+from __future__ import annotations
+
+import itertools
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+from geometry_msgs.msg import PoseStamped, WrenchStamped
+
+from exucobot_bridge.analysis.tracking import percentiles, tracking
+from exucobot_bridge.runtime.processes import NodeProcess, Observer, start_node
+from exucobot_interfaces.msg import ReferenceSample, StreamerStatus
+
+TOPICS = {"/franka/ee_pose": PoseStamped, "/exucobot/reference": ReferenceSample,
+          "/franka/status": StreamerStatus, "/franka/external_wrench": WrenchStamped}
+
+
+@dataclass(frozen=True)
+class SessionSpec:
+    """What to run. push_*: the scripted user push the mock robot feels (robot time, s)."""
+
+    duration_s: float = 10.0
+    push_force_n: tuple[float, float, float] = (5.0, 0.0, 0.0)
+    push_start_s: float = 3.0
+    push_duration_s: float = 0.3
+    bridge_args: tuple[str, ...] = ()
+    sim_args: tuple[str, ...] = ()
+    reference_topic: str = "/exucobot/reference"
+    """Where the bridge listens; a relay may sit between mbs_sim and it."""
+
+
+@dataclass
+class SessionResult:
+    observer: Observer
+    bridge: NodeProcess
+    sim: NodeProcess
+    extra: list[NodeProcess] = field(default_factory=list)
+
+    def stamps_and(self, topic: str, get) -> tuple[np.ndarray, np.ndarray]:
+        recs = self.observer.get(topic)
+        return (np.array([r.stamp_s for r in recs]), np.array([get(r.msg) for r in recs]))
+
+
+def header_s(msg) -> float:
+    return msg.header.stamp.sec + msg.header.stamp.nanosec * 1e-9
+
+
+def run_session(spec: SessionSpec, log_dir: Path, relay: list[str] | None = None) -> SessionResult:
+    """Start the bridge (mock) and mbs_sim, wait `duration_s` after the first reference sample,
+    stop both with SIGINT. `relay`: optional extra executable + args started in between."""
+    log_dir.mkdir(parents=True, exist_ok=True)
+    observer = Observer(dict(TOPICS), best_effort=("/exucobot/reference",))
+    f = spec.push_force_n
+    bridge = start_node("mock_panda", log_dir,
+                        "-p", f"mock.push_force_n:=[{f[0]}, {f[1]}, {f[2]}]",
+                        "-p", f"mock.push_start_s:={spec.push_start_s}",
+                        "-p", f"mock.push_duration_s:={spec.push_duration_s}",
+                        "-r", f"/exucobot/reference:={spec.reference_topic}",
+                        *spec.bridge_args)
+    extra = [start_node(relay[0], log_dir, *relay[1:], params_file=None)] if relay else []
+    sim = start_node("mbs_sim", log_dir, *spec.sim_args)
+    result = SessionResult(observer, bridge, sim, extra)
+    try:
+        observer.wait_for(lambda: len(observer.get("/exucobot/reference")) > 0, 60.0,
+                          "the first reference sample from mbs_sim")
+        first = observer.get("/exucobot/reference")[0].stamp_s
+        observer.wait_for(lambda: time.time() > first + spec.duration_s,
+                          spec.duration_s + 30.0, f"{spec.duration_s} s of the session")
+    finally:
+        for proc in (sim, *extra, bridge):
+            proc.stop()
+        observer.close()
+    return result
+
+
+def summarise(result: SessionResult, axis: int = 0) -> dict[str, float]:
+    """Metrics of a session; times in ms, lengths in mm, forces in N."""
+    name = "xyz"[axis]
+    t_ref, ref = result.stamps_and("/exucobot/reference",
+                                   lambda m: (header_s(m), getattr(m.position, name)))
+    _t_ee, ee = result.stamps_and("/franka/ee_pose",
+                                 lambda m: (header_s(m), getattr(m.pose.position, name)))
+    # both on the publishers' wall clocks (header stamps), so receipt delay does not enter
+    track = tracking(ref[:, 0], ref[:, 1], ee[:, 0], ee[:, 1], max_lag_s=0.4)
+    latency_ms = (t_ref - ref[:, 0]) * 1e3  # publish stamp -> receipt here
+    _, force = result.stamps_and("/franka/external_wrench",
+                                 lambda m: (m.wrench.force.x, m.wrench.force.y, m.wrench.force.z))
+    status = [r.msg for r in result.observer.get("/franka/status")]
+    last = status[-1] if status else StreamerStatus()
+    playing = [s for s in status if s.state == "PLAYING"]
+    p99s = [s.loop_period_p99 for s in status if s.loop_period_p99 > 0]
+    maxes = [s.loop_period_max for s in status if s.loop_period_max > 0]
+    durations = np.diff(ref[:, 0])
+    return {
+        "reference_samples": float(len(ref)),
+        "sample_rate_hz": float(1.0 / np.median(durations)) if len(durations) else 0.0,
+        "delay_ms": track.delay_s * 1e3,
+        "rms_tracking_error_mm": track.rms_error_m * 1e3,
+        "peak_reference_excursion_mm": track.peak_reference_m * 1e3,
+        "peak_force_n": float(np.linalg.norm(force, axis=1).max()) if len(force) else 0.0,
+        "sample_latency_p50_ms": percentiles(latency_ms)[0],
+        "sample_latency_p99_ms": percentiles(latency_ms)[1],
+        "underruns_while_playing": float(playing[-1].underruns - playing[0].underruns
+                                         if playing else 0),
+        "underruns_total": float(last.underruns),
+        "limit_clamps": float(last.limit_clamps),
+        "rejected_samples": float(last.rejected_samples),
+        "robot_errors": float(sum(1 for a, b in itertools.pairwise(status)
+                                  if b.last_error and b.last_error != a.last_error)
+                              + (1 if status and status[0].last_error else 0)),
+        "loop_period_p99_ms": float(np.median(p99s) * 1e3) if p99s else float("nan"),
+        "loop_period_max_ms": float(max(maxes) * 1e3) if maxes else float("nan"),
+    }
+
+
+def format_table(metrics: dict[str, float]) -> str:
+    width = max(len(k) for k in metrics)
+    return "\n".join(f"  {k:<{width}}  {v:10.3f}" for k, v in metrics.items())
