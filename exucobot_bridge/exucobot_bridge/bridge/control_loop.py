@@ -1,5 +1,9 @@
 """The 1 kHz control loop: read commands and samples → Streamer.tick → backend.step → publish.
 
+The published wrench is the robot's estimate minus the inertial reaction of the configured
+apparent EE mass at the measured EE acceleration (`LoopConfig.inertia_compensation`), computed
+here because only the 1 kHz loop has wrench and acceleration of the same tick.
+
 ROS-free; runs in its own process (loop_process.py) so the rclpy executor cannot starve it, and
 in-process in tests. Time comes from the robot: the streamer is ticked with the backend's clock
 (`RobotState.time_ns`). With the mock, `realtime=True` paces the ticks to the wall clock.
@@ -17,6 +21,7 @@ import numpy as np
 from exucobot_bridge.bridge import loop_layout as L
 from exucobot_bridge.bridge.loop_config import LoopConfig, envelope_profile
 from exucobot_bridge.bridge.loop_layout import LoopChannels
+from exucobot_bridge.effort.inertia_compensation import InertiaCompensation
 from exucobot_bridge.robot.backend import CONTROL_PERIOD_NS, RobotBackend, RobotError, RobotState
 from exucobot_bridge.robot.mock_panda import MockPanda
 from exucobot_bridge.trajectory.streamer import Streamer
@@ -51,6 +56,7 @@ class ControlLoop:
         self._ticks = 0
         self._parent = os.getppid()
         self._last_reason: str | None = None
+        self._inertia = InertiaCompensation(config.inertia_compensation)
         self.state: RobotState = backend.start()
         self._t0_ns = self.state.time_ns
         self.streamer = self._new_streamer()
@@ -61,6 +67,12 @@ class ControlLoop:
     def _new_streamer(self) -> Streamer:
         return Streamer(self.config.streamer, envelope_profile(self.config),
                         start_position_base_m=self.state.position_base_m)
+
+    @property
+    def published_wrench_base(self) -> np.ndarray:
+        """The wrench (6,) [N, N·m] of the last tick as published: the robot's estimate with the
+        configured EE inertia removed (the same array every tick, overwritten)."""
+        return self._inertia_out
 
     @property
     def finished(self) -> bool:
@@ -167,6 +179,7 @@ class ControlLoop:
         self.state = self.backend.start()
         self.streamer = self._new_streamer()
         self._error_since_ns = None
+        self._inertia.reset()
 
     def _record_period(self, period_s: float) -> None:
         hist = self.ch.period_histogram
@@ -197,7 +210,9 @@ class ControlLoop:
         rec[L.S_DQ:L.S_DQ + 7] = st.dq_rad_s
         rec[L.S_POS:L.S_POS + 3] = st.position_base_m
         rec[L.S_QUAT:L.S_QUAT + 4] = st.orientation_base_xyzw
-        rec[L.S_WRENCH:L.S_WRENCH + 6] = st.wrench_ext_base
+        self._inertia_out = self._inertia.update(st.time_ns, st.position_base_m,
+                                                 st.wrench_ext_base)
+        rec[L.S_WRENCH:L.S_WRENCH + 6] = self._inertia_out
         if out is not None:
             rec[L.S_TWIST:L.S_TWIST + 6] = out.twist_base
             rec[L.S_REF_POS:L.S_REF_POS + 3] = out.position_base_m

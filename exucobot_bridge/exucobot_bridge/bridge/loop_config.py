@@ -5,6 +5,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass, field, replace
 
+from exucobot_bridge.effort.inertia_compensation import InertiaCompensationConfig
 from exucobot_bridge.errors import ConfigError
 from exucobot_bridge.robot.mock_panda import MockPandaConfig
 from exucobot_bridge.trajectory.limit_profiles import LimitProfile
@@ -57,7 +58,11 @@ class LoopConfig:
     (7.5 rad/s², 3750 rad/s³, 2.175 rad/s) allows about 1.7 m/s², 850 m/s³ and 0.5 m/s of
     end-effector motion. Measured: with the robot's full 6500 m/s³ a stop ramp tripped
     `cartesian_motion_generator_joint_acceleration_discontinuity` (joint 2 at 1.42x its jerk
-    limit) on the mock Panda, which judges joints like the robot does."""
+    limit) on the mock Panda, which judges joints like the robot does.
+
+    inertia_compensation: the apparent EE mass removed from the published wrench with the
+    measured EE acceleration (effort/inertia_compensation.py). Without it an unmodelled mass
+    about twice the simulated one makes the haptic loop oscillate (docs/stability.md)."""
 
     backend: str = "mock"
     streamer: StreamerConfig = field(default_factory=StreamerConfig)
@@ -72,6 +77,8 @@ class LoopConfig:
     envelope_velocity_m_s: float = 0.5
     envelope_acceleration_m_s2: float = 1.5
     envelope_jerk_m_s3: float = 750.0
+    inertia_compensation: InertiaCompensationConfig = field(
+        default_factory=InertiaCompensationConfig)
 
     def __post_init__(self) -> None:
         if self.backend not in BACKENDS:
