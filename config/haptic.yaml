@@ -6,7 +6,7 @@ franka_bridge:
     robot: panda             # limit profile: panda | fr3
     base_frame: panda_link0
     pose_rate_hz: 250.0      # PoseStamped + JointState
-    wrench_rate_hz: 30.0     # WrenchStamped (franka_ros publishes F_ext at 30 Hz)
+    wrench_rate_hz: 250.0    # WrenchStamped; franka_ros used 30 Hz, which adds up to 33 ms force delay
     twist_rate_hz: 50.0
     status_rate_hz: 10.0
     auto_recover: false
@@ -29,6 +29,6 @@ mbs_sim:
     base_frame: panda_link0
     locked_axes: []          # e.g. ["x"] to reproduce the thesis's planar pendulum
     effort:
-      calibration_samples: 30   # 1 s at 30 Hz, robot untouched
+      calibration_samples: 250  # 1 s at 250 Hz, robot untouched
       safety_factor: 10.0
       max_force_n: 40.0

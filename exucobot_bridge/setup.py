@@ -30,6 +30,7 @@ setup(
             f"franka_bridge = {PACKAGE}.nodes.franka_bridge:main",
             f"mock_panda = {PACKAGE}.nodes.franka_bridge:main_mock",
             f"mbs_sim = {PACKAGE}.nodes.mbs_sim:main",
+            f"jitter_relay = {PACKAGE}.nodes.jitter_relay:main",
         ],
     },
 )

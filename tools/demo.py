@@ -1,6 +1,7 @@
 #!/usr/bin/env python3
 """`make demo`: the haptic loop headless — pendulum (mbs_sim) + mock Panda (franka_bridge), each
-its own process over Fast DDS; a scripted 5 N push along +x at t = 3 s; prints what was measured.
+its own process over Fast DDS; a scripted 5 N push along +x 2 s after the simulation starts;
+prints what was measured.
 """
 
 from __future__ import annotations
@@ -22,8 +23,8 @@ def main() -> int:
     args = parser.parse_args()
     os.environ.setdefault("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
     run_dir = ROOT / "runs" / time.strftime("%Y%m%d-%H%M%S")
-    print(f"demo: pendulum + mock Panda for {args.duration:.0f} s, 5 N push along +x at 3 s "
-          f"(logs in {run_dir})", flush=True)
+    print(f"demo: pendulum + mock Panda for {args.duration:.0f} s, 5 N push along +x 2 s after "
+          f"the simulation starts (logs in {run_dir})", flush=True)
     result = run_session(SessionSpec(duration_s=args.duration), run_dir)
     for proc in (result.bridge, result.sim):
         if proc.popen.returncode != 0:

@@ -17,8 +17,8 @@ from exucobot_bridge.models.pendulum import theory
 from exucobot_bridge.runtime.processes import Observer, running, start_node
 from exucobot_interfaces.msg import ReferenceSample, StreamerStatus
 
-PUSH_START_S, PUSH_S, PUSH_N = 3.0, 0.3, 5.0
-RUN_S = 12.0
+PUSH_START_S, PUSH_S, PUSH_N = 1.5, 0.3, 5.0
+RUN_S = 9.0
 
 pytestmark = pytest.mark.dds
 

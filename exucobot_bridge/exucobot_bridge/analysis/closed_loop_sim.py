@@ -77,7 +77,7 @@ class ClosedLoopConfig:
     sample_delay_ms: int = 1
     wrench_delay_ms: int = 1
     push: ScriptedPush | None = field(
-        default_factory=lambda: ScriptedPush((5.0, 0.0, 0.0), 1.5, 0.3))
+        default_factory=lambda: ScriptedPush((5.0, 0.0, 0.0), 0.5, 0.3))
     model: str = "pendulum"
     model_params: Mapping[str, float] = field(default_factory=dict)
     model_config: ModelConfig = field(default_factory=ModelConfig)

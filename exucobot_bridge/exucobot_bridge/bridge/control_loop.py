@@ -58,7 +58,7 @@ class ControlLoop:
         self._last_reason: str | None = None
         self._inertia = InertiaCompensation(config.inertia_compensation)
         self.state: RobotState = backend.start()
-        self._t0_ns = self.state.time_ns
+        self._push_t0_ns: int | None = None  # robot time of the first reference sample
         self.streamer = self._new_streamer()
         self._write_state(self.streamer.tick(self.state.time_ns))
         self._ints[L.S_RUNNING] = 1
@@ -103,8 +103,14 @@ class ControlLoop:
         self._handle_commands(now_ns)
         self._feed_user_wrench(now_ns)
         sample = self.ch.ring.pop()
+        if sample is not None and self._push_t0_ns is None:
+            self._push_t0_ns = now_ns
         while sample is not None:
-            self.streamer.offer(sample, now_ns)
+            try:
+                self.streamer.offer(sample, now_ns)
+            except Exception as exc:
+                self._on_internal_fault(exc)
+                return
             sample = self.ch.ring.pop()
         if self.state.error is not None:
             out = None
@@ -113,7 +119,11 @@ class ControlLoop:
         else:
             measured = (self.state.position_base_m
                         if self.config.streamer.drift_policy == "measured" else None)
-            out = self.streamer.tick(now_ns, measured)
+            try:
+                out = self.streamer.tick(now_ns, measured)
+            except Exception as exc:  # a defect in the core must not leave the robot moving
+                self._on_internal_fault(exc)
+                return
             twist = out.twist_base
         try:
             self.state = self.backend.step(twist)
@@ -154,7 +164,8 @@ class ControlLoop:
         age_s = (self._wall_ns() - int(self._command[L.C_WRENCH_WALL_NS])) * 1e-9
         fresh = self._command[L.C_WRENCH_WALL_NS] > 0 and age_s < self.config.user_wrench_timeout_s
         if push is not None:
-            scale = push.force_at((now_ns - self._t0_ns) * 1e-9)
+            t0 = self._push_t0_ns
+            scale = 0.0 if t0 is None else push.force_at((now_ns - t0) * 1e-9)
             scripted = np.array([*push.force_base_n, 0.0, 0.0, 0.0]) * scale
             self.backend.set_user_wrench_base(scripted + (wrench if fresh else 0.0))
         else:
@@ -168,6 +179,17 @@ class ControlLoop:
         self.ch.write_text(last_error=str(exc))
         if self._stopping:
             self._finished = True
+
+    def _on_internal_fault(self, exc: Exception) -> None:
+        """The trajectory core raised (a defect): decelerate within the limits, end the motion,
+        publish the fault by name and stop the loop; only a restart of the bridge resumes."""
+        self._errors += 1
+        self.ch.write_text(last_error=f"internal_fault: {type(exc).__name__}: {exc}")
+        try:
+            self.state = self.backend.finish()
+        finally:
+            self._finished = True
+            self._write_state(None)
 
     def _maybe_auto_recover(self, now_ns: int) -> None:
         if (self.config.auto_recover and self._error_since_ns is not None

@@ -17,8 +17,9 @@ BACKENDS = ("mock", "fr3", "panda")
 @dataclass(frozen=True)
 class ScriptedPush:
     """A user push the mock robot feels: `force_base_n` (3,) N from `start_s` for `duration_s`
-    (robot time since the loop started), with 20 ms linear ramps at both ends (a hand is not a
-    step)."""
+    (robot time since the first reference sample arrived, i.e. once the simulation runs — so
+    the push never falls into mbs_sim's calibration window), with 20 ms linear ramps at both
+    ends (a hand is not a step)."""
 
     force_base_n: tuple[float, float, float]
     start_s: float

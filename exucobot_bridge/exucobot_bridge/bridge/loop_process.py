@@ -14,7 +14,7 @@ import queue
 import signal
 import time
 from dataclasses import dataclass
-from multiprocessing import resource_tracker, shared_memory
+from multiprocessing import shared_memory
 
 import numpy as np
 
@@ -43,10 +43,9 @@ def make_backend(config: LoopConfig) -> RobotBackend:
 def _loop_main(shm_name: str, config: LoopConfig, error_queue: mp.Queue) -> None:
     from exucobot_bridge.bridge.control_loop import ControlLoop
 
+    # A spawned child shares its parent's resource tracker, so attaching registers nothing new
+    # and the segment stays until the node process unlinks it.
     shm = shared_memory.SharedMemory(name=shm_name)
-    # Python < 3.13 registers an attached segment with the resource tracker, which would unlink
-    # it when this process ends; the node process owns (and unlinks) it.
-    resource_tracker.unregister(shm._name, "shared_memory")  # type: ignore[attr-defined]
     loop = channels = None
     try:
         channels = LoopChannels(shm.buf)

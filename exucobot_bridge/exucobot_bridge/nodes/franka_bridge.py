@@ -42,7 +42,7 @@ class FrankaBridge(Node):
         robot = self.declare_parameter("robot", "panda").value
         self.frame_id = self.declare_parameter("base_frame", "panda_link0").value
         rates = {name: float(self.declare_parameter(name, default).value) for name, default in (
-            ("pose_rate_hz", 250.0), ("wrench_rate_hz", 30.0), ("twist_rate_hz", 50.0),
+            ("pose_rate_hz", 250.0), ("wrench_rate_hz", 250.0), ("twist_rate_hz", 50.0),
             ("status_rate_hz", 10.0))}
         for name, value in rates.items():
             if not 0.0 < value <= 1000.0:
@@ -117,6 +117,11 @@ class FrankaBridge(Node):
 
     # ------------------------------------------------------------------------------ outputs
     def _publish_pose(self) -> None:
+        if not self.loop.alive:
+            self.get_logger().error("control loop process is not running: no commands reach "
+                                    "the robot (restart franka_bridge)",
+                                    throttle_duration_sec=1.0)
+            return
         snap = self.loop.snapshot()
         if snap.version == self._last_version:
             return
@@ -128,9 +133,6 @@ class FrankaBridge(Node):
             self._last_errors = errors
             self.get_logger().error(f"robot error: {self.loop.text()['last_error']} — motion "
                                     "stopped; call /franka/recover")
-        if not self.loop.alive:
-            self.get_logger().error("control loop process is not running",
-                                    throttle_duration_sec=1.0)
 
     def _publish_wrench(self) -> None:
         self._wrench_pub.publish(conv.wrench_msg(self.loop.snapshot(), self.frame_id))

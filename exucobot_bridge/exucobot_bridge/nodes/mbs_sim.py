@@ -84,10 +84,14 @@ class MbsSim(Node):
         self._waiting_logged_s = 0.0
         self.rejected_wrenches = 0
         self.behind_reports = 0
+        self._compute_s = 0.0
+        self._cpu_s = 0.0
+        self._advanced_s = 0.0
         self._ref_pub = self.create_publisher(ReferenceSampleMsg, "/exucobot/reference",
                                               REFERENCE_QOS)
         self._state_pub = self.create_publisher(MbsState, "/exucobot/mbs_state", MBS_STATE_QOS)
-        self.create_subscription(PoseStamped, "/franka/ee_pose", self._on_pose, STATE_QOS)
+        self._pose_sub = None
+        self._listen_for_start_pose()
         self.create_subscription(WrenchStamped, "/franka/external_wrench", self._on_wrench,
                                  STATE_QOS)
         self.create_subscription(StreamerStatus, "/franka/status", self._on_status, STATE_QOS)
@@ -99,6 +103,13 @@ class MbsSim(Node):
             "untouched wrench samples for calibration")
 
     # ------------------------------------------------------------------------------ inputs
+    def _listen_for_start_pose(self) -> None:
+        """Subscribe the pose only while a start pose is needed (it comes at up to 1 kHz)."""
+        self._latest_pose = None
+        if self._pose_sub is None:
+            self._pose_sub = self.create_subscription(PoseStamped, "/franka/ee_pose",
+                                                      self._on_pose, STATE_QOS)
+
     def _on_pose(self, msg: PoseStamped) -> None:
         if msg.header.frame_id != self.base_frame:
             self.get_logger().warn(f"pose in frame '{msg.header.frame_id}', expected "
@@ -129,6 +140,7 @@ class MbsSim(Node):
             self.get_logger().info("robot recovered: re-synchronising the start pose")
             self._paused_reason = None
             self.mapping = None  # the next timer tick re-anchors at the current pose
+            self._listen_for_start_pose()
 
     def _on_recalibrate(self, _req: Trigger.Request, res: Trigger.Response) -> Trigger.Response:
         self.effort.recalibrate()
@@ -152,11 +164,20 @@ class MbsSim(Node):
                 self.get_logger().error(f"still waiting after {waited_s:.0f} s: {what}")
             return False
         if self.mapping is None:
+            cal = self.effort.calibration
+            if cal is not None:
+                self.get_logger().info(
+                    f"wrench calibrated from {cal.sample_count} samples: offset "
+                    f"{np.round(cal.offset, 3).tolist()}, deadband threshold "
+                    f"{np.round(cal.threshold, 3).tolist()} (N, N·m)")
             uip = self.model.uip_state()
             self.mapping = MbsBaseMapping.from_start_pose(
                 self._latest_pose, uip.position_m, self.model.rotation_base_from_mbs)
             self.pacer.start(self.model.sim_time_s)
             self._last_sample_sim_s = self.model.sim_time_s
+            if self._pose_sub is not None:
+                self.destroy_subscription(self._pose_sub)
+                self._pose_sub = None
             self.get_logger().info(f"start pose {np.round(self._latest_pose, 4).tolist()} m: "
                                    "simulation running")
         return True
@@ -164,6 +185,16 @@ class MbsSim(Node):
     def _on_sample_timer(self) -> None:
         if not self._ready():
             return
+        started_ns, started_cpu_ns = time.perf_counter_ns(), time.thread_time_ns()
+        sim_before_s = self.model.sim_time_s
+        try:
+            self._advance_and_publish()
+        finally:
+            self._compute_s += (time.perf_counter_ns() - started_ns) * 1e-9
+            self._cpu_s += (time.thread_time_ns() - started_cpu_ns) * 1e-9
+            self._advanced_s += self.model.sim_time_s - sim_before_s
+
+    def _advance_and_publish(self) -> None:
         assert self.mapping is not None
         wrench = self.effort.output(time.time_ns())
         self.model.set_wrench(self.mapping.vector_to_mbs(wrench.force_base_n))
@@ -191,6 +222,14 @@ class MbsSim(Node):
                 self.mbs_frame))
 
     def close(self) -> None:
+        if self._compute_s > 0.0:
+            # one line a benchmark can parse; the factor includes message building and publishing
+            print(f"mbs_sim: simulated {self._advanced_s:.3f} s in {self._cpu_s:.3f} s of "
+                  f"callback CPU time, {self._compute_s:.3f} s wall (real-time factor "
+                  f"{self._advanced_s / max(self._cpu_s, 1e-9):.1f}x CPU, "
+                  f"{self._advanced_s / self._compute_s:.1f}x wall, with ROS I/O); behind real "
+                  f"time {self.behind_reports} times; {self.rejected_wrenches} wrenches rejected",
+                  flush=True)
         self.model.close()
 
 

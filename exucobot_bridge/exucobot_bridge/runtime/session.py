@@ -7,19 +7,21 @@ the robot hardware (the mock Panda inside franka_bridge).
 from __future__ import annotations
 
 import itertools
+import os
 import time
 from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
-from geometry_msgs.msg import PoseStamped, WrenchStamped
+from geometry_msgs.msg import PoseStamped, TwistStamped, WrenchStamped
 
 from exucobot_bridge.analysis.tracking import percentiles, tracking
 from exucobot_bridge.runtime.processes import NodeProcess, Observer, start_node
 from exucobot_interfaces.msg import ReferenceSample, StreamerStatus
 
 TOPICS = {"/franka/ee_pose": PoseStamped, "/exucobot/reference": ReferenceSample,
-          "/franka/status": StreamerStatus, "/franka/external_wrench": WrenchStamped}
+          "/franka/status": StreamerStatus, "/franka/external_wrench": WrenchStamped,
+          "/franka/commanded_twist": TwistStamped}
 
 
 @dataclass(frozen=True)
@@ -28,7 +30,7 @@ class SessionSpec:
 
     duration_s: float = 10.0
     push_force_n: tuple[float, float, float] = (5.0, 0.0, 0.0)
-    push_start_s: float = 3.0
+    push_start_s: float = 2.0
     push_duration_s: float = 0.3
     bridge_args: tuple[str, ...] = ()
     sim_args: tuple[str, ...] = ()
@@ -56,6 +58,9 @@ def run_session(spec: SessionSpec, log_dir: Path, relay: list[str] | None = None
     """Start the bridge (mock) and mbs_sim, wait `duration_s` after the first reference sample,
     stop both with SIGINT. `relay`: optional extra executable + args started in between."""
     log_dir.mkdir(parents=True, exist_ok=True)
+    # a DDS domain of its own, so no other run on this machine can cross-talk with this one
+    os.environ.setdefault("ROS_DOMAIN_ID", str(100 + os.getpid() % 100))
+    os.environ.setdefault("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
     observer = Observer(dict(TOPICS), best_effort=("/exucobot/reference",))
     f = spec.push_force_n
     bridge = start_node("mock_panda", log_dir,

@@ -107,8 +107,8 @@ class RuckigPlanner:
         trajectory = Trajectory(3)
         try:
             result = self._otg.calculate(inp, trajectory)
-        except RuntimeError:  # ruckig raises on invalid input (e.g. target beyond limits)
-            result = Result.ErrorInvalidInput
+        except Exception:  # RuckigError (not a RuntimeError) on invalid input, e.g. a state
+            result = Result.ErrorInvalidInput  # beyond the limits; counted, caller falls back
         if result not in (Result.Working, Result.Finished):
             self.failures += 1
             return None

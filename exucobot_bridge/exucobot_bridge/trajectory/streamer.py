@@ -192,7 +192,8 @@ class Streamer:
         p[1] += cmd[1] * c.tick_s
         p[2] += cmd[2] * c.tick_s
         if state is _P:
-            fill = len(self._buffer) + max(0.0, 1.0 - self._segment_t_s / self._segment.duration_s)
+            d = self._segment.duration_s
+            fill = len(self._buffer) + (max(0.0, 1.0 - self._segment_t_s / d) if d > 0.0 else 0.0)
             self._skew.update(fill, self._target_fill - 0.5, self._mean_duration_s, dt)
         out = self._out
         out.twist_base[:] = cmd

@@ -19,7 +19,7 @@ from exucobot_bridge.effort.inertia_compensation import InertiaCompensationConfi
 from exucobot_bridge.models.pendulum import theory
 from exucobot_bridge.robot.mock_panda import MockPandaConfig
 
-DIAGONAL_PUSH = ScriptedPush((4.0, 4.0, 4.0), start_s=1.5, duration_s=0.3)
+DIAGONAL_PUSH = ScriptedPush((4.0, 4.0, 4.0), start_s=0.5, duration_s=0.3)  # after 1st sample
 SWING_FROM_S = 2.0  # after the push has ended
 PREDICTED = theory().log_decrement  # 0.474 for the thesis pendulum
 UNMODELLED_KG = 12.0  # twice the simulated tip mass

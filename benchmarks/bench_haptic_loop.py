@@ -1,0 +1,121 @@
+#!/usr/bin/env python3
+"""Haptic loop benchmark: reference -> measured delay, force -> first motion, tracking, underruns.
+
+Each configuration runs the real system (mbs_sim + franka_bridge with the mock Panda, separate
+processes, Fast DDS) for `--duration` seconds with a scripted 5 N push along +x, optionally with
+jitter_relay between mbs_sim and the bridge (the thesis's measured network jitter: mean 10 ms,
+σ 8 ms, max 71 ms). Writes benchmarks/results/haptic_loop.json.
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import sys
+from pathlib import Path
+
+import numpy as np
+
+from exucobot_bridge.runtime.session import SessionSpec, header_s, run_session, summarise
+
+ROOT = Path(__file__).resolve().parent.parent
+sys.path.insert(0, str(Path(__file__).parent))
+from bench_common import machine_info, write_result  # noqa: E402
+
+CONFIGS = {
+    # name: (sample_rate_hz, target_fill, jitter, extra bridge args)
+    "thesis_30hz_fill3": (30.0, 3, False, ()),
+    "100hz_fill3": (100.0, 3, False, ()),
+    "200hz_fill2": (200.0, 2, False, ()),
+    "200hz_fill3": (200.0, 3, False, ()),
+    "250hz_fill3": (250.0, 3, False, ()),
+    "thesis_30hz_fill3_jitter": (30.0, 3, True, ()),
+    "200hz_fill2_jitter": (200.0, 2, True, ()),
+    "200hz_adaptive_jitter": (200.0, 2, True, ("-p", "streamer.adapt_target_fill:=true")),
+}
+
+
+def force_onset_s(result, threshold_n: float = 0.5) -> float:
+    """Loop-clock time of the first wrench deviating > threshold_n from its resting value."""
+    _, w = result.stamps_and("/franka/external_wrench", lambda m: (
+        header_s(m), m.wrench.force.x, m.wrench.force.y, m.wrench.force.z))
+    rest_f = np.median(w[: max(10, len(w) // 10), 1:], axis=0)
+    onset = np.nonzero(np.linalg.norm(w[:, 1:] - rest_f, axis=1) > threshold_n)[0]
+    return float(w[onset[0], 0]) if len(onset) else float("nan")
+
+
+def force_to_command_ms(result, threshold_m_s: float = 1e-3) -> float:
+    """Force onset -> first commanded twist faster than threshold_m_s (the robot is told to
+    move; thesis §3.3.2 measured ≈170 ms from force above threshold to acceleration)."""
+    t_force = force_onset_s(result)
+    _, tw = result.stamps_and("/franka/commanded_twist", lambda m: (
+        header_s(m), m.twist.linear.x, m.twist.linear.y, m.twist.linear.z))
+    moving = np.nonzero((tw[:, 0] > t_force) & (np.linalg.norm(tw[:, 1:], axis=1)
+                                                > threshold_m_s))[0]
+    return float((tw[moving[0], 0] - t_force) * 1e3) if len(moving) else float("nan")
+
+
+def force_to_motion_ms(result, threshold_n: float = 0.5, threshold_m: float = 2e-4) -> float:
+    """From the first wrench deviating > threshold_n from its resting value to the first pose
+    deviating > threshold_m, both stamped by the control loop's wall clock."""
+    _, w = result.stamps_and("/franka/external_wrench", lambda m: (
+        header_s(m), m.wrench.force.x, m.wrench.force.y, m.wrench.force.z))
+    _, p = result.stamps_and("/franka/ee_pose", lambda m: (
+        header_s(m), m.pose.position.x, m.pose.position.y, m.pose.position.z))
+    rest_f = np.median(w[: max(10, len(w) // 10), 1:], axis=0)
+    onset = np.nonzero(np.linalg.norm(w[:, 1:] - rest_f, axis=1) > threshold_n)[0]
+    if not len(onset):
+        return float("nan")
+    t_force = w[onset[0], 0]
+    before = p[p[:, 0] < t_force]
+    if not len(before):
+        return float("nan")
+    moved = np.nonzero((p[:, 0] > t_force)
+                       & (np.linalg.norm(p[:, 1:] - before[-1, 1:], axis=1) > threshold_m))[0]
+    return float((p[moved[0], 0] - t_force) * 1e3) if len(moved) else float("nan")
+
+
+def main() -> int:
+    parser = argparse.ArgumentParser()
+    parser.add_argument("--duration", type=float, default=12.0)
+    parser.add_argument("--only", nargs="*", default=None)
+    args = parser.parse_args()
+    os.environ.setdefault("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
+    results = {}
+    for name, (rate, fill, jitter, extra) in CONFIGS.items():
+        if args.only and name not in args.only:
+            continue
+        spec = SessionSpec(
+            duration_s=args.duration,
+            bridge_args=("-p", f"streamer.target_fill:={fill}", "-p", "twist_rate_hz:=500.0",
+                         *extra),
+            sim_args=("-p", f"sample_rate_hz:={rate}"),
+            reference_topic="/exucobot/reference_delayed" if jitter else "/exucobot/reference")
+        logs = ROOT / "runs" / f"bench-{name}"
+        if True:
+            result = run_session(spec, logs, relay=["jitter_relay"] if jitter else None)
+            metrics = summarise(result)
+            metrics["force_to_first_motion_ms"] = force_to_motion_ms(result)
+            metrics["force_to_first_command_ms"] = force_to_command_ms(result)
+            rtf = [ln for ln in result.sim.log().splitlines() if "real-time factor" in ln]
+            metrics["mbs_sim_log"] = rtf[-1] if rtf else ""
+        metrics["configuration"] = {"sample_rate_hz": rate, "target_fill": fill,
+                                    "network_jitter": ("normal mean 10 ms, sd 8 ms, max 71 ms"
+                                                       if jitter else "none (loopback)"),
+                                    "extra": list(extra)}
+        results[name] = metrics
+        print(f"{name}: delay {metrics['delay_ms']:.0f} ms, force->command "
+              f"{metrics['force_to_first_command_ms']:.0f} ms, force->motion "
+              f"{metrics['force_to_first_motion_ms']:.0f} ms, rms "
+              f"{metrics['rms_tracking_error_mm']:.2f} mm, underruns "
+              f"{metrics['underruns_while_playing']:.0f}, errors {metrics['robot_errors']:.0f}",
+              flush=True)
+    write_result("haptic_loop", {
+        "description": __doc__.strip().splitlines()[0],
+        "units": {"*_ms": "ms", "*_mm": "mm", "*_n": "N", "*_hz": "Hz"},
+        "duration_s": args.duration, "machine": machine_info(), "results": results})
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
