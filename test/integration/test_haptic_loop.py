@@ -9,13 +9,11 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-from geometry_msgs.msg import PoseStamped
 
 from exucobot_bridge.analysis.tracking import tracking
 from exucobot_bridge.models.pendulum import DEFAULTS as PENDULUM_DEFAULTS
 from exucobot_bridge.models.pendulum import theory
-from exucobot_bridge.runtime.processes import Observer, running, start_node
-from exucobot_interfaces.msg import ReferenceSample, StreamerStatus
+from exucobot_bridge.runtime.session import SessionSpec, run_session
 
 PUSH_START_S, PUSH_S, PUSH_N = 1.5, 0.3, 5.0
 RUN_S = 9.0
@@ -30,26 +28,12 @@ def series(records, get) -> tuple[np.ndarray, np.ndarray]:
 
 @pytest.fixture(scope="module")
 def pushed_loop(tmp_path_factory):
-    logs = tmp_path_factory.mktemp("haptic_loop")
-    observer = Observer({"/franka/ee_pose": PoseStamped, "/exucobot/reference": ReferenceSample,
-                         "/franka/status": StreamerStatus},
-                        best_effort=("/exucobot/reference",))
-    bridge = start_node("mock_panda", logs, "-p", f"mock.push_force_n:=[{PUSH_N}, 0.0, 0.0]",
-                        "-p", f"mock.push_start_s:={PUSH_START_S}",
-                        "-p", f"mock.push_duration_s:={PUSH_S}")
-    sim = start_node("mbs_sim", logs)
-    try:
-        with running(bridge, sim):
-            observer.wait_for(lambda: len(observer.get("/exucobot/reference")) > 0, 30.0,
-                              "the first reference sample")
-            t_first = observer.get("/exucobot/reference")[0].stamp_s
-            observer.wait_for(lambda: observer.get("/exucobot/reference")[-1].stamp_s
-                              > t_first + RUN_S, RUN_S + 10.0, f"{RUN_S} s of reference")
-        yield observer, bridge, sim
-    finally:
-        observer.close()
-    assert bridge.popen.returncode == 0, bridge.log()
-    assert sim.popen.returncode == 0, sim.log()
+    spec = SessionSpec(duration_s=RUN_S, push_force_n=(PUSH_N, 0.0, 0.0),
+                       push_start_s=PUSH_START_S, push_duration_s=PUSH_S)
+    result = run_session(spec, tmp_path_factory.mktemp("haptic_loop"))
+    assert result.bridge.popen.returncode == 0, result.bridge.log()
+    assert result.sim.popen.returncode == 0, result.sim.log()
+    return result.observer, result.bridge, result.sim
 
 
 def test_push_swings_the_pendulum_along_the_push(pushed_loop) -> None:
@@ -103,7 +87,10 @@ def test_loop_runs_without_robot_error_or_steady_state_underrun(pushed_loop) -> 
 def test_calibration_keeps_the_untouched_pendulum_at_rest(pushed_loop) -> None:
     observer, _, _ = pushed_loop
     records = observer.get("/exucobot/reference")
-    t0 = records[0].stamp_s
-    before_push = [r.msg for r in records if r.stamp_s < t0 + 1.0]
+    # simulation time, from the messages: the push starts 1.5 s after the first sample
+    t0 = records[0].msg.sim_time
+    before_push = [r.msg for r in records if r.msg.sim_time < t0 + 1.0]
+    assert records[0].msg.sequence <= 10, "the observer missed the start of the simulation"
+    assert len(before_push) > 50
     p = np.array([(m.position.x, m.position.y, m.position.z) for m in before_push])
     assert np.abs(p - p[0]).max() < 0.001, "static wrench offsets moved the pendulum"

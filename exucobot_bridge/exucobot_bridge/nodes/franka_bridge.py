@@ -7,6 +7,7 @@ to and from its shared memory. Topics, parameters and QoS: exucobot_bridge/READM
 from __future__ import annotations
 
 import time
+from dataclasses import replace
 
 import numpy as np
 from geometry_msgs.msg import PoseStamped, TwistStamped, WrenchStamped
@@ -18,6 +19,7 @@ from std_srvs.srv import Trigger
 from exucobot_bridge.bridge import loop_layout as L
 from exucobot_bridge.bridge.loop_config import LoopConfig, ScriptedPush
 from exucobot_bridge.bridge.loop_process import LoopProcess
+from exucobot_bridge.effort.inertia_compensation import InertiaCompensationConfig
 from exucobot_bridge.errors import ConfigError
 from exucobot_bridge.nodes import conversions as conv
 from exucobot_bridge.nodes.node_main import run_node
@@ -59,10 +61,14 @@ class FrankaBridge(Node):
         push_duration = float(self.declare_parameter("mock.push_duration_s", 0.0).value)
         push = (ScriptedPush(tuple(float(f) for f in push_force), push_start, push_duration)
                 if push_duration > 0.0 else None)
-        self.config = LoopConfig(
+        inertia = declare_config(self, "inertia_compensation", InertiaCompensationConfig)
+        cutoff = float(self.declare_parameter(
+            "inertia_compensation.acceleration_cutoff_hz", 0.0).value)
+        if cutoff > 0.0:
+            inertia = replace(inertia, acceleration_cutoff_hz=cutoff)
+        self.config = declare_config(self, "", LoopConfig, overrides=dict(
             backend=backend, streamer=streamer, mock=mock, scripted_push=push,
-            auto_recover=bool(self.declare_parameter("auto_recover", False).value),
-            realtime=bool(self.declare_parameter("realtime", True).value))
+            inertia_compensation=inertia))
         self.loop = LoopProcess(self.config)
         self.get_logger().info(f"control loop started: backend {backend}, robot {profile.name}")
         self._pose_pub = self.create_publisher(PoseStamped, "/franka/ee_pose", STATE_QOS)

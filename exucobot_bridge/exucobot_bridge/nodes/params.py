@@ -40,7 +40,7 @@ def declare_config(node: Node, prefix: str, cls: type[T], overrides: dict[str, A
         default = _ros_default(getattr(defaults, f.name))
         if default is None:
             continue
-        name = f"{prefix}.{f.name}"
+        name = f"{prefix}.{f.name}" if prefix else f.name
         value = node.declare_parameter(name, default).value
         if isinstance(default, list):
             value = tuple(value)
@@ -50,7 +50,7 @@ def declare_config(node: Node, prefix: str, cls: type[T], overrides: dict[str, A
     try:
         return dataclasses.replace(defaults, **values)  # type: ignore[type-var]
     except ConfigError as exc:
-        raise ConfigError(f"parameters {prefix}.*: {exc}") from exc
+        raise ConfigError(f"parameters {prefix + '.' if prefix else ''}*: {exc}") from exc
 
 
 def declare_str_list(node: Node, name: str, default: list[str]) -> list[str]:

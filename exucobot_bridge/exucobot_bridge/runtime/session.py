@@ -63,23 +63,35 @@ def run_session(spec: SessionSpec, log_dir: Path, relay: list[str] | None = None
     os.environ.setdefault("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
     observer = Observer(dict(TOPICS), best_effort=("/exucobot/reference",))
     f = spec.push_force_n
-    bridge = start_node("mock_panda", log_dir,
-                        "-p", f"mock.push_force_n:=[{f[0]}, {f[1]}, {f[2]}]",
-                        "-p", f"mock.push_start_s:={spec.push_start_s}",
-                        "-p", f"mock.push_duration_s:={spec.push_duration_s}",
-                        "-r", f"/exucobot/reference:={spec.reference_topic}",
-                        *spec.bridge_args)
-    extra = [start_node(relay[0], log_dir, *relay[1:], params_file=None)] if relay else []
-    sim = start_node("mbs_sim", log_dir, *spec.sim_args)
-    result = SessionResult(observer, bridge, sim, extra)
+    procs: list[NodeProcess] = []
     try:
+        # Start order: mbs_sim first, and the bridge only once this observer has discovered
+        # mbs_sim's publisher (mbs_sim simulates only after the bridge's start pose and its
+        # calibration), so a late DDS discovery (seen here: up to 2 s) cannot hide the start.
+        sim = start_node("mbs_sim", log_dir, *spec.sim_args)
+        procs.append(sim)
+        observer.wait_for(lambda: observer.node.count_publishers("/exucobot/reference") > 0,
+                          30.0, "DDS discovery of mbs_sim's reference publisher")
+        extra = [start_node(relay[0], log_dir, *relay[1:], params_file=None)] if relay else []
+        procs += extra
+        if relay:
+            observer.wait_for(lambda: observer.node.count_publishers(spec.reference_topic) > 0,
+                              30.0, f"DDS discovery of {relay[0]}")
+        bridge = start_node("mock_panda", log_dir,
+                            "-p", f"mock.push_force_n:=[{f[0]}, {f[1]}, {f[2]}]",
+                            "-p", f"mock.push_start_s:={spec.push_start_s}",
+                            "-p", f"mock.push_duration_s:={spec.push_duration_s}",
+                            "-r", f"/exucobot/reference:={spec.reference_topic}",
+                            *spec.bridge_args)
+        procs.append(bridge)
+        result = SessionResult(observer, bridge, sim, extra)
         observer.wait_for(lambda: len(observer.get("/exucobot/reference")) > 0, 60.0,
                           "the first reference sample from mbs_sim")
         first = observer.get("/exucobot/reference")[0].stamp_s
         observer.wait_for(lambda: time.time() > first + spec.duration_s,
                           spec.duration_s + 30.0, f"{spec.duration_s} s of the session")
     finally:
-        for proc in (sim, *extra, bridge):
+        for proc in procs:  # mbs_sim first: the bridge then ramps down on the reference stall
             proc.stop()
         observer.close()
     return result
