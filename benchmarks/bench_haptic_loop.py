@@ -10,6 +10,7 @@ jitter_relay between mbs_sim and the bridge (the thesis's measured network jitte
 from __future__ import annotations
 
 import argparse
+import json
 import os
 import sys
 from pathlib import Path
@@ -22,16 +23,18 @@ ROOT = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(Path(__file__).parent))
 from bench_common import machine_info, write_result  # noqa: E402
 
+ADAPT10 = ("-p", "streamer.adapt_target_fill:=true", "-p", "streamer.min_target_fill:=3",
+           "-p", "streamer.max_target_fill:=10", "-p", "streamer.capacity:=16")
 CONFIGS = {
     # name: (sample_rate_hz, target_fill, jitter, extra bridge args)
     "thesis_30hz_fill3": (30.0, 3, False, ()),
-    "100hz_fill3": (100.0, 3, False, ()),
-    "200hz_fill2": (200.0, 2, False, ()),
-    "200hz_fill3": (200.0, 3, False, ()),
-    "250hz_fill3": (250.0, 3, False, ()),
     "thesis_30hz_fill3_jitter": (30.0, 3, True, ()),
-    "200hz_fill2_jitter": (200.0, 2, True, ()),
-    "200hz_adaptive_jitter": (200.0, 2, True, ("-p", "streamer.adapt_target_fill:=true")),
+    "default_200hz_fill4": (200.0, 4, False, ()),
+    "default_200hz_fill4_jitter": (200.0, 4, True, ()),
+    "200hz_fill3": (200.0, 3, False, ()),
+    "100hz_fill3_adaptive10_jitter": (100.0, 3, True, ADAPT10),
+    "250hz_fill3": (250.0, 3, False, ()),
+    "200hz_fill2": (200.0, 2, False, ()),
 }
 
 
@@ -79,9 +82,11 @@ def main() -> int:
     parser = argparse.ArgumentParser()
     parser.add_argument("--duration", type=float, default=12.0)
     parser.add_argument("--only", nargs="*", default=None)
+    parser.add_argument("--repeats", type=int, default=3)
     args = parser.parse_args()
     os.environ.setdefault("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
-    results = {}
+    path = ROOT / "benchmarks" / "results" / "haptic_loop.json"
+    results = json.loads(path.read_text())["results"] if args.only and path.exists() else {}
     for name, (rate, fill, jitter, extra) in CONFIGS.items():
         if args.only and name not in args.only:
             continue
@@ -91,29 +96,45 @@ def main() -> int:
                          *extra),
             sim_args=("-p", f"sample_rate_hz:={rate}"),
             reference_topic="/exucobot/reference_delayed" if jitter else "/exucobot/reference")
-        logs = ROOT / "runs" / f"bench-{name}"
-        if True:
-            result = run_session(spec, logs, relay=["jitter_relay"] if jitter else None)
+        runs = []
+        for repeat in range(args.repeats):
+            result = run_session(spec, ROOT / "runs" / f"bench-{name}-{repeat}",
+                                 relay=["jitter_relay", "-p", f"seed:={repeat}"] if jitter
+                                 else None)
             metrics = summarise(result)
             metrics["force_to_first_motion_ms"] = force_to_motion_ms(result)
             metrics["force_to_first_command_ms"] = force_to_command_ms(result)
             rtf = [ln for ln in result.sim.log().splitlines() if "real-time factor" in ln]
             metrics["mbs_sim_log"] = rtf[-1] if rtf else ""
-        metrics["configuration"] = {"sample_rate_hz": rate, "target_fill": fill,
-                                    "network_jitter": ("normal mean 10 ms, sd 8 ms, max 71 ms"
-                                                       if jitter else "none (loopback)"),
-                                    "extra": list(extra)}
-        results[name] = metrics
-        print(f"{name}: delay {metrics['delay_ms']:.0f} ms, force->command "
-              f"{metrics['force_to_first_command_ms']:.0f} ms, force->motion "
-              f"{metrics['force_to_first_motion_ms']:.0f} ms, rms "
-              f"{metrics['rms_tracking_error_mm']:.2f} mm, underruns "
-              f"{metrics['underruns_while_playing']:.0f}, errors {metrics['robot_errors']:.0f}",
-              flush=True)
+            runs.append(metrics)
+        numeric = [k for k, v in runs[0].items() if isinstance(v, float)]
+        summary = {k: float(np.nanmedian([r[k] for r in runs])) for k in numeric}
+        summary["delay_ms_min"] = float(min(r["delay_ms"] for r in runs))
+        summary["delay_ms_max"] = float(max(r["delay_ms"] for r in runs))
+        summary["underruns_while_playing_max"] = float(max(r["underruns_while_playing"]
+                                                           for r in runs))
+        summary["robot_errors_max"] = float(max(r["robot_errors"] for r in runs))
+        results[name] = {
+            "median_of_repeats": summary, "repeats": runs,
+            "configuration": {"sample_rate_hz": rate, "target_fill": fill,
+                              "network_jitter": ("normal mean 10 ms, sd 8 ms, clipped to "
+                                                 "[0, 71] ms, in order" if jitter
+                                                 else "none (loopback)"),
+                              "extra": list(extra)}}
+        print(f"{name}: delay {summary['delay_ms']:.0f} ms ({summary['delay_ms_min']:.0f}-"
+              f"{summary['delay_ms_max']:.0f}), force->command "
+              f"{summary['force_to_first_command_ms']:.0f} ms, force->motion "
+              f"{summary['force_to_first_motion_ms']:.0f} ms, rms "
+              f"{summary['rms_tracking_error_mm']:.2f} mm, underruns max "
+              f"{summary['underruns_while_playing_max']:.0f}, errors max "
+              f"{summary['robot_errors_max']:.0f}", flush=True)
     write_result("haptic_loop", {
         "description": __doc__.strip().splitlines()[0],
         "units": {"*_ms": "ms", "*_mm": "mm", "*_n": "N", "*_hz": "Hz"},
-        "duration_s": args.duration, "machine": machine_info(), "results": results})
+        "duration_s": args.duration, "repeats": args.repeats,
+        "note": ("the mock Panda's velocity lag (15 ms, robot/mock_panda.py) is part of every "
+                 "delay; stamps are the publishers' wall clocks"),
+        "machine": machine_info(), "results": results})
     return 0
 
 

@@ -5,13 +5,14 @@ franka_bridge:
     backend: mock            # mock | panda | fr3 (panda/fr3: issue #5)
     robot: panda             # limit profile: panda | fr3
     base_frame: panda_link0
-    pose_rate_hz: 250.0      # PoseStamped + JointState
+    pose_rate_hz: 100.0      # PoseStamped
+    joint_state_rate_hz: 50.0
     wrench_rate_hz: 250.0    # WrenchStamped; franka_ros used 30 Hz, which adds up to 33 ms force delay
     twist_rate_hz: 50.0
     status_rate_hz: 10.0
     auto_recover: false
     streamer:
-      target_fill: 3
+      target_fill: 4          # 20 ms at 200 Hz; 3 (the thesis value) underran under load here
       hold_timeout_s: 0.1
       resume_policy: catch_up
       drift_policy: reference
@@ -24,7 +25,7 @@ franka_bridge:
 mbs_sim:
   ros__parameters:
     model: pendulum          # bundled name, dotted module or path to a .py model
-    sample_rate_hz: 100.0
+    sample_rate_hz: 200.0    # measured delays in BENCHMARKS.md (30 Hz + fill 3 = 108 ms, thesis 115)
     state_rate_hz: 60.0
     base_frame: panda_link0
     locked_axes: []          # e.g. ["x"] to reproduce the thesis's planar pendulum

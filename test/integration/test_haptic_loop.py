@@ -13,7 +13,7 @@ import pytest
 from exucobot_bridge.analysis.tracking import tracking
 from exucobot_bridge.models.pendulum import DEFAULTS as PENDULUM_DEFAULTS
 from exucobot_bridge.models.pendulum import theory
-from exucobot_bridge.runtime.session import SessionSpec, run_session
+from exucobot_bridge.runtime.session import SessionSpec, run_session, summarise
 
 PUSH_START_S, PUSH_S, PUSH_N = 1.5, 0.3, 5.0
 RUN_S = 9.0
@@ -94,3 +94,23 @@ def test_calibration_keeps_the_untouched_pendulum_at_rest(pushed_loop) -> None:
     assert len(before_push) > 50
     p = np.array([(m.position.x, m.position.y, m.position.z) for m in before_push])
     assert np.abs(p - p[0]).max() < 0.001, "static wrench offsets moved the pendulum"
+
+
+def test_second_model_runs_through_the_same_loop(tmp_path) -> None:
+    """mass_spring_damper (2 kg, 50 N/m along x, ζ = 0.2) through the same nodes: a 2 N push
+    deflects it by about F/k, it settles back, the robot follows, nothing is rejected. (The
+    model's default 200 N/m swings at 10 rad/s with 3 m/s², beyond the joint-safe envelope of
+    1.5 m/s²: the robot would clamp, correctly, and not follow.)"""
+    spec = SessionSpec(duration_s=5.0, push_force_n=(2.0, 0.0, 0.0), push_start_s=1.0,
+                       push_duration_s=PUSH_S,
+                       sim_args=("-p", "model:=mass_spring_damper",
+                                 "-p", "model_params:=[stiffness_x_n_m=50.0]"))
+    result = run_session(spec, tmp_path)
+    assert result.sim.popen.returncode == 0, result.sim.log()
+    refs = [r.msg for r in result.observer.get("/exucobot/reference")]
+    x = np.array([m.position.x for m in refs]) - refs[0].position.x
+    assert 0.01 < x.max() < 0.08, f"peak deflection {x.max():.4f} m (F/k = 0.04 m)"
+    assert abs(x[-1]) < 0.004, f"not settled: {x[-1]:.4f} m"
+    metrics = summarise(result)
+    assert metrics["rms_tracking_error_mm"] < 2.0, metrics
+    assert metrics["robot_errors"] == 0 and metrics["rejected_samples"] == 0, metrics

@@ -44,8 +44,8 @@ class FrankaBridge(Node):
         robot = self.declare_parameter("robot", "panda").value
         self.frame_id = self.declare_parameter("base_frame", "panda_link0").value
         rates = {name: float(self.declare_parameter(name, default).value) for name, default in (
-            ("pose_rate_hz", 250.0), ("wrench_rate_hz", 250.0), ("twist_rate_hz", 50.0),
-            ("status_rate_hz", 10.0))}
+            ("pose_rate_hz", 100.0), ("joint_state_rate_hz", 50.0), ("wrench_rate_hz", 250.0),
+            ("twist_rate_hz", 50.0), ("status_rate_hz", 10.0))}
         for name, value in rates.items():
             if not 0.0 < value <= 1000.0:
                 raise ConfigError(f"parameter {name}={value} must be in (0, 1000] Hz")
@@ -88,6 +88,7 @@ class FrankaBridge(Node):
         self._ring_full = 0
         self._hist_prev = self.loop.period_histogram()
         self.create_timer(1.0 / rates["pose_rate_hz"], self._publish_pose)
+        self.create_timer(1.0 / rates["joint_state_rate_hz"], self._publish_joint_state)
         self.create_timer(1.0 / rates["wrench_rate_hz"], self._publish_wrench)
         self.create_timer(1.0 / rates["twist_rate_hz"], self._publish_twist)
         self.create_timer(1.0 / rates["status_rate_hz"], self._publish_status)
@@ -133,12 +134,14 @@ class FrankaBridge(Node):
             return
         self._last_version = snap.version
         self._pose_pub.publish(conv.pose_msg(snap, self.frame_id))
-        self._joint_pub.publish(conv.joint_state_msg(snap))
         errors = snap.int(L.S_ERRORS)
         if errors != self._last_errors:
             self._last_errors = errors
             self.get_logger().error(f"robot error: {self.loop.text()['last_error']} — motion "
                                     "stopped; call /franka/recover")
+
+    def _publish_joint_state(self) -> None:
+        self._joint_pub.publish(conv.joint_state_msg(self.loop.snapshot()))
 
     def _publish_wrench(self) -> None:
         self._wrench_pub.publish(conv.wrench_msg(self.loop.snapshot(), self.frame_id))

@@ -19,7 +19,7 @@ from std_srvs.srv import Trigger
 from exucobot_bridge.effort import EffortFilter, EffortFilterConfig
 from exucobot_bridge.errors import ConfigError
 from exucobot_bridge.frames.mbs_base_mapping import MbsBaseMapping
-from exucobot_bridge.model import InteractiveModel, ModelConfig, RealtimePacer
+from exucobot_bridge.model import InteractiveModel, ModelConfig, RealtimePacer, SolverError
 from exucobot_bridge.nodes import conversions as conv
 from exucobot_bridge.nodes.node_main import run_node
 from exucobot_bridge.nodes.params import declare_config, declare_str_list
@@ -30,6 +30,16 @@ from exucobot_interfaces.msg import ReferenceSample as ReferenceSampleMsg
 REFERENCE_QOS = QoSProfile(depth=10, reliability=ReliabilityPolicy.BEST_EFFORT)
 STATE_QOS = QoSProfile(depth=10)
 MBS_STATE_QOS = QoSProfile(depth=1, reliability=ReliabilityPolicy.BEST_EFFORT)
+
+
+def _interrupted(exc: BaseException) -> bool:
+    """True if a KeyboardInterrupt is anywhere in the exception's cause/context chain."""
+    seen: BaseException | None = exc
+    while seen is not None:
+        if isinstance(seen, KeyboardInterrupt):
+            return True
+        seen = seen.__cause__ or seen.__context__
+    return False
 
 
 def parse_model_params(items: list[str]) -> dict[str, float]:
@@ -52,7 +62,7 @@ class MbsSim(Node):
         super().__init__("mbs_sim")
         model_name = self.declare_parameter("model", "pendulum").value
         model_params = parse_model_params(declare_str_list(self, "model_params", []))
-        self.sample_rate_hz = float(self.declare_parameter("sample_rate_hz", 100.0).value)
+        self.sample_rate_hz = float(self.declare_parameter("sample_rate_hz", 200.0).value)
         self.state_rate_hz = float(self.declare_parameter("state_rate_hz", 60.0).value)
         self.base_frame = self.declare_parameter("base_frame", "panda_link0").value
         self.mbs_frame = self.declare_parameter("mbs_frame", "mbs").value
@@ -83,6 +93,7 @@ class MbsSim(Node):
         self._started_ns = time.monotonic_ns()
         self._waiting_logged_s = 0.0
         self.rejected_wrenches = 0
+        self._reject_logged: dict[str, float] = {}
         self.behind_reports = 0
         self._compute_s = 0.0
         self._cpu_s = 0.0
@@ -128,8 +139,11 @@ class MbsSim(Node):
         result = self.effort.update(w[:3], w[3:], time.time_ns())
         if not result.accepted:
             self.rejected_wrenches += 1
-            self.get_logger().warn(f"wrench rejected ({result.reason}): {result.detail}",
-                                   throttle_duration_sec=1.0)
+            now = time.monotonic()
+            if now - self._reject_logged.get(str(result.reason), -1e9) > 1.0:  # per reason
+                self._reject_logged[str(result.reason)] = now
+                self.get_logger().warn(f"wrench rejected ({result.reason}): {result.detail} "
+                                       f"({self.rejected_wrenches} rejected so far)")
 
     def _on_status(self, msg: StreamerStatus) -> None:
         mode, self._robot_mode = self._robot_mode, msg.robot_mode
@@ -189,6 +203,10 @@ class MbsSim(Node):
         sim_before_s = self.model.sim_time_s
         try:
             self._advance_and_publish()
+        except SolverError as exc:
+            if _interrupted(exc):  # SIGINT landed inside an Exudyn step: a clean shutdown
+                raise KeyboardInterrupt from exc
+            raise
         finally:
             self._compute_s += (time.perf_counter_ns() - started_ns) * 1e-9
             self._cpu_s += (time.thread_time_ns() - started_cpu_ns) * 1e-9
@@ -230,6 +248,11 @@ class MbsSim(Node):
                   f"{self._advanced_s / self._compute_s:.1f}x wall, with ROS I/O); behind real "
                   f"time {self.behind_reports} times; {self.rejected_wrenches} wrenches rejected",
                   flush=True)
+        else:
+            print(f"mbs_sim: never simulated (start pose received: "
+                  f"{self._latest_pose is not None}, calibration "
+                  f"{self.effort.calibration_progress[0]}/{self.effort.calibration_progress[1]});"
+                  f" {self.rejected_wrenches} wrenches rejected", flush=True)
         self.model.close()
 
 

@@ -6,6 +6,7 @@ import sys
 from collections.abc import Callable
 
 import rclpy
+from rclpy.exceptions import ParameterException
 from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
 
@@ -13,8 +14,9 @@ from rclpy.node import Node
 def run_node(make_node: Callable[[], Node], args: list[str] | None = None) -> int:
     """Create the node, spin it until shutdown; exit 0 on SIGINT/SIGTERM, 2 on invalid config.
 
-    A node whose constructor raises ValueError (an invalid parameter; the message names it) is
-    reported on stderr and the process exits 2 without a traceback.
+    A node whose constructor raises ValueError or an rclpy ParameterException (an invalid
+    parameter or value type; the message names it) is reported on stderr and the process exits 2
+    without a traceback.
     """
     rclpy.init(args=args if args is not None else sys.argv)
     node: Node | None = None
@@ -24,9 +26,18 @@ def run_node(make_node: Callable[[], Node], args: list[str] | None = None) -> in
         return 0
     except (KeyboardInterrupt, ExternalShutdownException):
         return 0
-    except ValueError as exc:
+    except (ValueError, ParameterException) as exc:
+        if node is not None and not rclpy.ok():
+            return 0  # see below
         print(f"refusing to start: {exc}", file=sys.stderr)
         return 2
+    except Exception:
+        # SIGINT/SIGTERM shut the context down and raise KeyboardInterrupt wherever Python is;
+        # inside a pybind11 call (a message conversion, an Exudyn step) it surfaces as another
+        # error. After a shutdown that is a clean stop, not a failure.
+        if node is not None and not rclpy.ok():
+            return 0
+        raise
     finally:
         if node is not None:
             close = getattr(node, "close", None)

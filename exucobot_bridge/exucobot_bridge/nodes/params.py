@@ -12,6 +12,7 @@ import typing
 from typing import Any, TypeVar
 
 from rclpy.node import Node
+from rclpy.parameter import Parameter
 
 from exucobot_bridge.errors import ConfigError
 
@@ -54,7 +55,6 @@ def declare_config(node: Node, prefix: str, cls: type[T], overrides: dict[str, A
 
 
 def declare_str_list(node: Node, name: str, default: list[str]) -> list[str]:
-    from rcl_interfaces.msg import ParameterDescriptor, ParameterType
-
-    descriptor = ParameterDescriptor(type=ParameterType.PARAMETER_STRING_ARRAY)
-    return list(node.declare_parameter(name, default, descriptor).value or [])
+    """A string-array parameter (an empty default would otherwise be typed as a byte array)."""
+    value = node.declare_parameter(name, Parameter.Type.STRING_ARRAY).value
+    return list(default) if value is None else list(value)

@@ -54,29 +54,74 @@ def header_s(msg) -> float:
     return msg.header.stamp.sec + msg.header.stamp.nanosec * 1e-9
 
 
-def run_session(spec: SessionSpec, log_dir: Path, relay: list[str] | None = None) -> SessionResult:
-    """Start the bridge (mock) and mbs_sim, wait `duration_s` after the first reference sample,
-    stop both with SIGINT. `relay`: optional extra executable + args started in between."""
+def observed_from_the_start(result: SessionResult) -> str | None:
+    """None if this observer saw the session from its start, else what it missed.
+
+    DDS discovery between the observer and a node occasionally took 2-3 s here, so the first
+    second of robot state could be missing although the nodes talked to each other from the
+    start; such a session is not a valid measurement."""
+    refs = result.observer.get("/exucobot/reference")
+    poses = result.observer.get("/franka/ee_pose")
+    if not refs or not poses:
+        return "no reference samples or no poses at all"
+    if refs[0].msg.sequence > 1:
+        return f"first reference sample seen was number {refs[0].msg.sequence}"
+    if header_s(poses[0].msg) > header_s(refs[0].msg) - 0.2:
+        return "the first pose seen came after the simulation had started"
+    return None
+
+
+def run_session(spec: SessionSpec, log_dir: Path, relay: list[str] | None = None,
+                attempts: int = 3) -> SessionResult:
+    """Start mbs_sim and the bridge (mock), wait `duration_s` after the first reference sample,
+    stop both with SIGINT. `relay`: optional extra executable + args started in between.
+    A session the observer did not see from its start is run again (up to `attempts`)."""
+    for attempt in range(1, attempts + 1):
+        result = _run_session_once(spec, log_dir, relay, _fresh_domain())
+        missed = observed_from_the_start(result)
+        if missed is None:
+            return result
+        print(f"session attempt {attempt}: {missed} (late DDS discovery of the observer)"
+              + ("; running it again" if attempt < attempts else ""), flush=True)
+    raise RuntimeError(f"no complete session in {attempts} attempts: {missed}")
+
+
+_sessions = itertools.count()
+
+
+def _fresh_domain() -> int:
+    """A DDS domain no earlier session of this process used: participants of stopped nodes
+    linger in discovery until their lease expires, and a new run in the same domain was seen to
+    match late."""
+    return 1 + (os.getpid() * 37 + next(_sessions) * 11) % 200
+
+
+def _run_session_once(spec: SessionSpec, log_dir: Path, relay: list[str] | None,
+                      domain: int) -> SessionResult:
     log_dir.mkdir(parents=True, exist_ok=True)
-    # a DDS domain of its own, so no other run on this machine can cross-talk with this one
-    os.environ.setdefault("ROS_DOMAIN_ID", str(100 + os.getpid() % 100))
+    # a DDS domain of its own (the observer's context and the child processes read it)
+    previous = os.environ.get("ROS_DOMAIN_ID")
+    os.environ["ROS_DOMAIN_ID"] = str(domain)
     os.environ.setdefault("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
-    observer = Observer(dict(TOPICS), best_effort=("/exucobot/reference",))
+    try:
+        observer = Observer(dict(TOPICS), best_effort=("/exucobot/reference",))
+        return _observe(spec, log_dir, relay, observer)
+    finally:
+        if previous is None:
+            os.environ.pop("ROS_DOMAIN_ID", None)
+        else:
+            os.environ["ROS_DOMAIN_ID"] = previous
+
+
+def _observe(spec: SessionSpec, log_dir: Path, relay: list[str] | None,
+             observer: Observer) -> SessionResult:
     f = spec.push_force_n
     procs: list[NodeProcess] = []
     try:
-        # Start order: mbs_sim first, and the bridge only once this observer has discovered
-        # mbs_sim's publisher (mbs_sim simulates only after the bridge's start pose and its
-        # calibration), so a late DDS discovery (seen here: up to 2 s) cannot hide the start.
-        sim = start_node("mbs_sim", log_dir, *spec.sim_args)
-        procs.append(sim)
-        observer.wait_for(lambda: observer.node.count_publishers("/exucobot/reference") > 0,
-                          30.0, "DDS discovery of mbs_sim's reference publisher")
-        extra = [start_node(relay[0], log_dir, *relay[1:], params_file=None)] if relay else []
-        procs += extra
-        if relay:
-            observer.wait_for(lambda: observer.node.count_publishers(spec.reference_topic) > 0,
-                              30.0, f"DDS discovery of {relay[0]}")
+        # Start order: the bridge first, until this observer receives its poses (the endpoints
+        # of the bridge were seen to be discovered up to 2.5 s late); then mbs_sim, which starts
+        # simulating only after the bridge's start pose and a 1 s calibration, so the observer
+        # has discovered its publisher before the first sample.
         bridge = start_node("mock_panda", log_dir,
                             "-p", f"mock.push_force_n:=[{f[0]}, {f[1]}, {f[2]}]",
                             "-p", f"mock.push_start_s:={spec.push_start_s}",
@@ -84,6 +129,15 @@ def run_session(spec: SessionSpec, log_dir: Path, relay: list[str] | None = None
                             "-r", f"/exucobot/reference:={spec.reference_topic}",
                             *spec.bridge_args)
         procs.append(bridge)
+        observer.wait_for(lambda: len(observer.get("/franka/ee_pose")) > 0, 60.0,
+                          "the bridge's first pose (DDS discovery of franka_bridge)")
+        extra = [start_node(relay[0], log_dir, *relay[1:], params_file=None)] if relay else []
+        procs += extra
+        if relay:
+            observer.wait_for(lambda: observer.node.count_publishers(spec.reference_topic) > 0,
+                              30.0, f"DDS discovery of {relay[0]}")
+        sim = start_node("mbs_sim", log_dir, *spec.sim_args)
+        procs.insert(0, sim)  # stopped first: the bridge then ramps down on the reference stall
         result = SessionResult(observer, bridge, sim, extra)
         observer.wait_for(lambda: len(observer.get("/exucobot/reference")) > 0, 60.0,
                           "the first reference sample from mbs_sim")
@@ -91,7 +145,7 @@ def run_session(spec: SessionSpec, log_dir: Path, relay: list[str] | None = None
         observer.wait_for(lambda: time.time() > first + spec.duration_s,
                           spec.duration_s + 30.0, f"{spec.duration_s} s of the session")
     finally:
-        for proc in procs:  # mbs_sim first: the bridge then ramps down on the reference stall
+        for proc in procs:
             proc.stop()
         observer.close()
     return result

@@ -1,0 +1,79 @@
+"""Bad input at the node level: each gets a clear log line naming the problem; invalid
+parameters or models make a node refuse to start and say which."""
+
+from __future__ import annotations
+
+import math
+import time
+
+import pytest
+from geometry_msgs.msg import WrenchStamped
+
+from exucobot_bridge.runtime.processes import Observer, start_node
+
+pytestmark = pytest.mark.dds
+
+
+@pytest.mark.parametrize(("executable", "args", "named"), [
+    ("franka_bridge", ("-p", "backend:=fr4"), "unknown backend 'fr4'; choose one of: mock"),
+    ("franka_bridge", ("-p", "robot:=ur5"), "robot='ur5'"),
+    ("franka_bridge", ("-p", "streamer.target_fill:=0"), "target_fill"),
+    ("franka_bridge", ("-p", "pose_rate_hz:=0.0"), "pose_rate_hz"),
+    ("mock_panda", ("-p", "backend:=fr3"), "runs only backend 'mock'"),
+    ("mbs_sim", ("-p", "sample_rate_hz:=-5.0"), "sample_rate_hz"),
+    ("mbs_sim", ("-p", "model:=no_such_model"), "no_such_model"),
+    ("mbs_sim", ("-p", "model_params:=[length_m]"), "'length_m' must be 'name=number'"),
+    ("mbs_sim", ("-p", "locked_axes:=[w]"), "unknown axis 'w'"),
+    ("mbs_sim", ("-p", "effort.max_force_n:=-1.0"), "max_force_n"),
+])
+def test_node_refuses_to_start_on_invalid_input_and_names_it(tmp_path, executable, args,
+                                                             named) -> None:
+    proc = start_node(executable, tmp_path, *args)
+    try:
+        code = proc.popen.wait(timeout=60)
+    finally:
+        proc.stop()
+    log = proc.log()
+    assert code == 2, f"{executable} {args} exited {code}:\n{log}"
+    assert "refusing to start" in log and named in log, log
+    assert "Traceback" not in log, log
+
+
+def test_model_file_that_fails_to_import_is_named(tmp_path) -> None:
+    broken = tmp_path / "broken_model.py"
+    broken.write_text("import exudyn\nraise RuntimeError('boom in the user model')\n")
+    proc = start_node("mbs_sim", tmp_path, "-p", f"model:={broken}")
+    code = proc.popen.wait(timeout=60)
+    log = proc.log()
+    assert code == 2 and "broken_model" in log and "boom in the user model" in log, log
+
+
+def wrench(fx: float, frame: str = "panda_link0") -> WrenchStamped:
+    msg = WrenchStamped()
+    msg.header.frame_id = frame
+    msg.header.stamp.sec, msg.header.stamp.nanosec = divmod(time.time_ns(), 1_000_000_000)
+    msg.wrench.force.x = fx
+    return msg
+
+
+def test_mbs_sim_names_a_missing_start_pose_and_bad_wrenches(tmp_path) -> None:
+    observer = Observer({})
+    publisher = observer.node.create_publisher(WrenchStamped, "/franka/external_wrench", 10)
+    sim = start_node("mbs_sim", tmp_path, "-p", "start_pose_timeout_s:=1.0")
+    try:
+        observer.wait_for(lambda: publisher.get_subscription_count() > 0, 30.0,
+                          "mbs_sim's wrench subscription")
+        for msg in (wrench(math.nan), wrench(math.inf), wrench(500.0), wrench(1.0, "tool0")):
+            publisher.publish(msg)
+            time.sleep(0.2)
+        observer.wait_for(lambda: "still waiting after" in sim.log(), 20.0,
+                          "mbs_sim to report the missing start pose")
+    finally:
+        sim.stop()
+        observer.close()
+    log = sim.log()
+    assert "no start pose on /franka/ee_pose" in log, log
+    assert "wrench rejected (non_finite)" in log, log
+    assert "wrench rejected (spike)" in log and "500.0 N exceeds spike_force_n" in log, log
+    assert "wrench in frame 'tool0', expected 'panda_link0': ignored" in log, log
+    assert "4 wrenches rejected" in log, log
