@@ -7,12 +7,16 @@ mock robot follow. Checked: the swing, the tracking, the decay, no errors, calib
 
 from __future__ import annotations
 
+import itertools
+
 import numpy as np
 import pytest
 
 from exucobot_bridge.analysis.tracking import tracking
+from exucobot_bridge.model import InteractiveModel
 from exucobot_bridge.models.pendulum import DEFAULTS as PENDULUM_DEFAULTS
 from exucobot_bridge.models.pendulum import theory
+from exucobot_bridge.nodes.conversions import mbs_state_from_msg
 from exucobot_bridge.runtime.session import SessionSpec, run_session, summarise
 
 PUSH_START_S, PUSH_S, PUSH_N = 1.5, 0.3, 5.0
@@ -114,3 +118,33 @@ def test_second_model_runs_through_the_same_loop(tmp_path) -> None:
     metrics = summarise(result)
     assert metrics["rms_tracking_error_mm"] < 2.0, metrics
     assert metrics["robot_errors"] == 0 and metrics["rejected_samples"] == 0, metrics
+
+
+def test_mbs_state_lets_a_mirror_show_the_tip_where_the_reference_puts_it(pushed_loop) -> None:
+    """MbsState at ~60 Hz; applied to a second, non-integrating build of the same model (what
+    the VR node does) it puts the tip where the ReferenceSample of the same sim time has it."""
+    observer, _, _ = pushed_loop
+    states = [r.msg for r in observer.get("/exucobot/mbs_state")]
+    assert len(states) > 30, "no MbsState stream"
+    sim_times = np.array([s.sim_time for s in states])
+    rate_hz = 1.0 / np.median(np.diff(sim_times))
+    assert 40.0 < rate_hz < 80.0, f"MbsState at {rate_hz:.1f} Hz, configured 60"
+    assert all(b.step > a.step for a, b in itertools.pairwise(states))
+    refs = {round(r.msg.sim_time, 6): r.msg for r in observer.get("/exucobot/reference")}
+    mirror = InteractiveModel.load("pendulum")
+    first = states[0]
+    ref0 = refs[round(first.sim_time, 6)]
+    mirror.apply_system_state(mbs_state_from_msg(first))
+    offset = np.array([ref0.position.x, ref0.position.y, ref0.position.z]) - \
+        mirror.uip_state().position_m  # the start-pose mapping (identity rotation)
+    checked = 0
+    for state in states[::10]:
+        ref = refs.get(round(state.sim_time, 6))
+        if ref is None:
+            continue
+        mirror.apply_system_state(mbs_state_from_msg(state))
+        tip_base = mirror.uip_state().position_m + offset
+        assert np.allclose(tip_base, [ref.position.x, ref.position.y, ref.position.z],
+                           atol=1e-9), state.sim_time
+        checked += 1
+    assert checked > 5

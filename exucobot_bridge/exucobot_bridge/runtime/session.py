@@ -17,11 +17,11 @@ from geometry_msgs.msg import PoseStamped, TwistStamped, WrenchStamped
 
 from exucobot_bridge.analysis.tracking import percentiles, tracking
 from exucobot_bridge.runtime.processes import NodeProcess, Observer, start_node
-from exucobot_interfaces.msg import ReferenceSample, StreamerStatus
+from exucobot_interfaces.msg import MbsState, ReferenceSample, StreamerStatus
 
 TOPICS = {"/franka/ee_pose": PoseStamped, "/exucobot/reference": ReferenceSample,
           "/franka/status": StreamerStatus, "/franka/external_wrench": WrenchStamped,
-          "/franka/commanded_twist": TwistStamped}
+          "/franka/commanded_twist": TwistStamped, "/exucobot/mbs_state": MbsState}
 
 
 @dataclass(frozen=True)
@@ -104,7 +104,8 @@ def _run_session_once(spec: SessionSpec, log_dir: Path, relay: list[str] | None,
     os.environ["ROS_DOMAIN_ID"] = str(domain)
     os.environ.setdefault("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
     try:
-        observer = Observer(dict(TOPICS), best_effort=("/exucobot/reference",))
+        observer = Observer(dict(TOPICS),
+                            best_effort=("/exucobot/reference", "/exucobot/mbs_state"))
         return _observe(spec, log_dir, relay, observer)
     finally:
         if previous is None:
