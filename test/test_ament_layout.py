@@ -84,3 +84,5 @@ def test_colcon_build_installs_the_layout_ros2_run_uses(colcon_install, monkeypa
     config = colcon_install / "exucobot_bridge" / "share" / "exucobot_bridge" / "config"
     assert sorted(p.name for p in config.glob("*.yaml")) == sorted(
         p.name for p in (ROOT / "config").glob("*.yaml"))
+    launch = colcon_install / "exucobot_bridge" / "share" / "exucobot_bridge" / "launch"
+    assert (launch / "haptic.launch.py").is_file()
