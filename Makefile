@@ -19,6 +19,7 @@ test: setup lint
 
 lint: setup
 	@$(VENV)/bin/ruff check .
+	@$(VENV)/bin/mypy
 
 bench: setup
 	@$(VPY) benchmarks/run_all.py

@@ -126,7 +126,7 @@ class ClosedLoopResult:
 
     def displacement_m(self) -> Array:
         """Measured EE position minus its value at t = 0, (n, 3), m."""
-        return self.measured_base_m - self.measured_base_m[0]
+        return np.asarray(self.measured_base_m - self.measured_base_m[0], dtype=np.float64)
 
 
 class _Clock:
@@ -212,7 +212,7 @@ def simulate(config: ClosedLoopConfig) -> ClosedLoopResult:
     model.close()
     errors = int(record[L.S_ERRORS:L.S_ERRORS + 1].view(np.int64)[0])
     return ClosedLoopResult(
-        t_s, reference, uip_series, measured, force_series, published,
+        np.asarray(t_s, dtype=np.float64), reference, uip_series, measured, force_series, published,
         float("nan") if model_start_ns is None else model_start_ns * 1e-9,
         errors, channels.read_text()["last_error"])
 

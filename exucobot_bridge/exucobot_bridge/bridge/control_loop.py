@@ -25,7 +25,7 @@ from exucobot_bridge.effort.inertia_compensation import InertiaCompensation
 from exucobot_bridge.robot.backend import CONTROL_PERIOD_NS, RobotBackend, RobotError, RobotState
 from exucobot_bridge.robot.mock_panda import MockPanda
 from exucobot_bridge.trajectory.streamer import Streamer
-from exucobot_bridge.trajectory.streamer_config import StreamerState
+from exucobot_bridge.trajectory.streamer_config import StreamerState, StreamerStats, TickOutput
 
 _ZERO6 = np.zeros(6)
 
@@ -212,7 +212,7 @@ class ControlLoop:
             self._period_max_s = period_s
         self._record[L.S_PERIOD_LAST] = period_s
 
-    def _write_state(self, out) -> None:  # out: TickOutput | None
+    def _write_state(self, out: TickOutput | None) -> None:
         st, rec, ints = self.state, self._record, self._ints
         stats = self.streamer.stats
         self.ch.state.begin_write()
@@ -224,7 +224,8 @@ class ControlLoop:
             self._last_reason = stats.last_reject_reason
             self.ch.write_text(last_reject_reason=self._last_reason or "")
 
-    def _fill_record(self, st, rec, ints, stats, out) -> None:
+    def _fill_record(self, st: RobotState, rec: np.ndarray, ints: np.ndarray,
+                     stats: StreamerStats, out: TickOutput | None) -> None:
         ints[L.S_TICK] = self._ticks
         ints[L.S_ROBOT_TIME_NS] = st.time_ns
         ints[L.S_WALL_TIME_NS] = self._wall_ns()

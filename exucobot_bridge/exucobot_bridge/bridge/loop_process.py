@@ -15,6 +15,7 @@ import signal
 import time
 from dataclasses import dataclass
 from multiprocessing import shared_memory
+from typing import TYPE_CHECKING
 
 import numpy as np
 
@@ -24,6 +25,9 @@ from exucobot_bridge.bridge.loop_layout import LoopChannels
 from exucobot_bridge.errors import ExucobotBridgeError
 from exucobot_bridge.robot.backend import RobotBackend
 from exucobot_bridge.trajectory.reference_sample import ReferenceSample
+
+if TYPE_CHECKING:
+    from multiprocessing.queues import Queue
 
 
 class BackendUnavailableError(ExucobotBridgeError):
@@ -40,15 +44,23 @@ def make_backend(config: LoopConfig) -> RobotBackend:
         "0.9.2) and fr3 (pylibfranka) backends arrive with issue #5; use backend:=mock")
 
 
-def _loop_main(shm_name: str, config: LoopConfig, error_queue: mp.Queue) -> None:
+def _buffer(shm: shared_memory.SharedMemory) -> memoryview:
+    buf = shm.buf
+    if buf is None:
+        raise BackendUnavailableError(f"shared memory {shm.name} is closed")
+    return buf
+
+
+def _loop_main(shm_name: str, config: LoopConfig, error_queue: Queue[str]) -> None:
     from exucobot_bridge.bridge.control_loop import ControlLoop
 
     # A spawned child shares its parent's resource tracker, so attaching registers nothing new
     # and the segment stays until the node process unlinks it.
     shm = shared_memory.SharedMemory(name=shm_name)
-    loop = channels = None
+    loop: ControlLoop | None = None
+    channels: LoopChannels | None = None
     try:
-        channels = LoopChannels(shm.buf)
+        channels = LoopChannels(_buffer(shm))
         try:
             loop = ControlLoop(config, make_backend(config), channels)
         except Exception as exc:  # reported to the node, which logs it by name
@@ -56,7 +68,12 @@ def _loop_main(shm_name: str, config: LoopConfig, error_queue: mp.Queue) -> None
             return
         error_queue.put("")
         signal.signal(signal.SIGINT, signal.SIG_IGN)  # the node decides when to stop
-        signal.signal(signal.SIGTERM, lambda *_: loop is not None and loop.request_stop())
+
+        def on_sigterm(*_: object) -> None:
+            if loop is not None:
+                loop.request_stop()
+
+        signal.signal(signal.SIGTERM, on_sigterm)
         loop.run()
     finally:
         loop = channels = None  # drop the numpy views of the segment before closing it
@@ -86,11 +103,12 @@ class LoopProcess:
     def __init__(self, config: LoopConfig, start_timeout_s: float = 30.0) -> None:
         self.config = config
         self._shm = shared_memory.SharedMemory(create=True, size=L.regions().total)
-        self._shm.buf[:] = b"\0" * len(self._shm.buf)
-        self.channels = LoopChannels(self._shm.buf)
+        buf = _buffer(self._shm)
+        buf[:] = b"\0" * len(buf)
+        self.channels = LoopChannels(buf)
         self._command = np.zeros(L.COMMAND_WORDS)
         ctx = mp.get_context("spawn")
-        errors: mp.Queue = ctx.Queue()
+        errors: Queue[str] = ctx.Queue()
         self._process = ctx.Process(target=_loop_main, args=(self._shm.name, config, errors),
                                     name="exucobot-control-loop", daemon=False)
         self._process.start()

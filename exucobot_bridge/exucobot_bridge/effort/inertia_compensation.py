@@ -110,7 +110,7 @@ class InertiaCompensation:
         """Feed one tick's measured EE position (3,) m and reported wrench (6,) [N, N·m], both
         base frame, at robot time `time_ns`; returns the compensated wrench (6,) — the same
         array every call (overwritten)."""
-        p0, p1, p2 = (float(x) for x in position_base_m)  # type: ignore[union-attr]
+        p0, p1, p2 = (float(x) for x in position_base_m)  # type: ignore[union-attr, arg-type]
         if self._time_ns is not None and time_ns > self._time_ns:
             dt = (time_ns - self._time_ns) * 1e-9
             px, py, pz = self._p

@@ -17,6 +17,7 @@ import site
 import sys
 from dataclasses import dataclass
 from pathlib import Path
+from typing import cast
 
 import numpy as np
 import pinocchio as pin
@@ -182,7 +183,7 @@ class PandaKinematics:
 
     def flange_position_base_m(self) -> np.ndarray:
         """(3,) flange (panda_link8) origin in the base frame, m."""
-        return self._data.oMf[self._flange_id].translation.copy()
+        return cast("np.ndarray", self._data.oMf[self._flange_id].translation.copy())
 
     def jacobian(self) -> np.ndarray:
         """(6, 7) EE Jacobian, LOCAL_WORLD_ALIGNED: twist_base = J @ dq (m/s, rad/s)."""
@@ -221,7 +222,7 @@ class PandaKinematics:
             return jac.T @ np.linalg.solve(gram, twist)
         # J⁺ twist + pull - J⁺ J pull = pull + J⁺ (twist - J pull): one solve instead of two
         pull = nullspace_gain * (np.asarray(nullspace_target_q, dtype=float) - self._q)
-        return pull + jac.T @ np.linalg.solve(gram, twist - jac @ pull)
+        return cast("np.ndarray", pull + jac.T @ np.linalg.solve(gram, twist - jac @ pull))
 
     def check_cartesian_velocity(
         self,

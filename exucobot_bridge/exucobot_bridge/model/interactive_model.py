@@ -287,7 +287,8 @@ class InteractiveModel:
         state_list = [state.ode2, state.ode2_t, state.ode1, state.algebraic, state.data]
         system_data = self._mbs.systemData
         for configuration in (_CURRENT, _VISUALIZATION):
-            system_data.SetSystemState(state_list, configuration)
+            # the stub asks for lists; numpy arrays work
+            system_data.SetSystemState(state_list, configuration)  # type: ignore[arg-type]
             system_data.SetTime(state.sim_time_s, configuration)
         self._mirror = True
         self._mirror_time_s = state.sim_time_s
@@ -377,7 +378,8 @@ class InteractiveModel:
                 self._mbs.SetPreStepUserFunction(pre_step)
             solver = exu.MainSolverImplicitSecondOrder()
             try:
-                solver.InitializeSolver(self._mbs, self._settings)
+                # the stub lacks the arguments
+                solver.InitializeSolver(self._mbs, self._settings)  # type: ignore[call-arg, misc]
             except Exception as exc:
                 raise SolverError(
                     f"model '{self._name}': solver initialisation failed: "

@@ -138,7 +138,7 @@ class MockPandaConfig:
             value = getattr(self, name)
             if not isinstance(value, numbers.Real) or not math.isfinite(value):
                 raise ConfigError(f"{name}={value!r} must be a finite number")
-            if not low <= value <= high:
+            if not low <= float(value) <= high:
                 raise ConfigError(f"{name}={value!r} is outside [{low}, {high}]")
         if not isinstance(self.limits, LimitProfile):
             raise ConfigError(f"limits must be a LimitProfile, got {type(self.limits).__name__}")

@@ -10,6 +10,8 @@ with the pose are reproduced, not their physics.
 
 from __future__ import annotations
 
+from typing import cast
+
 import numpy as np
 
 # Table 3.2: joint configurations in rad.
@@ -42,10 +44,10 @@ class StaticOffsetModel:
 
     def _basis_matrix(self) -> np.ndarray:
         diff = THESIS_POSES_Q_RAD[:, None, :] - THESIS_POSES_Q_RAD[None, :, :]
-        return np.exp(-np.sum(diff * diff, axis=2) * self._inv_length_sq)
+        return cast("np.ndarray", np.exp(-np.sum(diff * diff, axis=2) * self._inv_length_sq))
 
     def offset(self, q_rad: np.ndarray) -> np.ndarray:
         """Static wrench offset (6,) at configuration `q_rad` (7,)."""
         diff = THESIS_POSES_Q_RAD - q_rad
         weights = np.exp(-np.einsum("ij,ij->i", diff, diff) * self._inv_length_sq)
-        return self._mean + weights @ self._alpha
+        return cast("np.ndarray", self._mean + weights @ self._alpha)

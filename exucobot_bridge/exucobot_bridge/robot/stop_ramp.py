@@ -9,6 +9,7 @@ judges them (norms of backward-Euler differences), stay within the profile's Car
 from __future__ import annotations
 
 import math
+from typing import cast
 
 import numpy as np
 
@@ -40,7 +41,7 @@ def _quintic_samples(v0: np.ndarray, a0: np.ndarray, duration_s: float, dt_s: fl
     # Hermite quintic basis for value and slope at tau = 0 with everything zero at tau = 1.
     h_value = 1.0 - 10.0 * tau**3 + 15.0 * tau**4 - 6.0 * tau**5
     h_slope = tau - 6.0 * tau**3 + 8.0 * tau**4 - 3.0 * tau**5
-    return h_value * v0[None, :] + h_slope * duration_s * a0[None, :]
+    return cast("np.ndarray", h_value * v0[None, :] + h_slope * duration_s * a0[None, :])
 
 
 def stop_ramp(

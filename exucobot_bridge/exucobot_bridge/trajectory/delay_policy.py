@@ -22,6 +22,7 @@ import enum
 import math
 from collections.abc import Sequence
 
+import numpy as np
 from ruckig import ControlInterface, InputParameter, Result, Ruckig, Trajectory
 
 from exucobot_bridge.trajectory.limit_profiles import LimitProfile
@@ -144,8 +145,8 @@ def stop_time_bound_s(speed_m_s: float, acceleration_m_s2: float, jerk_m_s3: flo
 
 
 def drift_correction(
-    reference: Sequence[float],
-    measured: Sequence[float],
+    reference: Sequence[float] | np.ndarray,
+    measured: Sequence[float] | np.ndarray,
     gain_per_s: float,
     max_speed_m_s: float,
 ) -> tuple[float, float, float]:

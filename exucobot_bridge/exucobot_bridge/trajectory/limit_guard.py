@@ -87,7 +87,9 @@ class LimitGuard:
             self.clamps += 1
         return clamped
 
-    def _group(self, k: int, wx: float, wy: float, wz: float, limits: tuple) -> bool:
+    def _group(
+        self, k: int, wx: float, wy: float, wz: float, limits: tuple[float, float, float]
+    ) -> bool:
         V, A, J = limits
         dt = self.tick_s
         c, acc = self.command, self.acceleration

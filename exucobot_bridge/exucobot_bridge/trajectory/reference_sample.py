@@ -6,7 +6,9 @@ A sample is the state the robot should reach at the end of its segment: it close
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from dataclasses import dataclass
+from typing import cast
 
 Vector3 = tuple[float, float, float]
 ZERO3: Vector3 = (0.0, 0.0, 0.0)
@@ -57,5 +59,5 @@ class ReferenceSample:
 
 
 def _vec3(values: object) -> Vector3:
-    x, y, z = values  # type: ignore[misc]
+    x, y, z = cast("Sequence[float]", values)
     return (float(x), float(y), float(z))

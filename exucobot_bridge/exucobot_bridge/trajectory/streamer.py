@@ -264,10 +264,12 @@ class Streamer:
     ) -> None:
         """Ruckig from `current` to `sample`, at least its span plus `remaining` (s) long."""
         remaining += self._span_s(sample)
-        plan = self._planner.catch_up(current, _state_of(sample), max(remaining, 0.0))
-        if plan is None:  # fall back to a polynomial over the remaining time
+        ruckig = self._planner.catch_up(current, _state_of(sample), max(remaining, 0.0))
+        plan: Segment
+        if ruckig is None:  # fall back to a polynomial over the remaining time
             plan = self._make(current, _state_of(sample), max(remaining, self.config.tick_s))
         else:
+            plan = ruckig
             self._catch_ups += 1
         self._segment = plan
         self._end_state = _state_of(sample)
