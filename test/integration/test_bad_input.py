@@ -77,3 +77,22 @@ def test_mbs_sim_names_a_missing_start_pose_and_bad_wrenches(tmp_path) -> None:
     assert "wrench rejected (spike)" in log and "500.0 N exceeds spike_force_n" in log, log
     assert "wrench in frame 'tool0', expected 'panda_link0': ignored" in log, log
     assert "4 wrenches rejected" in log, log
+
+
+def test_recalibrate_service_restarts_the_wrench_calibration(tmp_path) -> None:
+    from std_srvs.srv import Trigger
+
+    observer = Observer({})
+    sim = start_node("mbs_sim", tmp_path)
+    try:
+        client = observer.node.create_client(Trigger, "/mbs_sim/recalibrate")
+        assert client.wait_for_service(timeout_sec=30.0)
+        future = client.call_async(Trigger.Request())
+        observer.wait_for(future.done, 10.0, "the recalibrate service")
+        response = future.result()
+        assert response.success
+        assert "recalibrating from the next 250 wrench samples" in response.message
+        observer.wait_for(lambda: "do not touch the robot" in sim.log(), 5.0, "the log line")
+    finally:
+        sim.stop()
+        observer.close()
