@@ -28,6 +28,7 @@ from exucobot_bridge.trajectory.streamer import Streamer
 from exucobot_bridge.trajectory.streamer_config import StreamerState, StreamerStats, TickOutput
 
 _ZERO6 = np.zeros(6)
+STATS_EVERY_TICKS = 10
 
 
 class ControlLoop:
@@ -56,6 +57,8 @@ class ControlLoop:
         self._ticks = 0
         self._parent = os.getppid()
         self._last_reason: str | None = None
+        self._stats: StreamerStats | None = None
+        self._stats_streamer: Streamer | None = None
         self._inertia = InertiaCompensation(config.inertia_compensation)
         self.state: RobotState = backend.start()
         self._push_t0_ns: int | None = None  # robot time of the first reference sample
@@ -214,7 +217,12 @@ class ControlLoop:
 
     def _write_state(self, out: TickOutput | None) -> None:
         st, rec, ints = self.state, self._record, self._ints
-        stats = self.streamer.stats
+        # The statistics snapshot (a frozen dataclass) is rebuilt every STATS_EVERY_TICKS only:
+        # the node reads it at its status rate (10 Hz), not at 1 kHz.
+        if self._stats is None or self._stats_streamer is not self.streamer \
+                or self._ticks % STATS_EVERY_TICKS == 0:
+            self._stats, self._stats_streamer = self.streamer.stats, self.streamer
+        stats = self._stats
         self.ch.state.begin_write()
         try:
             self._fill_record(st, rec, ints, stats, out)
@@ -241,7 +249,7 @@ class ControlLoop:
             rec[L.S_REF_POS:L.S_REF_POS + 3] = out.position_base_m
         else:
             rec[L.S_TWIST:L.S_TWIST + 6] = 0.0
-        ints[L.S_STATE] = L.STATE_NAMES.index(stats.state.name)
+        ints[L.S_STATE] = L.STATE_NAMES.index(self.streamer.state.name)
         ints[L.S_FILL], ints[L.S_TARGET] = stats.fill, stats.target_fill
         ints[L.S_UNDERRUNS], ints[L.S_LATE] = stats.underruns, stats.late
         ints[L.S_DUPLICATES], ints[L.S_DROPPED] = stats.duplicates, stats.dropped_overflow
