@@ -6,6 +6,7 @@ import numpy as np
 from builtin_interfaces.msg import Time
 from geometry_msgs.msg import PoseStamped, TwistStamped, Vector3, WrenchStamped
 from sensor_msgs.msg import JointState
+from std_msgs.msg import Header
 
 from exucobot_bridge.bridge import loop_layout as L
 from exucobot_bridge.bridge.loop_process import LoopSnapshot
@@ -82,8 +83,7 @@ def wrench_from_msg(msg: WrenchStamped) -> np.ndarray:
 
 def pose_msg(snap: LoopSnapshot, frame_id: str) -> PoseStamped:
     msg = PoseStamped()
-    msg.header.stamp = time_msg(snap.int(L.S_WALL_TIME_NS))
-    msg.header.frame_id = frame_id
+    _stamp(msg.header, snap, frame_id)
     p, q = snap.vec(L.S_POS, 3), snap.vec(L.S_QUAT, 4)
     msg.pose.position.x, msg.pose.position.y, msg.pose.position.z = map(float, p)
     o = msg.pose.orientation
@@ -93,17 +93,22 @@ def pose_msg(snap: LoopSnapshot, frame_id: str) -> PoseStamped:
 
 def joint_state_msg(snap: LoopSnapshot) -> JointState:
     msg = JointState()
-    msg.header.stamp = time_msg(snap.int(L.S_WALL_TIME_NS))
+    _stamp(msg.header, snap)
     msg.name = list(PANDA_JOINTS)
     msg.position = snap.vec(L.S_Q, 7).tolist()
     msg.velocity = snap.vec(L.S_DQ, 7).tolist()
     return msg
 
 
+def _stamp(header: Header, snap: LoopSnapshot, frame_id: str = "") -> None:
+    """Stamp with the control loop's wall clock at that tick."""
+    header.stamp = time_msg(snap.int(L.S_WALL_TIME_NS))
+    header.frame_id = frame_id
+
+
 def wrench_msg(snap: LoopSnapshot, frame_id: str) -> WrenchStamped:
     msg = WrenchStamped()
-    msg.header.stamp = time_msg(snap.int(L.S_WALL_TIME_NS))
-    msg.header.frame_id = frame_id
+    _stamp(msg.header, snap, frame_id)
     w = snap.vec(L.S_WRENCH, 6)
     msg.wrench.force, msg.wrench.torque = _v3(w[:3]), _v3(w[3:])
     return msg
@@ -111,8 +116,7 @@ def wrench_msg(snap: LoopSnapshot, frame_id: str) -> WrenchStamped:
 
 def twist_msg(snap: LoopSnapshot, frame_id: str) -> TwistStamped:
     msg = TwistStamped()
-    msg.header.stamp = time_msg(snap.int(L.S_WALL_TIME_NS))
-    msg.header.frame_id = frame_id
+    _stamp(msg.header, snap, frame_id)
     t = snap.vec(L.S_TWIST, 6)
     msg.twist.linear, msg.twist.angular = _v3(t[:3]), _v3(t[3:])
     return msg
