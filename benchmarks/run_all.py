@@ -8,13 +8,19 @@ import sys
 from pathlib import Path
 
 HERE = Path(__file__).parent
+# these first, in this order; any other benchmarks/bench_*.py after them, by name
 ORDER = ("bench_trajectory.py", "bench_control_loop.py", "bench_mbs_realtime.py",
          "bench_haptic_loop.py", "bench_setup.py")
 
 
+def scripts() -> list[str]:
+    found = sorted(p.name for p in HERE.glob("bench_*.py") if p.name != "bench_common.py")
+    return [s for s in ORDER if s in found] + [s for s in found if s not in ORDER]
+
+
 def main() -> int:
     failed = []
-    for script in ORDER:
+    for script in scripts():
         print(f"== {script}", flush=True)
         if subprocess.call([sys.executable, str(HERE / script)]) != 0:
             failed.append(script)

@@ -106,6 +106,43 @@ def pinned_requirements() -> list[str]:
     return deps
 
 
+def system_packages() -> list[tuple[str, str]]:
+    """(Debian package, command it provides) pairs from tools/system_packages.txt."""
+    pairs = []
+    for n, line in enumerate((ROOT / "tools" / "system_packages.txt").read_text().splitlines(), 1):
+        line = line.split("#", 1)[0].strip()
+        if not line:
+            continue
+        fields = line.split()
+        if len(fields) != 2:
+            raise SetupError(f"tools/system_packages.txt:{n}: expected `package command`, "
+                             f"got {line!r}")
+        pairs.append((fields[0], fields[1]))
+    return pairs
+
+
+def ensure_system_packages() -> None:
+    """Install the Debian packages the tests need (Xvfb, nftables, ...) when they are missing."""
+    missing = [pkg for pkg, command in system_packages() if shutil.which(command) is None]
+    if not missing:
+        log("system packages: present")
+        return
+    if os.geteuid() != 0 or shutil.which("apt-get") is None:
+        log(f"system packages: missing {', '.join(missing)} (not root or no apt-get); "
+            "the tests that need them are skipped with that reason")
+        return
+    log(f"system packages: installing {', '.join(missing)} with apt-get")
+    env = dict(os.environ, DEBIAN_FRONTEND="noninteractive")
+    update = subprocess.run(["apt-get", "update", "-qq"], env=env, capture_output=True, text=True)
+    if update.returncode != 0:
+        raise SetupError(f"apt-get update failed: {update.stderr.strip()[-400:]}")
+    install = subprocess.run(["apt-get", "install", "-y", "-qq", "--no-install-recommends",
+                              *missing], env=env, capture_output=True, text=True)
+    if install.returncode != 0:
+        raise SetupError(f"could not install {', '.join(missing)} with apt-get: "
+                         f"{install.stderr.strip()[-400:]}")
+
+
 def ensure_venv(venv: Path) -> Path:
     python = venv / "bin" / "python"
     if not python.exists():
@@ -243,6 +280,7 @@ def main() -> int:
     args = parser.parse_args()
     try:
         check_python()
+        ensure_system_packages()
         venv = args.venv.resolve()
         python = ensure_venv(venv)
         ensure_dependencies(venv, python, args.force)
