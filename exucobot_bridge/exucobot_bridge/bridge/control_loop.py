@@ -1,4 +1,8 @@
-"""The 1 kHz control loop: read commands and samples → Streamer.tick → backend.step → publish.
+"""The 1 kHz control loop: read commands and samples → Streamer.tick → robot → publish.
+
+One core tick (`_core_tick`) serves both kinds of backend: a stepped one (mock, fr3 —
+`tick()` calls it, then `backend.step`) and a callback-driven one (panda — the robot's library
+calls `on_robot_tick(state)` every millisecond from inside `backend.run_motion`).
 
 The published wrench is the robot's estimate minus the inertial reaction of the configured
 apparent EE mass at the measured EE acceleration (`LoopConfig.inertia_compensation`), computed
@@ -15,15 +19,24 @@ from __future__ import annotations
 import os
 import time
 from collections.abc import Callable
+from typing import cast
 
 import numpy as np
 
 from exucobot_bridge.bridge import loop_layout as L
-from exucobot_bridge.bridge.loop_config import LoopConfig, envelope_profile
+from exucobot_bridge.bridge.loop_config import LoopConfig, envelope_profile, robot_limits
 from exucobot_bridge.bridge.loop_layout import LoopChannels
 from exucobot_bridge.effort.inertia_compensation import InertiaCompensation
-from exucobot_bridge.robot.backend import CONTROL_PERIOD_NS, RobotBackend, RobotError, RobotState
+from exucobot_bridge.robot.backend import (
+    CONTROL_PERIOD_NS,
+    CallbackRobotBackend,
+    MotionCommand,
+    RobotBackend,
+    RobotError,
+    RobotState,
+)
 from exucobot_bridge.robot.mock_panda import MockPanda
+from exucobot_bridge.robot.stop_ramp import stop_ramp
 from exucobot_bridge.trajectory.streamer import Streamer
 from exucobot_bridge.trajectory.streamer_config import StreamerState, StreamerStats, TickOutput
 
@@ -34,7 +47,8 @@ STATS_EVERY_TICKS = 10
 class ControlLoop:
     """One robot, one streamer, the shared channels. `run()` until stopped; `tick()` for tests."""
 
-    def __init__(self, config: LoopConfig, backend: RobotBackend, channels: LoopChannels,
+    def __init__(self, config: LoopConfig, backend: RobotBackend | CallbackRobotBackend,
+                 channels: LoopChannels,
                  wall_ns: Callable[[], int] = time.time_ns,
                  monotonic_ns: Callable[[], int] = time.monotonic_ns,
                  sleep: Callable[[float], None] = time.sleep) -> None:
@@ -60,6 +74,12 @@ class ControlLoop:
         self._stats: StreamerStats | None = None
         self._stats_streamer: Streamer | None = None
         self._inertia = InertiaCompensation(config.inertia_compensation)
+        self._callback_driven = isinstance(backend, CallbackRobotBackend)
+        self._injected_wrench: np.ndarray | None = None
+        self._last_twist = np.zeros(6)  # callback-driven: the last command and its difference
+        self._last_accel = np.zeros(6)
+        self._fault_ramp: np.ndarray | None = None
+        self._fault_ramp_index = 0
         self.state: RobotState = backend.start()
         self._push_t0_ns: int | None = None  # robot time of the first reference sample
         self.streamer = self._new_streamer()
@@ -83,6 +103,9 @@ class ControlLoop:
 
     def run(self, max_ticks: int | None = None) -> None:
         """Tick until a requested stop completed (or `max_ticks`), then end the motion."""
+        if self._callback_driven:
+            self._run_callback_driven(max_ticks)
+            return
         next_deadline = self._mono_ns()
         while not self._finished and (max_ticks is None or self._ticks < max_ticks):
             self.tick()
@@ -96,7 +119,64 @@ class ControlLoop:
         self._ints[L.S_RUNNING] = 0
 
     def tick(self) -> None:
-        """One control period. Never raises (robot errors are published, not propagated)."""
+        """One control period of a stepped backend (mock, fr3): core tick → step → publish.
+        Never raises (robot errors are published, not propagated)."""
+        now_ns = self.state.time_ns
+        command = self._core_tick()
+        if command is None:
+            return  # an internal fault already ended the motion
+        twist, out = command
+        try:
+            self.state = self.backend.step(twist)  # type: ignore[union-attr]
+        except RobotError as exc:
+            self._on_robot_error(exc, now_ns)
+        if out is not None and self._stopping and out.state is StreamerState.STOPPED:
+            self.state = self.backend.finish()  # type: ignore[union-attr]
+            self._finished = True
+        self._write_state(out)
+
+    def on_robot_tick(self, state: RobotState) -> MotionCommand:
+        """One control period of a callback-driven backend (panda): the robot hands in the
+        state of this tick and gets the command. Never raises."""
+        self.state = state
+        if self._fault_ramp is not None:  # an internal fault: play the stop ramp out
+            return self._next_fault_ramp_command()
+        command = self._core_tick()
+        if command is None:
+            return self._next_fault_ramp_command()
+        twist, out = command
+        self._last_accel = (twist - self._last_twist) * (1e9 / CONTROL_PERIOD_NS)
+        self._last_twist = twist.copy()
+        finished = out is not None and self._stopping and out.state is StreamerState.STOPPED
+        self._write_state(out)
+        return MotionCommand(_ZERO6 if finished else twist, finished)
+
+    def _run_callback_driven(self, max_ticks: int | None) -> None:
+        backend = cast("CallbackRobotBackend", self.backend)
+        while not self._finished and (max_ticks is None or self._ticks < max_ticks):
+            if self.state.error is None and self._stopping:
+                self._finished = True  # no motion is running (stopped right after a recovery)
+            elif self.state.error is None:
+                self._last_twist = np.zeros(6)
+                self._last_accel = np.zeros(6)
+                try:
+                    self.state = backend.run_motion(self.on_robot_tick)
+                    self._finished = True  # only the loop ends a motion: a stop or a fault
+                except RobotError as exc:
+                    self._on_robot_error(exc, self.state.time_ns)
+            else:  # between motions (after an error): read, obey recover/stop, publish
+                command = self._core_tick()
+                out = None if command is None else command[1]
+                if not self._finished and self.state.error is not None:
+                    self.state = backend.read()
+                self._write_state(out)
+        self._ints[L.S_RUNNING] = 0
+
+    def _core_tick(self) -> tuple[np.ndarray, TickOutput | None] | None:
+        """The core of one period, shared by both drivers: loop-period statistics, node commands
+        (stop, recover), user wrench, new samples into the streamer, the streamer's command for
+        this tick's robot time. Returns (twist (6,), streamer output or None after an error), or
+        None when the core faulted (the fault is handled: the motion is being ended)."""
         now_mono = self._mono_ns()
         if self._last_tick_mono is not None:
             self._record_period((now_mono - self._last_tick_mono) * 1e-9)
@@ -105,6 +185,8 @@ class ControlLoop:
         now_ns = self.state.time_ns
         self._handle_commands(now_ns)
         self._feed_user_wrench(now_ns)
+        if self._ticks % self.config.parent_check_ticks == 0 and os.getppid() != self._parent:
+            self.request_stop()
         sample = self.ch.ring.pop()
         if sample is not None and self._push_t0_ns is None:
             self._push_t0_ns = now_ns
@@ -113,31 +195,28 @@ class ControlLoop:
                 self.streamer.offer(sample, now_ns)
             except Exception as exc:
                 self._on_internal_fault(exc)
-                return
+                return None
             sample = self.ch.ring.pop()
         if self.state.error is not None:
-            out = None
-            twist = _ZERO6
             self._maybe_auto_recover(now_ns)
-        else:
-            measured = (self.state.position_base_m
-                        if self.config.streamer.drift_policy == "measured" else None)
-            try:
-                out = self.streamer.tick(now_ns, measured)
-            except Exception as exc:  # a defect in the core must not leave the robot moving
-                self._on_internal_fault(exc)
-                return
-            twist = out.twist_base
+            return _ZERO6, None
+        measured = (self.state.position_base_m
+                    if self.config.streamer.drift_policy == "measured" else None)
         try:
-            self.state = self.backend.step(twist)
-        except RobotError as exc:
-            self._on_robot_error(exc, now_ns)
-        if out is not None and self._stopping and out.state is StreamerState.STOPPED:
-            self.state = self.backend.finish()
-            self._finished = True
-        if self._ticks % self.config.parent_check_ticks == 0 and os.getppid() != self._parent:
-            self.request_stop()
-        self._write_state(out)
+            out = self.streamer.tick(now_ns, measured)
+        except Exception as exc:  # a defect in the core must not leave the robot moving
+            self._on_internal_fault(exc)
+            return None
+        return out.twist_base, out
+
+    def _next_fault_ramp_command(self) -> MotionCommand:
+        ramp = self._fault_ramp
+        if ramp is None or self._fault_ramp_index >= len(ramp) - 1:
+            self._write_state(None)
+            return MotionCommand(_ZERO6, True)
+        twist = ramp[self._fault_ramp_index]
+        self._fault_ramp_index += 1
+        return MotionCommand(twist, False)
 
     # ------------------------------------------------------------------------------------------
     def request_stop(self) -> None:
@@ -160,7 +239,11 @@ class ControlLoop:
                 self._recover()
 
     def _feed_user_wrench(self, now_ns: int) -> None:
-        if not isinstance(self.backend, MockPanda):
+        """The user's push (topic + scripted): into the mock robot, or — for a simulator that
+        estimates no external wrench (`franka.simulated_user_wrench`) — subtracted from the
+        robot's estimate when it is published (`_injected_wrench`)."""
+        inject = self.config.franka.simulated_user_wrench and self.config.backend != "mock"
+        if not isinstance(self.backend, MockPanda) and not inject:
             return
         push = self.config.scripted_push
         wrench = self._command[L.C_WRENCH:L.C_WRENCH + 6]
@@ -170,9 +253,13 @@ class ControlLoop:
             t0 = self._push_t0_ns
             scale = 0.0 if t0 is None else push.force_at((now_ns - t0) * 1e-9)
             scripted = np.array([*push.force_base_n, 0.0, 0.0, 0.0]) * scale
-            self.backend.set_user_wrench_base(scripted + (wrench if fresh else 0.0))
+            user = scripted + (wrench if fresh else 0.0)
         else:
-            self.backend.set_user_wrench_base(wrench if fresh else _ZERO6)
+            user = wrench.copy() if fresh else _ZERO6
+        if isinstance(self.backend, MockPanda):
+            self.backend.set_user_wrench_base(user)
+        else:
+            self._injected_wrench = user
 
     def _on_robot_error(self, exc: RobotError, now_ns: int) -> None:
         self._errors += 1
@@ -188,8 +275,13 @@ class ControlLoop:
         publish the fault by name and stop the loop; only a restart of the bridge resumes."""
         self._errors += 1
         self.ch.write_text(last_error=f"internal_fault: {type(exc).__name__}: {exc}")
+        if self._callback_driven:  # the robot's callback plays the ramp out, then finishes
+            self._fault_ramp = stop_ramp(self._last_twist, self._last_accel,
+                                         robot_limits(self.config), CONTROL_PERIOD_NS * 1e-9)
+            self._fault_ramp_index = 0
+            return
         try:
-            self.state = self.backend.finish()
+            self.state = self.backend.finish()  # type: ignore[union-attr]
         finally:
             self._finished = True
             self._write_state(None)
@@ -201,7 +293,7 @@ class ControlLoop:
 
     def _recover(self) -> None:
         self.state = self.backend.recover()
-        self.state = self.backend.start()
+        self.state = self.backend.start()  # callback-driven: a read; run() starts the motion
         self.streamer = self._new_streamer()
         self._error_since_ns = None
         self._inertia.reset()
@@ -241,8 +333,10 @@ class ControlLoop:
         rec[L.S_DQ:L.S_DQ + 7] = st.dq_rad_s
         rec[L.S_POS:L.S_POS + 3] = st.position_base_m
         rec[L.S_QUAT:L.S_QUAT + 4] = st.orientation_base_xyzw
-        self._inertia_out = self._inertia.update(st.time_ns, st.position_base_m,
-                                                 st.wrench_ext_base)
+        wrench = st.wrench_ext_base
+        if self._injected_wrench is not None:  # O_F_ext_hat_K = minus the user's push
+            wrench = wrench - self._injected_wrench
+        self._inertia_out = self._inertia.update(st.time_ns, st.position_base_m, wrench)
         rec[L.S_WRENCH:L.S_WRENCH + 6] = self._inertia_out
         if out is not None:
             rec[L.S_TWIST:L.S_TWIST + 6] = out.twist_base

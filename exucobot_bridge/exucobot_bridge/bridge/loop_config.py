@@ -7,11 +7,14 @@ from dataclasses import dataclass, field, replace
 
 from exucobot_bridge.effort.inertia_compensation import InertiaCompensationConfig
 from exucobot_bridge.errors import ConfigError
+from exucobot_bridge.robot.franka_config import FrankaConfig
 from exucobot_bridge.robot.mock_panda import MockPandaConfig
-from exucobot_bridge.trajectory.limit_profiles import LimitProfile
+from exucobot_bridge.trajectory.limit_profiles import FR3, PANDA, LimitProfile
 from exucobot_bridge.trajectory.streamer_config import StreamerConfig
 
 BACKENDS = ("mock", "fr3", "panda")
+# The limit profile each real backend drives; the mock takes its own (mock.limits).
+BACKEND_LIMITS = {"fr3": FR3, "panda": PANDA}
 
 
 @dataclass(frozen=True)
@@ -46,7 +49,9 @@ class ScriptedPush:
 
 @dataclass(frozen=True)
 class LoopConfig:
-    """backend: 'mock' | 'fr3' | 'panda'. realtime: pace the mock to the wall clock (tests may run
+    """backend: 'mock' | 'fr3' | 'panda'; franka: the real backends' connection and collision
+    thresholds (robot/franka_config.py); the limit profile follows the backend (`robot_limits`).
+    realtime: pace the mock to the wall clock (tests may run
     it faster). auto_recover: recover from a robot error by itself after `auto_recover_delay_s`
     (otherwise only the recover service does). user_wrench_timeout_s: a topic-fed user wrench
     older than this is treated as zero (hand released). parent_check_ticks: how often the loop
@@ -68,6 +73,7 @@ class LoopConfig:
     backend: str = "mock"
     streamer: StreamerConfig = field(default_factory=StreamerConfig)
     mock: MockPandaConfig = field(default_factory=MockPandaConfig)
+    franka: FrankaConfig = field(default_factory=FrankaConfig)
     realtime: bool = True
     auto_recover: bool = False
     auto_recover_delay_s: float = 1.0
@@ -97,9 +103,14 @@ class LoopConfig:
             raise ConfigError(f"parent_check_ticks={self.parent_check_ticks} must be >= 1")
 
 
+def robot_limits(config: LoopConfig) -> LimitProfile:
+    """The limit profile of the configured robot: FR3 for fr3, Panda for panda, the mock's own."""
+    return BACKEND_LIMITS.get(config.backend, config.mock.limits)
+
+
 def envelope_profile(config: LoopConfig) -> LimitProfile:
     """The robot's limit profile with translation limits narrowed to the joint-safe envelope."""
-    p = config.mock.limits
+    p = robot_limits(config)
     return replace(
         p,
         translation_velocity_m_s=min(p.translation_velocity_m_s, config.envelope_velocity_m_s),

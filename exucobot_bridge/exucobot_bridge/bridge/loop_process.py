@@ -20,10 +20,10 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 from exucobot_bridge.bridge import loop_layout as L
-from exucobot_bridge.bridge.loop_config import LoopConfig
+from exucobot_bridge.bridge.loop_config import LoopConfig, robot_limits
 from exucobot_bridge.bridge.loop_layout import LoopChannels
 from exucobot_bridge.errors import ExucobotBridgeError
-from exucobot_bridge.robot.backend import RobotBackend
+from exucobot_bridge.robot.backend import CallbackRobotBackend, RobotBackend
 from exucobot_bridge.trajectory.reference_sample import ReferenceSample
 
 if TYPE_CHECKING:
@@ -34,14 +34,21 @@ class BackendUnavailableError(ExucobotBridgeError):
     """The configured robot backend cannot be used on this machine; the message says why."""
 
 
-def make_backend(config: LoopConfig) -> RobotBackend:
+def make_backend(config: LoopConfig) -> RobotBackend | CallbackRobotBackend:
+    """The configured robot, connected. Raises ConfigError / RobotConnectionError naming why not."""
     if config.backend == "mock":
         from exucobot_bridge.robot.mock_panda import MockPanda
 
         return MockPanda(config.mock)
-    raise BackendUnavailableError(
-        f"backend {config.backend!r} is not available yet: the panda (panda-python, libfranka "
-        "0.9.2) and fr3 (pylibfranka) backends arrive with issue #5; use backend:=mock")
+    if config.backend == "fr3":
+        from exucobot_bridge.robot.fr3_backend import Fr3Backend
+
+        return Fr3Backend(config.franka, robot_limits(config))
+    if config.backend == "panda":
+        from exucobot_bridge.robot.panda_backend import PandaBackend
+
+        return PandaBackend(config.franka)
+    raise BackendUnavailableError(f"unknown backend {config.backend!r}")
 
 
 def _buffer(shm: shared_memory.SharedMemory) -> memoryview:
@@ -76,6 +83,9 @@ def _loop_main(shm_name: str, config: LoopConfig, error_queue: Queue[str]) -> No
         signal.signal(signal.SIGTERM, on_sigterm)
         loop.run()
     finally:
+        close = getattr(loop.backend if loop is not None else None, "close", None)
+        if callable(close):
+            close()  # disconnect from the robot
         loop = channels = None  # drop the numpy views of the segment before closing it
         gc.collect()
         with contextlib.suppress(BufferError):

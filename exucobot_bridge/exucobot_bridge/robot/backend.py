@@ -1,14 +1,22 @@
-"""The interface every robot backend implements (mock Panda; later panda-py and pylibfranka).
+"""The interfaces of the robot backends: mock Panda, FR3 (pylibfranka), Panda (panda-py).
 
-A backend is driven one 1 ms control tick at a time with a Cartesian velocity command in the robot
-base frame and answers with the robot's state at that tick. A real robot's `step` blocks until its
-next tick; the mock advances its own simulated clock. Nothing here reads a wall clock.
+Two ways a robot can be driven at 1 kHz with a Cartesian velocity command in the base frame:
+
+- `RobotBackend` (mock, fr3): the caller steps it, one 1 ms tick per `step`, and gets the state
+  of the next tick. A real robot's `step` blocks until its next tick (pylibfranka's external
+  control loop: writeOnce, readOnce); the mock advances its own simulated clock.
+- `CallbackRobotBackend` (panda): the robot's library owns the loop and calls back once per tick
+  (panda-py / libfranka 0.9 `control_cartesian_velocity(callback)`); `run_motion` blocks for the
+  whole motion.
+
+Both answer with `RobotState`. Nothing here reads a wall clock.
 """
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass
-from typing import Protocol, runtime_checkable
+from typing import NamedTuple, Protocol, runtime_checkable
 
 import numpy as np
 
@@ -67,6 +75,10 @@ class RobotError(ExucobotBridgeError):
         self.state = state
 
 
+class RobotConnectionError(ExucobotBridgeError):
+    """The robot (or simulator) cannot be reached or refused the connection; names the address."""
+
+
 class RobotStateError(ExucobotBridgeError):
     """A backend method was called in a state that does not allow it (e.g. step before start)."""
 
@@ -117,6 +129,43 @@ class RobotBackend(Protocol):
 
     def finish(self) -> RobotState:
         """Decelerate to rest within the limits, then end the motion (motion_finished)."""
+        ...
+
+    def recover(self) -> RobotState:
+        """Clear a reflex error (franka::Robot::automaticErrorRecovery); the robot is idle after."""
+        ...
+
+
+class MotionCommand(NamedTuple):
+    """What the control loop answers a callback-driven robot at one tick.
+
+    twist_base: (6,) [v (m/s), ω (rad/s)] in the base frame. finished: this is the last command
+    of the motion (libfranka's motion_finished); the twist is then zero.
+    """
+
+    twist_base: np.ndarray
+    finished: bool
+
+
+MotionCallback = Callable[[RobotState], MotionCommand]
+
+
+@runtime_checkable
+class CallbackRobotBackend(Protocol):
+    """One robot whose library runs the 1 kHz loop and calls back every tick."""
+
+    def start(self) -> RobotState:
+        """Read the robot's current state (no motion yet; `run_motion` starts it)."""
+        ...
+
+    def run_motion(self, on_tick: MotionCallback) -> RobotState:
+        """Run one Cartesian velocity motion: call `on_tick(state)` every 1 ms tick and command
+        its twist, until it answers `finished`. Returns the state after the motion ended;
+        raises RobotError when the robot stops the motion with an error."""
+        ...
+
+    def read(self) -> RobotState:
+        """The robot's state outside a motion (blocks until the robot's next state packet)."""
         ...
 
     def recover(self) -> RobotState:
