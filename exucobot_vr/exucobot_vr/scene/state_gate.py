@@ -1,0 +1,83 @@
+"""StateGate: which received states the mirror shows, and when the view is stale.
+
+Rules (time is passed in, ns):
+
+* a state whose step is not newer than the last accepted one is dropped (best-effort DDS can
+  reorder; a stale state is never shown), unless it is far older -- the simulation restarted;
+* the view is stale when no state was accepted for longer than ``stale_after_s`` (the
+  liveliness lease by default) or the writer's liveliness was lost; the last valid state stays
+  on screen, and the next accepted state clears the stale mark.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+from exucobot_vr.errors import VrConfigError
+
+RESTART_STEPS = 1000
+"""A step this many steps older than the last accepted one is a restart of the simulation."""
+
+
+@dataclass(frozen=True)
+class GateCounters:
+    accepted: int = 0
+    out_of_order: int = 0
+    restarts: int = 0
+    stale_episodes: int = 0
+
+
+@dataclass
+class StateGate:
+    stale_after_s: float
+    _last_step: int | None = None
+    _last_accept_ns: int | None = None
+    _liveliness_lost: bool = False
+    _was_stale: bool = False
+    _counters: dict[str, int] = field(default_factory=lambda: dict.fromkeys(
+        ("accepted", "out_of_order", "restarts", "stale_episodes"), 0))
+
+    def __post_init__(self) -> None:
+        if not self.stale_after_s > 0.0:
+            raise VrConfigError(f"stale_after_s={self.stale_after_s!r} must be > 0")
+
+    def offer(self, step: int, now_ns: int) -> bool:
+        """True if a state with integration step ``step`` received at ``now_ns`` is shown."""
+        last = self._last_step
+        if last is not None and step <= last:
+            if last - step < RESTART_STEPS:
+                self._counters["out_of_order"] += 1
+                return False
+            self._counters["restarts"] += 1
+        self._last_step = step
+        self._last_accept_ns = now_ns
+        self._liveliness_lost = False
+        self._counters["accepted"] += 1
+        return True
+
+    def liveliness_lost(self) -> None:
+        """The simulation's writer lost liveliness (DDS lease expired): stale at once."""
+        self._liveliness_lost = True
+
+    def is_stale(self, now_ns: int) -> bool:
+        """Stale (no state yet, none for ``stale_after_s``, or liveliness lost) at ``now_ns``;
+        counts each transition into stale once."""
+        if self._last_accept_ns is None:
+            stale = True
+        else:
+            stale = (self._liveliness_lost
+                     or (now_ns - self._last_accept_ns) * 1e-9 > self.stale_after_s)
+        if stale and not self._was_stale and self._last_accept_ns is not None:
+            self._counters["stale_episodes"] += 1
+        self._was_stale = stale
+        return stale
+
+    def age_s(self, now_ns: int) -> float | None:
+        """Seconds since the last accepted state, None before the first."""
+        if self._last_accept_ns is None:
+            return None
+        return (now_ns - self._last_accept_ns) * 1e-9
+
+    @property
+    def counters(self) -> GateCounters:
+        return GateCounters(**self._counters)
