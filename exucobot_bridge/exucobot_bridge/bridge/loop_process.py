@@ -30,8 +30,9 @@ if TYPE_CHECKING:
     from multiprocessing.queues import Queue
 
 
-class BackendUnavailableError(ExucobotBridgeError):
-    """The configured robot backend cannot be used on this machine; the message says why."""
+class BackendUnavailableError(ExucobotBridgeError, ValueError):
+    """The configured robot backend cannot be used (robot unreachable, simulator not running,
+    library missing); the message says why. A ValueError, so a node refuses to start with it."""
 
 
 def make_backend(config: LoopConfig) -> RobotBackend | CallbackRobotBackend:

@@ -17,15 +17,16 @@ from sensor_msgs.msg import JointState
 from std_srvs.srv import Trigger
 
 from exucobot_bridge.bridge import loop_layout as L
-from exucobot_bridge.bridge.loop_config import LoopConfig, ScriptedPush
+from exucobot_bridge.bridge.loop_config import BACKEND_LIMITS, LoopConfig, ScriptedPush
 from exucobot_bridge.bridge.loop_process import LoopProcess
 from exucobot_bridge.effort.inertia_compensation import InertiaCompensationConfig
 from exucobot_bridge.errors import ConfigError
 from exucobot_bridge.nodes import conversions as conv
 from exucobot_bridge.nodes.node_main import run_node
 from exucobot_bridge.nodes.params import declare_config
+from exucobot_bridge.robot.franka_config import FrankaConfig
 from exucobot_bridge.robot.mock_panda import MockPandaConfig
-from exucobot_bridge.trajectory.limit_profiles import profile_for
+from exucobot_bridge.trajectory.limit_profiles import PANDA, LimitProfile, profile_for
 from exucobot_bridge.trajectory.streamer_config import StreamerConfig
 from exucobot_interfaces.msg import ReferenceSample as ReferenceSampleMsg
 from exucobot_interfaces.msg import StreamerStatus
@@ -41,7 +42,7 @@ class FrankaBridge(Node):
         if force_backend is not None and backend != force_backend:
             raise ConfigError(f"parameter backend={backend!r}: this executable runs only "
                               f"backend {force_backend!r}")
-        robot = self.declare_parameter("robot", "panda").value
+        robot = self.declare_parameter("robot", "").value  # "" = the backend's robot
         self.frame_id = self.declare_parameter("base_frame", "panda_link0").value
         rates = {name: float(self.declare_parameter(name, default).value) for name, default in (
             ("pose_rate_hz", 100.0), ("joint_state_rate_hz", 50.0), ("wrench_rate_hz", 250.0),
@@ -49,10 +50,7 @@ class FrankaBridge(Node):
         for name, value in rates.items():
             if not 0.0 < value <= 1000.0:
                 raise ConfigError(f"parameter {name}={value} must be in (0, 1000] Hz")
-        try:
-            profile = profile_for(robot)
-        except Exception as exc:
-            raise ConfigError(f"parameter robot={robot!r}: {exc}") from exc
+        profile = self._limit_profile(str(backend), str(robot))
         streamer = declare_config(self, "streamer", StreamerConfig)
         mock = declare_config(self, "mock", MockPandaConfig, overrides={"limits": profile},
                               skip=("q_start_rad", "q_home_rad", "start_time_ns"))
@@ -66,9 +64,12 @@ class FrankaBridge(Node):
             "inertia_compensation.acceleration_cutoff_hz", 0.0).value)
         if cutoff > 0.0:
             inertia = replace(inertia, acceleration_cutoff_hz=cutoff)
+        franka = declare_config(self, "franka", FrankaConfig)
         self.config = declare_config(self, "", LoopConfig, overrides=dict(
-            backend=backend, streamer=streamer, mock=mock, scripted_push=push,
+            backend=backend, streamer=streamer, mock=mock, franka=franka, scripted_push=push,
             inertia_compensation=inertia))
+        if backend != "mock":
+            franka.require_ip(str(backend))
         self.loop = LoopProcess(self.config)
         self.get_logger().info(f"control loop started: backend {backend}, robot {profile.name}")
         self._pose_pub = self.create_publisher(PoseStamped, "/franka/ee_pose", STATE_QOS)
@@ -93,6 +94,20 @@ class FrankaBridge(Node):
         self.create_timer(1.0 / rates["twist_rate_hz"], self._publish_twist)
         self.create_timer(1.0 / rates["status_rate_hz"], self._publish_status)
 
+    @staticmethod
+    def _limit_profile(backend: str, robot: str) -> LimitProfile:
+        """The limits follow the backend (fr3 → FR3, panda → Panda); `robot` picks the mock's
+        (default Panda) and, for a real backend, may only confirm it."""
+        try:
+            profile = profile_for(robot or BACKEND_LIMITS.get(backend, PANDA).name)
+        except Exception as exc:
+            raise ConfigError(f"parameter robot={robot!r}: {exc}") from exc
+        expected = BACKEND_LIMITS.get(backend)
+        if expected is not None and profile is not expected:
+            raise ConfigError(f"parameter robot={robot!r} contradicts backend {backend!r}, which "
+                              f"drives the {expected.name} (its limits); leave robot unset")
+        return profile
+
     # ------------------------------------------------------------------------------ inputs
     def _on_reference(self, msg: ReferenceSampleMsg) -> None:
         if msg.header.frame_id and msg.header.frame_id != self.frame_id:
@@ -106,7 +121,7 @@ class FrankaBridge(Node):
                                    throttle_duration_sec=1.0)
 
     def _on_user_wrench(self, msg: WrenchStamped) -> None:
-        if self.config.backend != "mock":
+        if self.config.backend != "mock" and not self.config.franka.simulated_user_wrench:
             return
         wrench = conv.wrench_from_msg(msg)
         if not np.all(np.isfinite(wrench)):

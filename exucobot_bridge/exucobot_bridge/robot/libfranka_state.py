@@ -36,14 +36,14 @@ def error_names(errors: Any) -> list[str]:
     """The names of the flags set in a franka::Errors value (empty if none or None)."""
     if errors is None or not bool(errors):
         return []
-    flags = [n for n in dir(type(errors))
+    flags = [n for n in dir(errors)
              if not n.startswith("_") and getattr(errors, n, None) is True]
     # the errors this project names by constant first, then the rest alphabetically
     names = sorted(flags, key=lambda n: (n not in FRANKA_ERROR_NAMES, n))
     if names:
         return names
     text = str(errors).strip().strip("[]")  # a binding without boolean members
-    return [part.strip().strip('"') for part in text.split(",") if part.strip()] or ["unknown"]
+    return [part.strip().strip("'\"") for part in text.split(",") if part.strip()] or ["unknown"]
 
 
 def time_ns(duration: Any) -> int:
