@@ -16,6 +16,7 @@ setup(
         (f"share/{PACKAGE}", ["package.xml"]),
         (f"share/{PACKAGE}/config", glob("config/*.yaml")),
         (f"share/{PACKAGE}/launch", glob("launch/*.launch.py")),
+        (f"share/{PACKAGE}/data", glob("data/*.mcap")),
     ],
     install_requires=["setuptools"],
     zip_safe=True,
@@ -31,6 +32,9 @@ setup(
             f"mock_panda = {PACKAGE}.nodes.franka_bridge:main_mock",
             f"mbs_sim = {PACKAGE}.nodes.mbs_sim:main",
             f"jitter_relay = {PACKAGE}.nodes.jitter_relay:main",
+            f"recorder = {PACKAGE}.nodes.recorder:main",
+            f"effort_replay = {PACKAGE}.nodes.effort_replay:main",
+            f"exucobot-report = {PACKAGE}.report.cli:main",
         ],
     },
 )

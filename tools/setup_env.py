@@ -250,7 +250,7 @@ def install_ament_layout(venv: Path, pkg: str) -> None:
 
     `pip install -e` honours setup.cfg's script_dir (scripts land in lib/<pkg>/, where
     `ros2 run` looks) but skips data_files; this adds the ament index marker, share/<pkg>/
-    (package.xml, config, launch, linked to the source tree) and a console script in bin/ for
+    (package.xml, config, launch, data, linked to the source tree) and a console script in bin/ for
     each executable, so `.venv/bin/<executable>` works like `ros2 run <pkg> <executable>`.
     """
     source = ROOT / pkg
@@ -259,7 +259,7 @@ def install_ament_layout(venv: Path, pkg: str) -> None:
     (index / pkg).write_text("")
     share = venv / "share" / pkg
     share.mkdir(parents=True, exist_ok=True)
-    for name in ("package.xml", "config", "launch"):
+    for name in ("package.xml", "config", "launch", "data"):
         target, link = source / name, share / name
         if link.is_symlink() or link.exists():
             link.unlink()

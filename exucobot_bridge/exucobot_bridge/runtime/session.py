@@ -15,9 +15,19 @@ from pathlib import Path
 import numpy as np
 from geometry_msgs.msg import PoseStamped, TwistStamped, WrenchStamped
 
-from exucobot_bridge.analysis.tracking import percentiles, tracking
+from exucobot_bridge.report.metrics import format_table, session_metrics
+from exucobot_bridge.report.session_data import (
+    EE_POSE,
+    REFERENCE,
+    STATUS,
+    WRENCH,
+    SessionData,
+    from_messages,
+)
 from exucobot_bridge.runtime.processes import NodeProcess, Observer, start_node
 from exucobot_interfaces.msg import MbsState, ReferenceSample, StreamerStatus
+
+__all__ = ["SessionResult", "SessionSpec", "format_table", "run_session", "summarise"]
 
 TOPICS = {"/franka/ee_pose": PoseStamped, "/exucobot/reference": ReferenceSample,
           "/franka/status": StreamerStatus, "/franka/external_wrench": WrenchStamped,
@@ -36,6 +46,15 @@ class SessionSpec:
     sim_args: tuple[str, ...] = ()
     reference_topic: str = "/exucobot/reference"
     """Where the bridge listens; a relay may sit between mbs_sim and it."""
+    record_to: Path | None = None
+    """If set, a `recorder` records every topic into this MCAP (started first, stopped last)."""
+    recorder_args: tuple[str, ...] = ()
+    replay_file: Path | None = None
+    """If set, `effort_replay` replays this recording's wrench into the mock's user input,
+    `replay_delay_s` after the first reference sample (set push_duration_s=0 for no scripted
+    push besides)."""
+    replay_delay_s: float = 1.0
+    replay_args: tuple[str, ...] = ()
 
 
 @dataclass
@@ -44,6 +63,8 @@ class SessionResult:
     bridge: NodeProcess
     sim: NodeProcess
     extra: list[NodeProcess] = field(default_factory=list)
+    recorder: NodeProcess | None = None
+    replay: NodeProcess | None = None
 
     def stamps_and(self, topic: str, get) -> tuple[np.ndarray, np.ndarray]:
         recs = self.observer.get(topic)
@@ -118,7 +139,11 @@ def _observe(spec: SessionSpec, log_dir: Path, relay: list[str] | None,
              observer: Observer) -> SessionResult:
     f = spec.push_force_n
     procs: list[NodeProcess] = []
+    recorder = None
     try:
+        if spec.record_to is not None:
+            recorder = start_node("recorder", log_dir, "-p", f"output:={spec.record_to}",
+                                  *spec.recorder_args, params_file=None)
         # Start order: the bridge first, until this observer receives its poses (the endpoints
         # of the bridge were seen to be discovered up to 2.5 s late); then mbs_sim, which starts
         # simulating only after the bridge's start pose and a 1 s calibration, so the observer
@@ -132,6 +157,10 @@ def _observe(spec: SessionSpec, log_dir: Path, relay: list[str] | None,
         procs.append(bridge)
         observer.wait_for(lambda: len(observer.get("/franka/ee_pose")) > 0, 60.0,
                           "the bridge's first pose (DDS discovery of franka_bridge)")
+        if recorder is not None:
+            rec = recorder
+            observer.wait_for(lambda: "recording /franka/" in rec.log(), 30.0,
+                              "the recorder's first subscription to a /franka/ topic")
         extra = [start_node(relay[0], log_dir, *relay[1:], params_file=None)] if relay else []
         procs += extra
         if relay:
@@ -139,7 +168,14 @@ def _observe(spec: SessionSpec, log_dir: Path, relay: list[str] | None,
                               30.0, f"DDS discovery of {relay[0]}")
         sim = start_node("mbs_sim", log_dir, *spec.sim_args)
         procs.insert(0, sim)  # stopped first: the bridge then ramps down on the reference stall
-        result = SessionResult(observer, bridge, sim, extra)
+        replay = None
+        if spec.replay_file is not None:
+            replay = start_node("effort_replay", log_dir, "-p", f"input:={spec.replay_file}",
+                                "-p", "start_after_topic:=/exucobot/reference",
+                                "-p", f"delay_s:={spec.replay_delay_s}", *spec.replay_args,
+                                params_file=None)
+            procs.insert(1, replay)
+        result = SessionResult(observer, bridge, sim, extra, recorder, replay)
         observer.wait_for(lambda: len(observer.get("/exucobot/reference")) > 0, 60.0,
                           "the first reference sample from mbs_sim")
         first = observer.get("/exucobot/reference")[0].stamp_s
@@ -148,50 +184,19 @@ def _observe(spec: SessionSpec, log_dir: Path, relay: list[str] | None,
     finally:
         for proc in procs:
             proc.stop()
+        if recorder is not None:
+            recorder.stop(timeout_s=30.0)  # last: it records the ramp-down and the stop
         observer.close()
     return result
 
 
+def session_data(result: SessionResult) -> SessionData:
+    """What the observer received, as the report's SessionData (receipt = the observer's)."""
+    rows = {topic: [(int(r.stamp_s * 1e9), r.msg) for r in result.observer.get(topic)]
+            for topic in (REFERENCE, EE_POSE, WRENCH, STATUS)}
+    return from_messages(rows, "observer")
+
+
 def summarise(result: SessionResult, axis: int = 0) -> dict[str, float]:
-    """Metrics of a session; times in ms, lengths in mm, forces in N."""
-    name = "xyz"[axis]
-    t_ref, ref = result.stamps_and("/exucobot/reference",
-                                   lambda m: (header_s(m), getattr(m.position, name)))
-    _t_ee, ee = result.stamps_and("/franka/ee_pose",
-                                 lambda m: (header_s(m), getattr(m.pose.position, name)))
-    # both on the publishers' wall clocks (header stamps), so receipt delay does not enter
-    track = tracking(ref[:, 0], ref[:, 1], ee[:, 0], ee[:, 1], max_lag_s=0.4)
-    latency_ms = (t_ref - ref[:, 0]) * 1e3  # publish stamp -> receipt here
-    _, force = result.stamps_and("/franka/external_wrench",
-                                 lambda m: (m.wrench.force.x, m.wrench.force.y, m.wrench.force.z))
-    status = [r.msg for r in result.observer.get("/franka/status")]
-    last = status[-1] if status else StreamerStatus()
-    playing = [s for s in status if s.state == "PLAYING"]
-    p99s = [s.loop_period_p99 for s in status if s.loop_period_p99 > 0]
-    maxes = [s.loop_period_max for s in status if s.loop_period_max > 0]
-    durations = np.diff(ref[:, 0])
-    return {
-        "reference_samples": float(len(ref)),
-        "sample_rate_hz": float(1.0 / np.median(durations)) if len(durations) else 0.0,
-        "delay_ms": track.delay_s * 1e3,
-        "rms_tracking_error_mm": track.rms_error_m * 1e3,
-        "peak_reference_excursion_mm": track.peak_reference_m * 1e3,
-        "peak_force_n": float(np.linalg.norm(force, axis=1).max()) if len(force) else 0.0,
-        "sample_latency_p50_ms": percentiles(latency_ms)[0],
-        "sample_latency_p99_ms": percentiles(latency_ms)[1],
-        "underruns_while_playing": float(playing[-1].underruns - playing[0].underruns
-                                         if playing else 0),
-        "underruns_total": float(last.underruns),
-        "limit_clamps": float(last.limit_clamps),
-        "rejected_samples": float(last.rejected_samples),
-        "robot_errors": float(sum(1 for a, b in itertools.pairwise(status)
-                                  if b.last_error and b.last_error != a.last_error)
-                              + (1 if status and status[0].last_error else 0)),
-        "loop_period_p99_ms": float(np.median(p99s) * 1e3) if p99s else float("nan"),
-        "loop_period_max_ms": float(max(maxes) * 1e3) if maxes else float("nan"),
-    }
-
-
-def format_table(metrics: dict[str, float]) -> str:
-    width = max(len(k) for k in metrics)
-    return "\n".join(f"  {k:<{width}}  {v:10.3f}" for k, v in metrics.items())
+    """Metrics of a session (report/metrics.py); times in ms, lengths in mm, forces in N."""
+    return session_metrics(session_data(result), axis)

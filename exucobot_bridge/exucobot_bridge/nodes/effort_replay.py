@@ -1,0 +1,196 @@
+"""effort_replay: republish a recorded wrench topic with its recorded timing.
+
+Reads an MCAP (recorded by `recorder`, or anything in the ros2 profile), takes one wrench topic
+and publishes it again: into the mock Panda's user-wrench input (default /franka/user_wrench) or,
+remapped, straight into mbs_sim. Header stamps are set to the time of sending (the frame is kept).
+Conversion: /franka/external_wrench is the wrench the robot reports (Franka's O_F_ext_hat_K
+convention, which the bridge keeps), the mock's user input is the wrench the user applies, so the
+default is `sign` -1 after subtracting the mean of the first `zero_from_first_s` (the sensor offset,
+as mbs_sim's calibration does). For a replay straight into mbs_sim use sign 1, zero_from_first_s 0.
+Timing: the publishers' send times of the recording, scaled by `rate`, optionally looped, after an
+optional trigger (`start_after_topic`: the first message on that topic) and `delay_s`.
+"""
+
+from __future__ import annotations
+
+import sys
+import threading
+import time
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import rclpy
+from geometry_msgs.msg import WrenchStamped
+from rclpy.node import Node
+from rclpy.qos import QoSProfile, ReliabilityPolicy
+from rclpy.serialization import deserialize_message
+
+from exucobot_bridge.analysis.tracking import percentiles
+from exucobot_bridge.errors import ConfigError
+from exucobot_bridge.nodes.node_main import run_node
+from exucobot_bridge.nodes.recorder import message_class
+from exucobot_bridge.recording.errors import RecordingError
+from exucobot_bridge.recording.replay_schedule import ReplayConfig, ReplaySchedule, plan_replay
+from exucobot_bridge.recording.session_reader import (
+    ScanResult,
+    iter_recording,
+    require_topic,
+)
+
+WRENCH_SCHEMA = "geometry_msgs/msg/WrenchStamped"
+OUTPUT_QOS = QoSProfile(depth=10)
+
+
+def load_wrenches(path: Path, topic: str, allow_truncated: bool) -> tuple[ReplaySchedule, Any]:
+    """Read and check the wrench topic of a recording; errors name what is missing or broken."""
+    scan = ScanResult(path)
+    messages = list(iter_recording(path, [topic], allow_truncated=allow_truncated, scan=scan))
+    require_topic(scan, topic, WRENCH_SCHEMA)
+    if not messages:
+        raise RecordingError(f"{path}: topic {topic} has no messages")
+    decoded = []
+    for i, m in enumerate(messages):
+        try:
+            decoded.append(deserialize_message(m.data, WrenchStamped))
+        except Exception as exc:
+            raise RecordingError(f"{path}: message {i} of {topic} does not decode as "
+                                 f"{WRENCH_SCHEMA}: {exc}") from exc
+    return messages, decoded
+
+
+def _wrench_array(msg: WrenchStamped) -> np.ndarray:
+    f, t = msg.wrench.force, msg.wrench.torque
+    return np.array([f.x, f.y, f.z, t.x, t.y, t.z])
+
+
+def convert_wrenches(wrenches: list[WrenchStamped], sign: float, zero_from_first_s: float) -> None:
+    """In place: w <- sign * (w - mean of the wrenches of the first `zero_from_first_s`)."""
+    values = np.array([_wrench_array(w) for w in wrenches])
+    offset = np.zeros(6)
+    if zero_from_first_s > 0.0:
+        t = np.array([w.header.stamp.sec + w.header.stamp.nanosec * 1e-9 for w in wrenches])
+        first = t <= t[0] + zero_from_first_s
+        offset = values[first].mean(axis=0)
+    out = sign * (values - offset)
+    for w, v in zip(wrenches, out, strict=True):
+        f, q = w.wrench.force, w.wrench.torque
+        f.x, f.y, f.z, q.x, q.y, q.z = (float(x) for x in v)
+
+
+class EffortReplay(Node):
+    def __init__(self) -> None:
+        super().__init__("effort_replay")
+        source = str(self.declare_parameter("input", "").value)
+        self.topic = str(self.declare_parameter("topic", "/franka/external_wrench").value)
+        output = str(self.declare_parameter("output_topic", "/franka/user_wrench").value)
+        config = ReplayConfig(
+            rate=float(self.declare_parameter("rate", 1.0).value),
+            start_offset_s=float(self.declare_parameter("start_offset_s", 0.0).value),
+            loop=bool(self.declare_parameter("loop", False).value))
+        self.trigger = str(self.declare_parameter("start_after_topic", "").value)
+        self.delay_s = float(self.declare_parameter("delay_s", 0.0).value)
+        self.exit_when_done = bool(self.declare_parameter("exit_when_done", True).value)
+        allow_truncated = bool(self.declare_parameter("allow_truncated", False).value)
+        sign = float(self.declare_parameter("sign", -1.0).value)
+        zero_s = float(self.declare_parameter("zero_from_first_s", 0.5).value)
+        if sign not in (-1.0, 1.0):
+            raise ConfigError(f"sign must be 1 or -1, got {sign}")
+        if not (np.isfinite(zero_s) and zero_s >= 0.0):
+            raise ConfigError(f"zero_from_first_s must be >= 0, got {zero_s}")
+        if not source:
+            raise ConfigError("parameter input: the MCAP file to replay is not set "
+                              "(-p input:=session.mcap)")
+        if not (np.isfinite(self.delay_s) and self.delay_s >= 0.0):
+            raise ConfigError(f"delay_s must be >= 0, got {self.delay_s}")
+        self.path = Path(source).expanduser()
+        try:
+            messages, decoded = load_wrenches(self.path, self.topic, allow_truncated)
+            self.schedule = plan_replay(messages, config)
+        except RecordingError as exc:
+            raise ConfigError(str(exc)) from exc
+        convert_wrenches(decoded, sign, zero_s)
+        by_id = {id(m): d for m, d in zip(messages, decoded, strict=True)}
+        self.wrenches = [by_id[id(m)] for m in self.schedule.messages]
+        self.config = config
+        self.pub = self.create_publisher(WrenchStamped, output, OUTPUT_QOS)
+        self.errors_s: list[float] = []
+        self.sent = 0
+        self._started = threading.Event()
+        self._stop = threading.Event()
+        self._thread = threading.Thread(target=self._play, name="effort-replay", daemon=True)
+        self._trigger_sub: Any = None
+        if self.trigger:
+            self.create_timer(0.1, self._arm_trigger)
+        else:
+            self._started.set()
+        self.create_timer(0.1, self._check_done)
+        self._thread.start()
+        n, span = len(self.wrenches), float(self.schedule.due_s[-1])
+        self.get_logger().info(
+            f"replaying {n} messages ({span:.2f} s) of {self.topic} from {self.path} on {output}"
+            f" at rate {config.rate}{', looped' if config.loop else ''}"
+            + (f", after the first message on {self.trigger}" if self.trigger else ""))
+
+    def _arm_trigger(self) -> None:
+        if self._trigger_sub is not None or self._started.is_set():
+            return
+        types = dict(self.get_topic_names_and_types()).get(self.trigger)
+        if not types:
+            return
+        self._trigger_sub = self.create_subscription(
+            message_class(types[0]), self.trigger, lambda _data: self._started.set(),
+            QoSProfile(depth=1, reliability=ReliabilityPolicy.BEST_EFFORT), raw=True)
+
+    def _play(self) -> None:
+        while not self._started.wait(0.05):
+            if self._stop.is_set():
+                return
+        if self._stop.wait(self.delay_s):
+            return
+        due = self.schedule.due_s
+        passes = 0
+        while not self._stop.is_set():
+            start = time.monotonic()
+            for i, wrench in enumerate(self.wrenches):
+                target = start + float(due[i])
+                wait = target - time.monotonic()
+                if wait > 0 and self._stop.wait(wait):
+                    return
+                now_ns = time.time_ns()
+                wrench.header.stamp.sec, wrench.header.stamp.nanosec = divmod(now_ns, 10**9)
+                self.pub.publish(wrench)
+                self.errors_s.append(time.monotonic() - target)
+                self.sent += 1
+            passes += 1
+            if not self.config.loop:
+                return
+            gap = self.schedule.period_s - float(due[-1])
+            if self._stop.wait(gap):
+                return
+
+    def timing_summary(self) -> str:
+        if not self.errors_s:
+            return "replayed 0 messages"
+        p50, p99, worst = percentiles(np.array(self.errors_s) * 1e3)
+        return (f"replayed {self.sent} messages; timing error p50 {p50:.2f} ms, p99 {p99:.2f} ms,"
+                f" max {worst:.2f} ms")
+
+    def _check_done(self) -> None:
+        if self.exit_when_done and self._started.is_set() and not self._thread.is_alive():
+            self.get_logger().info(self.timing_summary())
+            rclpy.try_shutdown()
+
+    def close(self) -> None:
+        self._stop.set()
+        self._thread.join(2.0)
+        if self.errors_s and not self._thread.is_alive():
+            print(f"[effort_replay] {self.timing_summary()}", file=sys.stderr, flush=True)
+
+
+def main(args: list[str] | None = None) -> int:
+    return run_node(EffortReplay, args)
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,244 @@
+"""recorder: every topic of the system (or a configured list) into MCAP, as rosbag2 would.
+
+Messages are taken serialized (raw subscriptions: no deserialize/serialize round trip) and written
+by a writer thread in the `ros2` profile (see recording/session_writer.py). Topics are discovered
+while running; each is subscribed with the reliability and durability its publishers offer, and
+their offered QoS is kept in the channel metadata. SIGINT/SIGTERM finish the file; a SIGKILL
+leaves everything up to the last flushed chunk readable; a full disk stops the recording with an
+error and a readable file.
+"""
+
+from __future__ import annotations
+
+import importlib
+import sys
+import threading
+import time
+from collections import deque
+from pathlib import Path
+from typing import Any
+
+import rclpy
+from rclpy.node import Node
+from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
+
+from exucobot_bridge.errors import ConfigError
+from exucobot_bridge.nodes.node_main import run_node
+from exucobot_bridge.nodes.params import declare_str_list
+from exucobot_bridge.recording.errors import DiskFullError, RecordingError
+from exucobot_bridge.recording.qos_yaml import OfferedQos, offered_qos_yaml
+from exucobot_bridge.recording.session_writer import ChannelSpec, SessionWriter, WriterConfig
+
+DEFAULT_EXCLUDE = ["/rosout", "/parameter_events"]
+
+
+def _duration_ns(d: Any) -> int | None:
+    ns = int(d.nanoseconds)
+    return None if ns <= 0 or ns >= 9223372036854775807 else ns
+
+
+def offered_qos(profile: QoSProfile) -> OfferedQos:
+    def name(policy: Any) -> str:
+        return str(policy.name).lower()
+    return OfferedQos(history=name(profile.history), depth=int(profile.depth),
+                      reliability=name(profile.reliability), durability=name(profile.durability),
+                      deadline_ns=_duration_ns(profile.deadline),
+                      lifespan_ns=_duration_ns(profile.lifespan),
+                      liveliness=name(profile.liveliness),
+                      liveliness_lease_duration_ns=_duration_ns(
+                          profile.liveliness_lease_duration),
+                      avoid_ros_namespace_conventions=bool(
+                          profile.avoid_ros_namespace_conventions))
+
+
+def message_class(type_name: str) -> type:
+    package, kind, name = type_name.split("/")
+    return getattr(importlib.import_module(f"{package}.{kind}"), name)  # type: ignore[no-any-return]
+
+
+class Recorder(Node):
+    def __init__(self) -> None:
+        super().__init__("recorder")
+        output = str(self.declare_parameter("output", "").value)
+        if not output:
+            output = f"exucobot_{time.strftime('%Y%m%d-%H%M%S')}.mcap"
+        self.output = Path(output).expanduser()
+        self.topics = declare_str_list(self, "topics", [])
+        self.exclude = declare_str_list(self, "exclude_topics", DEFAULT_EXCLUDE)
+        discovery_s = float(self.declare_parameter("discovery_period_s", 0.5).value)
+        self.queue_depth = int(self.declare_parameter("queue_depth", 1000).value)
+        config_values = dict(
+            compression=str(self.declare_parameter("compression", "zstd").value),
+            chunk_size_bytes=int(self.declare_parameter("chunk_size_kb", 256).value) * 1024,
+            flush_period_ns=int(float(self.declare_parameter("flush_period_s", 0.5).value) * 1e9),
+            split_size_bytes=int(float(self.declare_parameter("split_size_mb", 0.0).value)
+                                 * 1024 * 1024),
+            split_duration_ns=int(float(self.declare_parameter("split_duration_s", 0.0).value)
+                                  * 1e9))
+        if discovery_s <= 0.0:
+            raise ConfigError(f"discovery_period_s must be > 0, got {discovery_s}")
+        if self.queue_depth < 1:
+            raise ConfigError(f"queue_depth must be >= 1, got {self.queue_depth}")
+        try:
+            self.writer = SessionWriter(self.output, WriterConfig(**config_values))
+        except RecordingError as exc:
+            raise ConfigError(f"recorder output: {exc}") from exc
+        self.received: dict[str, int] = {}
+        self.failure = ""
+        self._queue: deque[tuple[Any, ...]] = deque()
+        self._wake = threading.Event()
+        self._stop = threading.Event()
+        self._accepting = True
+        self._subscribed: set[str] = set()
+        self._skipped: set[str] = set()
+        self._raw_subscriptions: list[Any] = []
+        self._thread = threading.Thread(target=self._write_loop, name="mcap-writer")
+        self._thread.start()
+        self.create_timer(discovery_s, self._discover)
+        self.create_timer(0.2, self._check_failure)
+        self._discover()
+        which = ", ".join(self.topics) if self.topics else "every topic"
+        self.get_logger().info(f"recording {which} into {self.output}")
+
+    # ------------------------------------------------------------------------------ discovery
+    def _wanted(self, topic: str) -> bool:
+        if self.topics:
+            return topic in self.topics
+        return topic not in self.exclude
+
+    def _discover(self) -> None:
+        for topic, types in self.get_topic_names_and_types():
+            if topic in self._subscribed or topic in self._skipped or not self._wanted(topic):
+                continue
+            if len(types) != 1:
+                self.get_logger().warn(f"topic {topic} has several types {types}: not recorded")
+                self._skipped.add(topic)
+                continue
+            self._subscribe(topic, types[0])
+
+    def _subscribe(self, topic: str, type_name: str) -> None:
+        try:
+            cls = message_class(type_name)
+        except (ImportError, AttributeError, ValueError) as exc:
+            self.get_logger().error(f"topic {topic}: no Python type support for {type_name} "
+                                    f"({exc}); not recorded")
+            self._skipped.add(topic)
+            return
+        publishers = self.get_publishers_info_by_topic(topic)
+        if not publishers:
+            return  # a subscriber only; try again when a publisher appears
+        profiles = [p.qos_profile for p in publishers]
+        reliable = all(p.reliability == ReliabilityPolicy.RELIABLE for p in profiles)
+        latched = all(p.durability == DurabilityPolicy.TRANSIENT_LOCAL for p in profiles)
+        qos = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=self.queue_depth,
+                         reliability=ReliabilityPolicy.RELIABLE if reliable
+                         else ReliabilityPolicy.BEST_EFFORT,
+                         durability=DurabilityPolicy.TRANSIENT_LOCAL if latched
+                         else DurabilityPolicy.VOLATILE)
+        type_hash = str(getattr(publishers[0], "topic_type_hash", "") or "")
+        spec = ChannelSpec(topic, type_name, offered_qos_yaml([offered_qos(p) for p in profiles]),
+                           type_hash if type_hash.startswith("RIHS") else "")
+        self._queue.append(("channel", spec))
+        self.received[topic] = 0
+        self._subscribed.add(topic)
+        self._raw_subscriptions.append(self.create_subscription(
+            cls, topic, self._on_message(topic), qos, raw=True))
+        self.get_logger().info(f"recording {topic} [{type_name}], "
+                               f"{'reliable' if reliable else 'best effort'}")
+
+    def _on_message(self, topic: str) -> Any:
+        queue = self._queue
+        received = self.received
+
+        def on_message(data: bytes, info: dict[str, int]) -> None:
+            if not self._accepting:
+                return
+            received[topic] += 1
+            queue.append(("msg", topic, int(info.get("received_timestamp") or time.time_ns()),
+                          int(info.get("source_timestamp") or 0), data))
+        return on_message
+
+    # ------------------------------------------------------------------------------ writing
+    def _write_loop(self) -> None:
+        writer = self.writer
+        queue = self._queue
+        while True:
+            if not queue:
+                if self._stop.is_set():
+                    return
+                self._wake.wait(0.05)
+                if not self.failure:
+                    try:
+                        writer.flush(time.time_ns(), force=False)
+                    except RecordingError as exc:
+                        self._fail(exc)
+                continue
+            item = queue.popleft()
+            if self.failure:
+                continue
+            try:
+                if item[0] == "channel":
+                    writer.add_channel(item[1])
+                else:
+                    _, topic, log_ns, pub_ns, data = item
+                    if topic in writer.written:
+                        writer.write(topic, log_ns, pub_ns or log_ns, data)
+            except DiskFullError as exc:
+                self._fail(exc)
+            except RecordingError as exc:
+                if item[0] == "channel":
+                    self.get_logger().error(f"topic {item[1].topic}: {exc}; not recorded")
+                else:
+                    self._fail(exc)
+
+    def _fail(self, exc: Exception) -> None:
+        self.failure = str(exc)
+        self._accepting = False
+        self.writer.abandon()
+
+    def _check_failure(self) -> None:
+        if self.failure:
+            self.get_logger().error(f"recording stopped: {self.failure}")
+            rclpy.try_shutdown()
+
+    def close(self) -> None:
+        """Finish the file: stop taking messages, write what is queued, write the summary."""
+        self._accepting = False
+        self._stop.set()
+        self._wake.set()
+        self._thread.join(30.0)
+        written = dict(self.writer.written)
+        lines = [f"  {t}: received {self.received.get(t, 0)}, written {written.get(t, 0)}"
+                 for t in sorted(self.received)]
+        counts = {f"received:{t}": str(self.received.get(t, 0)) for t in self.received}
+        counts.update({f"written:{t}": str(n) for t, n in written.items()})
+        if self.failure:
+            files = self.writer.abandon()
+            self.get_logger().error(f"recording stopped early: {self.failure}")
+        else:
+            try:
+                files = self.writer.close({"exucobot_recorder": counts})
+            except RecordingError as exc:
+                self.failure = str(exc)
+                files = self.writer.abandon()
+        lost = sum(self.received.values()) - sum(written.values())
+        summary = (f"recorded {sum(written.values())} messages on {len(written)} topics into "
+                   f"{', '.join(str(f) for f in files)}; lost {lost}\n" + "\n".join(lines))
+        print(f"[recorder] {summary}", file=sys.stderr, flush=True)
+
+
+def main(args: list[str] | None = None) -> int:
+    nodes: list[Recorder] = []
+
+    def make() -> Recorder:
+        nodes.append(Recorder())
+        return nodes[0]
+
+    rc = run_node(make, args)
+    if rc == 0 and nodes and nodes[0].failure:
+        return 1
+    return rc
+
+
+if __name__ == "__main__":
+    sys.exit(main())
