@@ -12,6 +12,7 @@ setup(
     data_files=[
         ("share/ament_index/resource_index/packages", [f"resource/{PACKAGE}"]),
         (f"share/{PACKAGE}", ["package.xml"]),
+        (f"share/{PACKAGE}/config", ["config/thesis_lab.yaml"]),
     ],
     install_requires=["setuptools"],
     zip_safe=True,
@@ -20,5 +21,7 @@ setup(
     description="exuCobot VR sync node: mirrored Exudyn scene, tracking chain, rendering",
     license="BSD-3-Clause",
     tests_require=["pytest"],
-    entry_points={"console_scripts": []},
+    entry_points={"console_scripts": [
+        "vr_sync = exucobot_vr.nodes.vr_sync:main",
+    ]},
 )

@@ -12,8 +12,9 @@ import time
 
 import numpy as np
 from geometry_msgs.msg import PoseStamped, WrenchStamped
+from rclpy.duration import Duration
 from rclpy.node import Node
-from rclpy.qos import QoSProfile, ReliabilityPolicy
+from rclpy.qos import LivelinessPolicy, QoSProfile, ReliabilityPolicy
 from std_srvs.srv import Trigger
 
 from exucobot_bridge.effort import EffortFilter, EffortFilterConfig
@@ -29,7 +30,19 @@ from exucobot_interfaces.msg import ReferenceSample as ReferenceSampleMsg
 
 REFERENCE_QOS = QoSProfile(depth=10, reliability=ReliabilityPolicy.BEST_EFFORT)
 STATE_QOS = QoSProfile(depth=10)
-MBS_STATE_QOS = QoSProfile(depth=1, reliability=ReliabilityPolicy.BEST_EFFORT)
+MBS_STATE_LEASE_S = 0.5
+MBS_STATE_LIFESPAN_S = 0.1
+
+
+def mbs_state_qos(state_rate_hz: float) -> QoSProfile:
+    """MbsState offered QoS (exucobot_vr/nodes/state_qos.py requests a compatible one): best
+    effort, keep last 1; deadline 2 state periods, liveliness AUTOMATIC with a 0.5 s lease (the
+    VR side requests >= both); lifespan 0.1 s, so an old state is never delivered."""
+    return QoSProfile(depth=1, reliability=ReliabilityPolicy.BEST_EFFORT,
+                      deadline=Duration(nanoseconds=int(2e9 / state_rate_hz)),
+                      liveliness=LivelinessPolicy.AUTOMATIC,
+                      liveliness_lease_duration=Duration(nanoseconds=int(MBS_STATE_LEASE_S * 1e9)),
+                      lifespan=Duration(nanoseconds=int(MBS_STATE_LIFESPAN_S * 1e9)))
 
 
 def _interrupted(exc: BaseException) -> bool:
@@ -100,7 +113,8 @@ class MbsSim(Node):
         self._advanced_s = 0.0
         self._ref_pub = self.create_publisher(ReferenceSampleMsg, "/exucobot/reference",
                                               REFERENCE_QOS)
-        self._state_pub = self.create_publisher(MbsState, "/exucobot/mbs_state", MBS_STATE_QOS)
+        self._state_pub = self.create_publisher(MbsState, "/exucobot/mbs_state",
+                                                mbs_state_qos(self.state_rate_hz))
         self._pose_sub = None
         self._listen_for_start_pose()
         self.create_subscription(WrenchStamped, "/franka/external_wrench", self._on_wrench,

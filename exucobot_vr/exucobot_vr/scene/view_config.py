@@ -34,6 +34,7 @@ class ViewConfig:
     """Background while no valid state arrives (the last valid state stays drawn)."""
 
     def __post_init__(self) -> None:
+        object.__setattr__(self, "window_size_px", tuple(int(v) for v in self.window_size_px))
         if len(self.window_size_px) != 2 or min(self.window_size_px) < 16:
             raise VrConfigError(f"view.window_size_px={list(self.window_size_px)} must be two "
                                 "sizes >= 16 px")

@@ -1,0 +1,277 @@
+"""vr_sync: the VR PC's node. Mirrors the simulation (MbsState) into a local, non-integrating
+Exudyn build of the same model, places it in the VR frame through the tracking chain (robot
+end effector from /franka/ee_pose or FK of /franka/joint_states), draws the room, the hand and
+the knob, and renders at vr_fps. Shows "stale" when states stop, refuses states that do not fit
+the local model.
+"""
+
+from __future__ import annotations
+
+import time
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+from geometry_msgs.msg import PoseStamped
+from rcl_interfaces.msg import ParameterType
+from rclpy.event_handler import SubscriptionEventCallbacks
+from rclpy.node import Node
+from rclpy.parameter import Parameter
+from rclpy.parameter_client import AsyncParameterClient
+from rclpy.qos import QoSProfile
+from sensor_msgs.msg import JointState
+
+from exucobot_bridge.nodes.mbs_sim import parse_model_params
+from exucobot_bridge.nodes.node_main import run_node
+from exucobot_bridge.nodes.params import declare_config, declare_str_list
+from exucobot_interfaces.msg import MbsState
+from exucobot_vr.devices import DeviceConfig, DeviceSelection, open_source
+from exucobot_vr.errors import StateMismatchError, VrConfigError
+from exucobot_vr.nodes import conversions as conv
+from exucobot_vr.nodes.state_qos import requested_state_qos
+from exucobot_vr.scene.frame_log import FrameLog
+from exucobot_vr.scene.mirror_scene import MirrorScene
+from exucobot_vr.scene.room_config import RoomConfig
+from exucobot_vr.scene.scene_renderer import SceneRenderer
+from exucobot_vr.scene.state_gate import StateGate
+from exucobot_vr.scene.view_config import ViewConfig
+from exucobot_vr.tracking import RigidTransform, TrackingChain, TrackingConfig
+
+EE_SOURCES = ("pose", "joint_states", "none")
+MISMATCH_LOG_PERIOD_S = 5.0
+
+
+class VrSync(Node):
+    def __init__(self) -> None:
+        super().__init__("vr_sync")
+        self.model = str(self.declare_parameter("model", "pendulum").value)
+        self.model_params = parse_model_params(declare_str_list(self, "model_params", []))
+        self.sim_node = str(self.declare_parameter("sim_node", "/mbs_sim").value)
+        state_topic = str(self.declare_parameter("state_topic", "/exucobot/mbs_state").value)
+        state_rate_hz = float(self.declare_parameter("state_rate_hz", 60.0).value)
+        deadline_periods = float(self.declare_parameter("deadline_periods", 3.0).value)
+        lease_s = float(self.declare_parameter("liveliness_lease_s", 1.0).value)
+        stale_after_s = float(self.declare_parameter("stale_after_s", 0.0).value) or lease_s
+        self.ee_source = str(self.declare_parameter("ee_source", "pose").value)
+        pose_topic = str(self.declare_parameter("pose_topic", "/franka/ee_pose").value)
+        joints_topic = str(self.declare_parameter("joint_states_topic",
+                                                  "/franka/joint_states").value)
+        ee_offset_m = float(self.declare_parameter("ee_offset_m", 0.060).value)
+        self.render = bool(self.declare_parameter("render", True).value)
+        frame_log = str(self.declare_parameter("frame_log", "").value)
+        self._frame_log_path = Path(frame_log) if frame_log else None
+        if self.ee_source not in EE_SOURCES:
+            raise VrConfigError(f"unknown ee_source '{self.ee_source}'; choose one of: "
+                                f"{', '.join(EE_SOURCES)}")
+        self.tracking = declare_config(self, "tracking", TrackingConfig)
+        self.room = declare_config(self, "room", RoomConfig)
+        self.view = declare_config(self, "view", ViewConfig)
+        self.devices = declare_config(self, "devices", DeviceConfig, overrides={
+            "static_serials": tuple(declare_str_list(self, "devices.static_serials", [])),
+            "static_poses": tuple(self._double_list("devices.static_poses")),
+        })
+        qos = requested_state_qos(state_rate_hz, deadline_periods, lease_s)
+        self.gate = StateGate(stale_after_s)
+
+        self.scene = MirrorScene(self.model, self.model_params, self.room)
+        self.chain = TrackingChain(self.tracking, self.scene.rotation_base_mbs)
+        self.selection = DeviceSelection(self.devices.hhc_serial, self.devices.hand_tracker_serial)
+        self.source = open_source(self.devices, self.get_logger().warning)
+        self.renderer: SceneRenderer | None = None
+        if self.render:
+            self.renderer = SceneRenderer(self.scene.system_container, self.view,
+                                          self.tracking.vr_fps)
+            self.renderer.start()
+        self.kinematics: Any = None
+        if self.ee_source == "joint_states":
+            from exucobot_bridge.kinematics.panda_kinematics import PandaKinematics
+            self.kinematics = PandaKinematics(ee_offset_m=ee_offset_m)
+
+        self.log = FrameLog()
+        self._pending: tuple[MbsState, int] | None = None
+        self._ee_position_base_m: np.ndarray | None = None
+        self._T_mbs_vr: RigidTransform | None = None
+        self._counts = {"deadline_missed": 0, "liveliness_lost": 0, "mismatched": 0,
+                        "incompatible_qos": 0, "received": 0}
+        self._last_mismatch_log = -1e9
+        self._stale_logged: bool | None = None
+        self._param_client: AsyncParameterClient | None = None
+        self._remote_model_asked = False
+        self.remote_model: str | None = None
+
+        events = SubscriptionEventCallbacks(deadline=self._on_deadline,
+                                            liveliness=self._on_liveliness,
+                                            incompatible_qos=self._on_incompatible_qos)
+        self.create_subscription(MbsState, state_topic, self._on_state, qos,
+                                 event_callbacks=events)
+        robot_qos = QoSProfile(depth=10)
+        if self.ee_source == "pose":
+            self.create_subscription(PoseStamped, pose_topic, self._on_pose, robot_qos)
+        elif self.ee_source == "joint_states":
+            self.create_subscription(JointState, joints_topic, self._on_joints, robot_qos)
+        self.create_timer(1.0 / self.tracking.vr_fps, self._on_frame)
+        self.create_timer(10.0, self._log_summary)
+        self.get_logger().info(
+            f"mirroring {self.scene.describe()} from {state_topic} (best effort, keep last 1, "
+            f"deadline {deadline_periods / state_rate_hz * 1e3:.1f} ms, liveliness lease "
+            f"{lease_s:.2f} s, stale after {stale_after_s:.2f} s); robot base in VR at "
+            f"{np.round(self.chain.T_vr_robotbase.translation_m, 4).tolist()} m; EE from "
+            f"{self.ee_source}; devices: {self.source.description}; "
+            f"render {'on' if self.render else 'off'} at {self.tracking.vr_fps:g} Hz")
+
+    def _double_list(self, name: str) -> list[float]:
+        value = self.declare_parameter(name, Parameter.Type.DOUBLE_ARRAY).value
+        return [] if value is None else [float(v) for v in value]
+
+    # ------------------------------------------------------------------ callbacks
+    def _on_state(self, msg: MbsState) -> None:
+        self._counts["received"] += 1
+        self._pending = (msg, time.time_ns())
+
+    def _on_deadline(self, status: Any) -> None:
+        self._counts["deadline_missed"] = int(status.total_count)
+        if (status.total_count_change and status.total_count <= 3) or status.total_count % 100 == 0:
+            self.get_logger().warning(
+                f"MbsState deadline missed ({status.total_count} in total)")
+
+    def _on_liveliness(self, status: Any) -> None:
+        if status.not_alive_count_change > 0:
+            self._counts["liveliness_lost"] += int(status.not_alive_count_change)
+            self.gate.liveliness_lost()
+            self.get_logger().error(
+                f"the simulation's MbsState writer lost liveliness (lease expired; "
+                f"{self._counts['liveliness_lost']} time(s)): showing stale")
+        elif status.alive_count_change > 0:
+            self.get_logger().info("MbsState writer alive")
+
+    def _on_incompatible_qos(self, status: Any) -> None:
+        self._counts["incompatible_qos"] = int(status.total_count)
+        self.get_logger().error(
+            f"MbsState publisher offers an incompatible QoS (policy id {status.last_policy_kind});"
+            " the requested deadline/lease must be >= what mbs_sim offers")
+
+    def _on_pose(self, msg: PoseStamped) -> None:
+        p = msg.pose.position
+        self._ee_position_base_m = np.array([p.x, p.y, p.z])
+
+    def _on_joints(self, msg: JointState) -> None:
+        q = conv.joint_positions_from_msg(msg)
+        if q is not None:
+            self.kinematics.update(q)
+            self._ee_position_base_m = self.kinematics.ee_pose()[0]
+
+    # ------------------------------------------------------------------ frame
+    def _on_frame(self) -> None:
+        now_ns = time.time_ns()
+        self.log.render_ticks += 1
+        pending, self._pending = self._pending, None
+        if pending is not None:
+            self._apply(pending[0], pending[1], now_ns)
+        self._place_scene(now_ns)
+        stale = self.gate.is_stale(now_ns)
+        if stale:
+            self.log.stale_frames += 1
+        if stale != self._stale_logged:
+            age = self.gate.age_s(now_ns)
+            text = "no MbsState yet" if age is None else f"no MbsState for {age:.1f} s"
+            if stale and self._stale_logged is not None:
+                self.get_logger().warning(f"stale: {text}; showing the last valid state")
+            elif not stale:
+                self.get_logger().info("MbsState stream live")
+            self._stale_logged = stale
+            if self.renderer is not None:
+                self.renderer.set_stale(stale, text)
+        if self.renderer is not None:
+            self.renderer.frame()
+
+    def _apply(self, msg: MbsState, receive_ns: int, now_ns: int) -> None:
+        state = conv.state_from_msg(msg)
+        try:
+            self.scene.check(state)
+        except StateMismatchError as exc:
+            self._counts["mismatched"] += 1
+            self._report_mismatch(exc)
+            return
+        if not self.gate.offer(int(msg.step), now_ns):
+            return
+        self.scene.apply(state)
+        self.log.add(now_ns, conv.stamp_ns(msg.header.stamp), receive_ns, int(msg.step),
+                     float(msg.sim_time))
+
+    def _report_mismatch(self, exc: StateMismatchError) -> None:
+        now = time.monotonic()
+        if now - self._last_mismatch_log < MISMATCH_LOG_PERIOD_S:
+            return
+        self._last_mismatch_log = now
+        remote = (f"mbs_sim ({self.sim_node}) loaded model '{self.remote_model}'"
+                  if self.remote_model else f"asking {self.sim_node} which model it loaded")
+        self.get_logger().error(f"{exc}; {remote} ({self._counts['mismatched']} refused)")
+        if not self._remote_model_asked:
+            self._ask_remote_model()
+
+    def _ask_remote_model(self) -> None:
+        self._remote_model_asked = True
+        self._param_client = AsyncParameterClient(self, self.sim_node)
+        if not self._param_client.wait_for_services(timeout_sec=1.0):
+            self.get_logger().error(f"{self.sim_node} offers no parameter services; cannot say "
+                                    "which model the simulation loaded")
+            return
+        future = self._param_client.get_parameters(["model", "model_params"])
+
+        def done(fut: Any) -> None:
+            values = fut.result().values if fut.result() is not None else []
+            if not values or values[0].type != ParameterType.PARAMETER_STRING:
+                return
+            self.remote_model = values[0].string_value
+            params = list(values[1].string_array_value) if len(values) > 1 else []
+            self.get_logger().error(
+                f"model mismatch: mbs_sim ({self.sim_node}) loaded model '{self.remote_model}' "
+                f"with model_params {params}; vr_sync loaded {self.scene.describe()}")
+
+        future.add_done_callback(done)
+
+    def _place_scene(self, now_ns: int) -> None:
+        poses = self.source.poll(now_ns)
+        hhc, tracker = self.selection.pick(poses)
+        if hhc is not None and self._T_mbs_vr is None:
+            self.chain.use_hhc_position(hhc.T_vr_device.translation_m)
+        ee = self._ee_position_base_m
+        if self._T_mbs_vr is None:
+            if ee is None or self.scene.applied_states == 0:
+                return
+            T_vr_mbs = self.chain.mbs_placement(ee, self.scene.uip_position_mbs_m())
+            self._T_mbs_vr = T_vr_mbs.inverse()
+            self.scene.place_room(self._T_mbs_vr @ self.chain.T_vr_room)
+            self.get_logger().info(
+                f"placed the model: MBS origin at "
+                f"{np.round(T_vr_mbs.translation_m, 4).tolist()} m in the VR frame (EE "
+                f"{np.round(ee, 4).tolist()} m in the robot base frame)")
+        T_mbs_vr = self._T_mbs_vr
+        if ee is not None:
+            self.scene.place_knob(T_mbs_vr.apply(self.chain.ee_position_vr_m(ee)))
+        self.scene.place_hand(None if tracker is None
+                              else T_mbs_vr @ self.chain.hand_pose_vr(tracker.T_vr_device))
+
+    def counters(self) -> dict[str, object]:
+        gate = self.gate.counters
+        return {**self._counts, "accepted": gate.accepted, "out_of_order": gate.out_of_order,
+                "restarts": gate.restarts, "stale_episodes": gate.stale_episodes,
+                "applied": self.scene.applied_states, "remote_model": self.remote_model}
+
+    def _log_summary(self) -> None:
+        self.get_logger().info(f"vr_sync: {self.counters()}")
+
+    def close(self) -> None:
+        if self._frame_log_path is not None:
+            self.log.write(self._frame_log_path, self.counters())
+        if self.renderer is not None:
+            self.renderer.stop()
+        self.source.close()
+
+
+def main() -> int:
+    return run_node(VrSync)
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
