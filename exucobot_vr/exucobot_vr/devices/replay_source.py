@@ -21,17 +21,20 @@ class ReplaySource:
     def __init__(self, path: Path | str, topic_prefix: str = "/vr/device/") -> None:
         path = Path(path)
         try:
-            from mcap_ros2.reader import read_ros2_messages
+            from mcap.reader import make_reader
+            from mcap_ros2.decoder import DecoderFactory
             tracks: dict[str, list[tuple[int, RigidTransform]]] = {}
-            for item in read_ros2_messages(str(path)):
-                topic = item.channel.topic
-                if not topic.startswith(topic_prefix) or item.schema is None \
-                        or item.schema.name != POSE_SCHEMA:
-                    continue
-                p, q = item.ros_msg.pose.position, item.ros_msg.pose.orientation
-                pose = RigidTransform.from_quaternion([p.x, p.y, p.z], [q.x, q.y, q.z, q.w])
-                tracks.setdefault(topic[len(topic_prefix):], []).append(
-                    (int(item.log_time_ns), pose))
+            with path.open("rb") as stream:
+                reader = make_reader(stream, decoder_factories=[DecoderFactory()])
+                for schema, channel, message, decoded in reader.iter_decoded_messages():
+                    topic = channel.topic
+                    if not topic.startswith(topic_prefix) or schema is None \
+                            or schema.name != POSE_SCHEMA:
+                        continue
+                    p, q = decoded.pose.position, decoded.pose.orientation
+                    pose = RigidTransform.from_quaternion([p.x, p.y, p.z], [q.x, q.y, q.z, q.w])
+                    tracks.setdefault(topic[len(topic_prefix):], []).append(
+                        (int(message.log_time), pose))
         except (OSError, ValueError, KeyError, AttributeError) as exc:
             raise DeviceUnavailableError(f"cannot replay device poses from '{path}': "
                                          f"{type(exc).__name__}: {exc}") from exc

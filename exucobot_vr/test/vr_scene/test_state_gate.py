@@ -1,0 +1,56 @@
+from __future__ import annotations
+
+import pytest
+
+from exucobot_vr.errors import VrConfigError
+from exucobot_vr.scene.state_gate import RESTART_STEPS, StateGate
+
+MS = 1_000_000
+
+
+def test_stale_before_the_first_state_and_live_after_it() -> None:
+    gate = StateGate(stale_after_s=0.5)
+    assert gate.is_stale(0)
+    assert gate.offer(100, 10 * MS)
+    assert not gate.is_stale(20 * MS)
+
+
+def test_an_older_or_repeated_step_is_never_shown() -> None:
+    gate = StateGate(stale_after_s=0.5)
+    assert gate.offer(100, 0)
+    assert not gate.offer(100, MS)
+    assert not gate.offer(83, 2 * MS)
+    assert gate.offer(117, 3 * MS)
+    assert gate.counters.out_of_order == 2 and gate.counters.accepted == 2
+
+
+def test_a_restarted_simulation_is_followed() -> None:
+    gate = StateGate(stale_after_s=0.5)
+    gate.offer(RESTART_STEPS + 5000, 0)
+    assert gate.offer(17, MS)
+    assert gate.counters.restarts == 1
+
+
+def test_no_state_for_longer_than_the_lease_is_stale_and_the_next_state_recovers() -> None:
+    gate = StateGate(stale_after_s=0.5)
+    gate.offer(1, 0)
+    assert not gate.is_stale(500 * MS)
+    assert gate.is_stale(501 * MS)
+    assert gate.is_stale(2000 * MS)
+    assert gate.counters.stale_episodes == 1
+    assert gate.offer(2, 2001 * MS)
+    assert not gate.is_stale(2002 * MS)
+
+
+def test_liveliness_lost_is_stale_at_once() -> None:
+    gate = StateGate(stale_after_s=10.0)
+    gate.offer(1, 0)
+    gate.liveliness_lost()
+    assert gate.is_stale(MS)
+    gate.offer(2, 2 * MS)
+    assert not gate.is_stale(3 * MS)
+
+
+def test_a_non_positive_stale_time_is_refused() -> None:
+    with pytest.raises(VrConfigError, match="stale_after_s"):
+        StateGate(stale_after_s=0.0)
