@@ -1,0 +1,68 @@
+"""A load for the recorder: numbered PoseStamped at ~1 kHz and WrenchStamped at ~250 Hz.
+
+Each message carries its sequence number in header.frame_id, so a test can tell whether every
+one of them reached the recording. Starts when a subscriber is matched on both topics, publishes
+for --duration seconds, prints `published pose=N wrench=M`, then idles until SIGINT.
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+import time
+
+import rclpy
+from geometry_msgs.msg import PoseStamped, WrenchStamped
+from rclpy.qos import QoSProfile
+
+
+def main() -> int:
+    parser = argparse.ArgumentParser()
+    parser.add_argument("--duration", type=float, default=3.0)
+    parser.add_argument("--subscribers", type=int, default=1)
+    args = parser.parse_args()
+    rclpy.init()
+    node = rclpy.create_node("sequenced_publisher")
+    qos = QoSProfile(depth=100)
+    pose_pub = node.create_publisher(PoseStamped, "/load/pose", qos)
+    wrench_pub = node.create_publisher(WrenchStamped, "/load/wrench", qos)
+    try:
+        deadline = time.monotonic() + 60.0
+        while (pose_pub.get_subscription_count() < args.subscribers
+               or wrench_pub.get_subscription_count() < args.subscribers):
+            if time.monotonic() > deadline:
+                print("no subscriber matched in 60 s", flush=True)
+                return 1
+            time.sleep(0.05)
+        time.sleep(0.5)  # the subscriber's reader is matched both ways
+        print("publishing", flush=True)
+        pose, wrench = PoseStamped(), WrenchStamped()
+        n_pose = n_wrench = 0
+        start = time.monotonic()
+        while time.monotonic() - start < args.duration:
+            stamp = divmod(time.time_ns(), 1_000_000_000)
+            pose.header.stamp.sec, pose.header.stamp.nanosec = stamp
+            pose.header.frame_id = str(n_pose)
+            pose_pub.publish(pose)
+            n_pose += 1
+            if n_pose % 4 == 0:
+                wrench.header.stamp = pose.header.stamp
+                wrench.header.frame_id = str(n_wrench)
+                wrench_pub.publish(wrench)
+                n_wrench += 1
+            target = start + n_pose * 1e-3
+            pause = target - time.monotonic()
+            if pause > 0:
+                time.sleep(pause)
+        print(f"published pose={n_pose} wrench={n_wrench}", flush=True)
+        while True:
+            time.sleep(0.1)
+    except KeyboardInterrupt:
+        return 0
+    finally:
+        node.destroy_node()
+        rclpy.try_shutdown()
+
+
+if __name__ == "__main__":
+    sys.exit(main())
