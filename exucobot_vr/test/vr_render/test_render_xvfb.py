@@ -1,0 +1,107 @@
+"""Exudyn's renderer under Xvfb draws the mirrored state: the pendulum tip appears where the
+known state puts it, and the stale indication shows when states stop."""
+
+from __future__ import annotations
+
+import time
+from collections.abc import Iterator
+from pathlib import Path
+
+import numpy as np
+import pytest
+from PIL import Image
+from vr_support.xvfb import display_env, xvfb_display
+
+from exucobot_bridge.model import InteractiveModel
+from exucobot_vr.errors import RendererUnavailableError
+from exucobot_vr.scene.mirror_scene import MirrorScene
+from exucobot_vr.scene.room_config import RoomConfig
+from exucobot_vr.scene.scene_renderer import SceneRenderer
+from exucobot_vr.scene.view_config import ViewConfig
+
+# looking along +x of the MBS frame: screen x = MBS y, screen y = MBS z (a swing in y shows)
+VIEW = ViewConfig(window_size_px=(640, 480), rotation=(0, 0, 1, 1, 0, 0, 0, 1, 0),
+                  center_m=(0.0, -0.25, 0.0), zoom_m=0.5)
+TOLERANCE_PX = 20.0  # the tip sphere is 14 px in radius here; shading shifts its red centroid
+
+
+def _red_centroid(path: Path) -> tuple[float, float, int]:
+    rgb = np.asarray(Image.open(path).convert("RGB")).astype(int)
+    red = (rgb[:, :, 0] > 150) & (rgb[:, :, 1] < 80) & (rgb[:, :, 2] < 80)
+    ys, xs = np.nonzero(red)
+    if len(xs) == 0:
+        return float("nan"), float("nan"), 0
+    return float(np.median(xs)), float(np.median(ys)), int(red.sum())
+
+
+@pytest.fixture(scope="module")
+def swung_simulation() -> InteractiveModel:
+    """Built before the renderer starts: Exudyn's renderer serves the SystemContainer created
+    last, so no other model may be created while it runs (vr_sync builds only the mirror)."""
+    sim = InteractiveModel.load("pendulum")
+    sim.set_wrench([0.0, 40.0, 0.0])
+    sim.step(400)  # swung out ~0.33 m along +y
+    return sim
+
+
+@pytest.fixture(scope="module")
+def renderer_and_scene(swung_simulation) -> Iterator[tuple[SceneRenderer, MirrorScene]]:
+    with xvfb_display() as display, display_env(display):
+        scene = MirrorScene("pendulum", room=RoomConfig(show=False))
+        renderer = SceneRenderer(scene.system_container, VIEW, fps=60.0)
+        renderer.start()
+        try:
+            yield renderer, scene
+        finally:
+            renderer.stop()
+
+
+def _show(renderer: SceneRenderer, seconds: float = 0.3) -> None:
+    end = time.monotonic() + seconds
+    while time.monotonic() < end:
+        renderer.frame()
+        time.sleep(1 / 60)
+
+
+def test_tip_is_drawn_where_the_known_state_puts_it(renderer_and_scene, swung_simulation,
+                                                    tmp_path: Path) -> None:
+    renderer, scene = renderer_and_scene
+    sim = swung_simulation
+    tip_mbs = sim.uip_state().position_m
+    rest_px = VIEW.pixel_of(np.array([0.0, 0.0, -0.5]))
+    expected_px = VIEW.pixel_of(tip_mbs)
+    assert np.hypot(expected_px[0] - rest_px[0], expected_px[1] - rest_px[1]) > 100
+
+    scene.apply(sim.system_state())
+    renderer.set_stale(False)
+    _show(renderer)
+    u, v, n_red = _red_centroid(renderer.save_image(tmp_path / "swung"))
+    assert n_red > 100, "no red tip drawn"
+    assert np.hypot(u - expected_px[0], v - expected_px[1]) < TOLERANCE_PX, (
+        f"tip drawn at ({u:.0f}, {v:.0f}) px, the state puts it at "
+        f"({expected_px[0]:.0f}, {expected_px[1]:.0f}) px")
+
+
+def test_stale_indication_changes_the_background_and_keeps_the_last_state(
+        renderer_and_scene, tmp_path: Path) -> None:
+    renderer, _ = renderer_and_scene
+    renderer.set_stale(False)
+    _show(renderer)
+    live = np.asarray(Image.open(renderer.save_image(tmp_path / "live")).convert("RGB"))
+    renderer.set_stale(True, "no MbsState for 1.2 s")
+    _show(renderer)
+    stale_path = renderer.save_image(tmp_path / "stale")
+    stale = np.asarray(Image.open(stale_path).convert("RGB"))
+    corner_live, corner_stale = live[470, 630].astype(int), stale[470, 630].astype(int)
+    assert np.allclose(corner_live, [255, 255, 255], atol=3)
+    expected = np.array(VIEW.stale_background_rgba[:3]) * 255
+    assert np.allclose(corner_stale, expected, atol=4), corner_stale
+    assert _red_centroid(stale_path)[2] > 100, "the last valid state must stay drawn"
+
+
+def test_no_display_is_a_clear_error(monkeypatch: pytest.MonkeyPatch) -> None:
+    monkeypatch.delenv("DISPLAY", raising=False)
+    monkeypatch.delenv("WAYLAND_DISPLAY", raising=False)
+    scene = MirrorScene("pendulum", room=RoomConfig(show=False))
+    with pytest.raises(RendererUnavailableError, match=r"no DISPLAY.*Xvfb.*render:=false"):
+        SceneRenderer(scene.system_container, VIEW, fps=60.0).start()
