@@ -11,12 +11,15 @@ import struct
 from collections.abc import Iterable, Iterator
 from dataclasses import dataclass, field
 from pathlib import Path
+from typing import BinaryIO
 
 from mcap.exceptions import EndOfFile, InvalidMagic, McapError
 from mcap.records import Channel, Footer, Message, Metadata, Schema
 from mcap.stream_reader import StreamReader
 
 from exucobot_bridge.recording.errors import MissingTopicError, RecordingFileError
+
+TRUNCATED = "truncated: the file ends inside a record and has no footer"
 
 
 @dataclass(frozen=True)
@@ -56,13 +59,14 @@ class ScanResult:
     """why reading stopped early, '' if it did not"""
 
 
-def _open(path: Path) -> StreamReader:
+def _open(path: Path) -> tuple[StreamReader, BinaryIO]:
     if not path.exists():
         raise RecordingFileError(f"{path}: no such file")
     if path.is_dir():
         raise RecordingFileError(f"{path} is a directory, expected an .mcap file")
+    stream = path.open("rb")
     try:
-        return StreamReader(str(path), validate_crcs=True)
+        return StreamReader(stream, validate_crcs=True), stream
     except InvalidMagic as exc:
         raise RecordingFileError(f"{path} is not an MCAP file (bad magic bytes)") from exc
     except (McapError, EndOfFile, OSError) as exc:
@@ -70,7 +74,8 @@ def _open(path: Path) -> StreamReader:
 
 
 def _records(path: Path, scan: ScanResult) -> Iterator[object]:
-    reader = _open(path)
+    reader, stream = _open(path)
+    size = path.stat().st_size
     try:
         records = reader.records
         while True:
@@ -84,13 +89,17 @@ def _records(path: Path, scan: ScanResult) -> Iterator[object]:
             return
         raise RecordingFileError(f"{path} is not an MCAP file (bad magic bytes)") from exc
     except EndOfFile:
-        scan.problem = "truncated: the file ends inside a record and has no footer"
+        scan.problem = TRUNCATED
     except (McapError, ValueError, struct.error, KeyError) as exc:
-        scan.problem = f"corrupt record: {type(exc).__name__}: {exc}"
+        # a record cut off by the end of the file reads as a short buffer
+        at_end = stream.tell() >= size
+        scan.problem = TRUNCATED if at_end else f"corrupt record: {type(exc).__name__}: {exc}"
     except Exception as exc:  # zstandard / lz4 raise their own types on corrupt chunks
         if exc.__class__.__module__.split(".")[0] not in ("zstandard", "lz4", "_zstd"):
             raise
         scan.problem = f"corrupt chunk: {type(exc).__name__}: {exc}"
+    finally:
+        stream.close()
 
 
 def iter_recording(path: Path | str, topics: Iterable[str] | None = None,

@@ -140,6 +140,8 @@ class SessionWriter:
         self._file = _OpenFile(path, stream, writer)
         self.files.append(path)
         self._guard(lambda: writer.start(profile=PROFILE, library=LIBRARY))
+        for topic in self._channels:  # a split file repeats every channel known so far
+            self._guard(lambda t=topic: self._channel_id(t))
 
     def _guard(self, action: Any) -> Any:
         try:
@@ -171,6 +173,7 @@ class SessionWriter:
         expanded_definition(spec.type_name)
         self._channels[spec.topic] = spec
         self.written.setdefault(spec.topic, 0)
+        self._guard(lambda: self._channel_id(spec.topic))  # in the file before its messages
 
     def _channel_id(self, topic: str) -> int:
         assert self._file is not None

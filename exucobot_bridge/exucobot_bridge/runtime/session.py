@@ -31,7 +31,8 @@ __all__ = ["SessionResult", "SessionSpec", "format_table", "run_session", "summa
 
 TOPICS = {"/franka/ee_pose": PoseStamped, "/exucobot/reference": ReferenceSample,
           "/franka/status": StreamerStatus, "/franka/external_wrench": WrenchStamped,
-          "/franka/commanded_twist": TwistStamped, "/exucobot/mbs_state": MbsState}
+          "/franka/commanded_twist": TwistStamped, "/exucobot/mbs_state": MbsState,
+          "/franka/user_wrench": WrenchStamped}
 
 
 @dataclass(frozen=True)
@@ -172,7 +173,8 @@ def _observe(spec: SessionSpec, log_dir: Path, relay: list[str] | None,
         if spec.replay_file is not None:
             replay = start_node("effort_replay", log_dir, "-p", f"input:={spec.replay_file}",
                                 "-p", "start_after_topic:=/exucobot/reference",
-                                "-p", f"delay_s:={spec.replay_delay_s}", *spec.replay_args,
+                                "-p", f"delay_s:={spec.replay_delay_s}",
+                                "-p", "exit_when_done:=false", *spec.replay_args,
                                 params_file=None)
             procs.insert(1, replay)
         result = SessionResult(observer, bridge, sim, extra, recorder, replay)

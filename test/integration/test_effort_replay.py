@@ -1,0 +1,177 @@
+"""effort_replay between real processes: the recorded timing is kept, bad recordings are named,
+and replaying the same push twice into the mock loop moves the robot the same way."""
+
+from __future__ import annotations
+
+import re
+import shutil
+import sys
+
+import numpy as np
+import pytest
+from geometry_msgs.msg import WrenchStamped
+from rclpy.serialization import deserialize_message
+
+from exucobot_bridge.recording.session_reader import iter_recording
+from exucobot_bridge.recording.session_writer import ChannelSpec, SessionWriter
+from exucobot_bridge.runtime.processes import Observer, start_node
+from exucobot_bridge.runtime.session import SessionSpec, header_s, run_session
+
+pytestmark = pytest.mark.dds
+PUSH = next(p for p in (
+    __import__("pathlib").Path(sys.prefix) / "share/exucobot_bridge/data/user_push.mcap",
+    __import__("pathlib").Path(__file__).resolve().parents[2]
+    / "exucobot_bridge/data/user_push.mcap") if p.is_file())
+TOPIC = "/franka/external_wrench"
+
+
+def recorded_times_s() -> np.ndarray:
+    return np.array([m.publish_time_ns * 1e-9 for m in iter_recording(PUSH, [TOPIC])])
+
+
+@pytest.mark.parametrize("rate", [1.0, 2.0])
+def test_replay_keeps_the_recorded_timing(tmp_path, rate):
+    observer = Observer({"/replayed": WrenchStamped})
+    try:
+        replay = start_node("effort_replay", tmp_path, "-p", f"input:={PUSH}",
+                            "-p", "output_topic:=/replayed", "-p", f"rate:={rate}",
+                            "-p", "delay_s:=1.0", params_file=None)
+        observer.wait_for(lambda: observer.node.count_publishers("/replayed") > 0, 30.0,
+                          "DDS discovery of effort_replay")
+        code = replay.popen.wait(60)
+    finally:
+        observer.close()
+    log = replay.log()
+    assert code == 0, log
+    got = observer.get("/replayed")
+    recorded = recorded_times_s()
+    assert len(got) == len(recorded), log
+    sent = np.array([header_s(r.msg) for r in got])  # stamped when sent
+    error_ms = ((sent - sent[0]) - (recorded - recorded[0]) / rate) * 1e3
+    # bound generous for a loaded 2-core machine; the benchmark states the measured figure
+    assert np.percentile(np.abs(error_ms), 99) < 20.0, error_ms
+    match = re.search(r"timing error p50 ([\d.]+) ms, p99 ([\d.]+) ms", log)
+    assert match and float(match[2]) < 20.0, log
+
+
+def test_replayed_wrench_is_the_users_force_without_the_sensor_offset(tmp_path):
+    observer = Observer({"/replayed": WrenchStamped})
+    try:
+        replay = start_node("effort_replay", tmp_path, "-p", f"input:={PUSH}",
+                            "-p", "output_topic:=/replayed", "-p", "delay_s:=1.0",
+                            params_file=None)
+        observer.wait_for(lambda: observer.node.count_publishers("/replayed") > 0, 30.0,
+                          "DDS discovery of effort_replay")
+        assert replay.popen.wait(60) == 0, replay.log()
+    finally:
+        observer.close()
+    got = observer.get("/replayed")
+    fx = np.array([r.msg.wrench.force.x for r in got])
+    assert len(got) == 695, (len(got), replay.log())
+    raw = np.array([deserialize_message(m.data, WrenchStamped).wrench.force.x
+                    for m in iter_recording(PUSH, [TOPIC])])
+    assert abs(np.median(fx[:100])) < 0.1  # offset removed
+    assert fx.max() == pytest.approx(-(raw.min() - np.median(raw[:100])), abs=0.2)
+    assert 4.0 < fx.max() < 6.0  # the recorded 5 N push, as the user's force
+
+
+def truncated(tmp_path):
+    data = PUSH.read_bytes()
+    path = tmp_path / "cut.mcap"
+    path.write_bytes(data[: len(data) // 2])
+    return path, "cut.mcap is truncated"
+
+
+def corrupt(tmp_path):
+    data = bytearray(PUSH.read_bytes())
+    chunk = data.index(b"\x06", 8)
+    data[chunk + 60: chunk + 90] = b"\xff" * 30
+    path = tmp_path / "bad.mcap"
+    path.write_bytes(bytes(data))
+    return path, "bad.mcap is corrupt"
+
+
+def without_wrench(tmp_path):
+    path = tmp_path / "poses.mcap"
+    writer = SessionWriter(path)
+    writer.add_channel(ChannelSpec("/franka/ee_pose", "geometry_msgs/msg/PoseStamped", "[]"))
+    writer.close()
+    return path, "has no topic /franka/external_wrench (topics: /franka/ee_pose)"
+
+
+def wrong_type(tmp_path):
+    path = tmp_path / "typed.mcap"
+    writer = SessionWriter(path)
+    writer.add_channel(ChannelSpec(TOPIC, "geometry_msgs/msg/PoseStamped", "[]"))
+    writer.close()
+    return path, "has type 'geometry_msgs/msg/PoseStamped', expected"
+
+
+def missing(tmp_path):
+    return tmp_path / "nothing.mcap", "nothing.mcap: no such file"
+
+
+def not_mcap(tmp_path):
+    path = tmp_path / "notes.mcap"
+    shutil.copy(__file__, path)
+    return path, "is not an MCAP file"
+
+
+@pytest.mark.parametrize("make", [truncated, corrupt, without_wrench, wrong_type, missing,
+                                  not_mcap])
+def test_bad_recordings_are_named_and_refused(tmp_path, make):
+    path, named = make(tmp_path)
+    replay = start_node("effort_replay", tmp_path, "-p", f"input:={path}", params_file=None)
+    code = replay.popen.wait(60)
+    log = replay.log()
+    assert code == 2 and "refusing to start" in log and named in log, log
+    assert "Traceback" not in log, log
+
+
+def ee_after_replay_start(result) -> tuple[np.ndarray, np.ndarray]:
+    pushes = result.observer.get("/franka/user_wrench")
+    assert pushes, "no replayed wrench reached the observer"
+    t0 = header_s(pushes[0].msg)
+    poses = result.observer.get("/franka/ee_pose")
+    t = np.array([header_s(r.msg) for r in poses]) - t0
+    p = np.array([(r.msg.pose.position.x, r.msg.pose.position.y) for r in poses])
+    return t, p
+
+
+@pytest.fixture(scope="module")
+def two_replays(tmp_path_factory):
+    runs = []
+    for i in range(2):
+        run_dir = tmp_path_factory.mktemp(f"replay{i}")
+        spec = SessionSpec(duration_s=6.0, push_duration_s=0.0, replay_file=PUSH,
+                           replay_delay_s=0.5)
+        result = run_session(spec, run_dir)
+        assert result.replay is not None and result.replay.popen.returncode == 0, \
+            result.replay.log()
+        runs.append(ee_after_replay_start(result))
+    return runs
+
+
+def onset_s(t: np.ndarray, p: np.ndarray, threshold_m: float = 5e-4) -> float:
+    """When the end effector first left its rest position by `threshold_m` along x."""
+    rest = np.median(p[(t > -0.5) & (t < 0.0), 0])
+    moved = np.flatnonzero((t > 0.0) & (np.abs(p[:, 0] - rest) > threshold_m))
+    assert len(moved), "the end effector never moved"
+    return float(t[moved[0]])
+
+
+def test_the_same_push_replayed_twice_moves_the_robot_the_same_way(two_replays):
+    """Compared from the motion's onset: the shape of the response, not the start latency
+    (which depends on when each process was scheduled on this loaded 2-core machine)."""
+    (t1, p1), (t2, p2) = two_replays
+    o1, o2 = onset_s(t1, p1), onset_s(t2, p2)
+    grid = np.arange(-0.2, 3.5, 0.005)
+    a = np.column_stack([np.interp(grid + o1, t1, p1[:, k]) for k in range(2)])
+    b = np.column_stack([np.interp(grid + o2, t2, p2[:, k]) for k in range(2)])
+    swing = np.abs(a - a[0]).max(axis=0)
+    assert swing[0] > 0.015, swing  # the replayed push swung the pendulum (x, metres)
+    difference_mm = np.abs(a - b).max() * 1e3
+    print(f"replay onsets {o1 * 1e3:.0f} / {o2 * 1e3:.0f} ms after the first replayed wrench; "
+          f"largest EE difference from the onset: {difference_mm:.2f} mm "
+          f"(swing {swing[0] * 1e3:.1f} mm)")
+    assert difference_mm < 3.0
