@@ -116,7 +116,7 @@ def test_truncated_is_refused_unless_allowed(tmp_path, capsys) -> None:
     cut.write_bytes(data[: int(len(data) * 0.8)])
     code, _out, err = run([cut], capsys)
     assert code == 1 and "cut.mcap is truncated" in err and "--allow-truncated" in err, err
-    code, out, err = run([cut, "--allow-truncated", "-o", tmp_path / "r"], capsys)
+    code, _out, err = run([cut, "--allow-truncated", "-o", tmp_path / "r"], capsys)
     assert code == 0, err
     assert "truncated" in (tmp_path / "r" / "index.html").read_text()
 
