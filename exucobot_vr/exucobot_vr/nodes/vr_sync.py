@@ -216,19 +216,31 @@ class VrSync(Node):
             self.get_logger().error(f"{self.sim_node} offers no parameter services; cannot say "
                                     "which model the simulation loaded")
             return
-        future = self._param_client.get_parameters(["model", "model_params"])
+        # one name per request: a declared but unset model_params empties a joint answer
+        answers: dict[str, Any] = {}
 
-        def done(fut: Any) -> None:
-            values = fut.result().values if fut.result() is not None else []
-            if not values or values[0].type != ParameterType.PARAMETER_STRING:
-                return
-            self.remote_model = values[0].string_value
-            params = list(values[1].string_array_value) if len(values) > 1 else []
-            self.get_logger().error(
-                f"model mismatch: mbs_sim ({self.sim_node}) loaded model '{self.remote_model}' "
-                f"with model_params {params}; vr_sync loaded {self.scene.describe()}")
+        def done(name: str) -> Any:
+            def record(fut: Any) -> None:
+                result = fut.result()
+                answers[name] = result.values[0] if result is not None and result.values \
+                    else None
+                if len(answers) < 2:
+                    return
+                model = answers["model"]
+                if model is None or model.type != ParameterType.PARAMETER_STRING:
+                    self.get_logger().error(f"{self.sim_node} did not say which model it loaded")
+                    return
+                self.remote_model = model.string_value
+                params = answers["model_params"]
+                params_text = list(params.string_array_value) if params is not None else []
+                self.get_logger().error(
+                    f"model mismatch: mbs_sim ({self.sim_node}) loaded model "
+                    f"'{self.remote_model}' with model_params {params_text}; vr_sync loaded "
+                    f"{self.scene.describe()}")
+            return record
 
-        future.add_done_callback(done)
+        for name in ("model", "model_params"):
+            self._param_client.get_parameters([name]).add_done_callback(done(name))
 
     def _place_scene(self, now_ns: int) -> None:
         poses = self.source.poll(now_ns)

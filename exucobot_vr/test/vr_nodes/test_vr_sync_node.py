@@ -1,0 +1,161 @@
+"""vr_sync as a real process next to mbs_sim and the mock Panda over Fast DDS (loopback): it
+mirrors the stream, places the model from the pose topic or from FK of the joint states, refuses
+the states of another model naming both models, shows stale when the simulation dies and
+recovers when it comes back."""
+
+from __future__ import annotations
+
+import os
+import signal
+import time
+from collections.abc import Iterator
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+import pytest
+from geometry_msgs.msg import PoseStamped
+from vr_support.processes import (
+    fresh_domain,
+    placement_vr_m,
+    private_dir,
+    read_frames,
+    thesis_lab_config,
+    wait_for_log,
+)
+from vr_support.xvfb import xvfb_display
+
+from exucobot_bridge.runtime.processes import NodeProcess, Observer, start_node
+
+pytestmark = pytest.mark.dds
+
+
+@dataclass
+class Session:
+    main: NodeProcess
+    fk: NodeProcess
+    bad: NodeProcess
+    dirs: dict[str, Path]
+    sim_restarted: bool
+
+
+def _start_vr(name: str, log_dir: Path, *args: str, display: str | None = None,
+              params_file: Path | None = None) -> NodeProcess:
+    log_dir.mkdir(parents=True, exist_ok=True)
+    previous = os.environ.get("DISPLAY")
+    if display:
+        os.environ["DISPLAY"] = display
+    try:
+        return start_node("vr_sync", log_dir, "-r", f"__node:={name}",
+                          "-p", f"frame_log:={log_dir / 'frames.json'}", *args,
+                          params_file=params_file)
+    finally:
+        if display and previous is None:
+            os.environ.pop("DISPLAY", None)
+        elif display:
+            os.environ["DISPLAY"] = previous  # type: ignore[assignment]
+
+
+@pytest.fixture(scope="module")
+def session() -> Iterator[Session]:
+    with private_dir("vr_sync") as root:
+        yield from _session(root)
+
+
+def _session(root: Path) -> Iterator[Session]:
+    dirs = {k: root / k for k in ("robot", "sim1", "sim2", "main", "fk", "bad")}
+    for d in dirs.values():
+        d.mkdir()
+    previous = os.environ.get("ROS_DOMAIN_ID")
+    os.environ["ROS_DOMAIN_ID"] = str(fresh_domain())
+    os.environ.setdefault("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
+    procs: list[NodeProcess] = []
+    observer = Observer({"/franka/ee_pose": PoseStamped})
+    try:
+        with xvfb_display() as display:
+            robot = start_node("mock_panda", dirs["robot"])
+            procs.append(robot)
+            observer.wait_for(lambda: len(observer.get("/franka/ee_pose")) > 0, 60.0,
+                              "the mock Panda's first pose")
+            main = _start_vr("vr_sync", dirs["main"], display=display,
+                             params_file=thesis_lab_config())
+            fk = _start_vr("vr_sync_fk", dirs["fk"], "-p", "ee_source:=joint_states",
+                           "-p", "render:=false")
+            bad = _start_vr("vr_sync_bad", dirs["bad"], "-p", "model:=mass_spring_damper",
+                            "-p", "render:=false")
+            procs += [main, fk, bad]
+            for p in (main, fk, bad):
+                wait_for_log(p, "mirroring model", 60.0)
+            sim = start_node("mbs_sim", dirs["sim1"])
+            procs.append(sim)
+            wait_for_log(main, "placed the model", 90.0)
+            wait_for_log(fk, "placed the model", 30.0)
+            wait_for_log(bad, "model mismatch: mbs_sim", 30.0)
+            time.sleep(2.0)  # mirror for a while
+            # the simulation dies (no clean shutdown): lease expiry and the stale view
+            sim.popen.send_signal(signal.SIGKILL)
+            sim.popen.wait(10)
+            wait_for_log(main, "stale: no MbsState for", 15.0)
+            wait_for_log(main, "lost liveliness", 15.0)
+            sim2 = start_node("mbs_sim", dirs["sim2"])
+            procs.append(sim2)
+            wait_for_log(main, "MbsState stream live", 90.0, count=2)
+            time.sleep(2.0)  # some frames after the recovery
+            for p in (main, fk, bad):
+                assert p.stop() == 0, p.log()[-3000:]
+            yield Session(main, fk, bad, dirs, sim_restarted=True)
+    finally:
+        for p in reversed(procs):
+            p.stop()
+        observer.close()
+        if previous is None:
+            os.environ.pop("ROS_DOMAIN_ID", None)
+        else:
+            os.environ["ROS_DOMAIN_ID"] = previous
+
+
+def test_vr_sync_applies_the_stream_in_step_order(session: Session) -> None:
+    frames, payload = read_frames(session.dirs["main"] / "frames.json")
+    counters = payload["counters"]
+    assert len(frames) > 60, counters
+    assert counters["mismatched"] == 0 and counters["incompatible_qos"] == 0, counters
+    steps = frames[:, 3]
+    restarts = np.nonzero(np.diff(steps) <= 0)[0]
+    assert len(restarts) == 1, "steps must rise except at the one simulation restart"
+    assert counters["restarts"] == 1 and counters["out_of_order"] >= 0
+    rate_hz = 1e9 / np.median(np.diff(frames[:, 0]))
+    assert 30.0 < rate_hz < 90.0, f"states applied at {rate_hz:.0f} Hz, published at 60"
+    assert np.all(frames[:, 0] >= frames[:, 2]), "a state is rendered after it was received"
+
+
+def test_model_is_placed_at_the_end_effector_from_pose_and_from_fk_alike(
+        session: Session) -> None:
+    from_pose = placement_vr_m(session.main.log())
+    from_fk = placement_vr_m(session.fk.log())
+    assert np.linalg.norm(from_pose - from_fk) < 0.005, (from_pose, from_fk)
+    # robot base [2.24436, 0.538307, -0.103172] + remapped knob (~[0.31, 0, 0.53]) + 0.5 m rod
+    assert np.allclose(from_pose, [2.24436 - 0.307, 0.538307 + 0.53 + 0.5, -0.103172], atol=0.03)
+
+
+def test_states_of_another_model_are_refused_naming_sizes_and_both_models(
+        session: Session) -> None:
+    log = session.bad.log()
+    assert "refusing to apply it: ode2 7 received vs" in log, log[-3000:]
+    assert "vr_sync built model 'mass_spring_damper'" in log
+    assert "mbs_sim (/mbs_sim) loaded model 'pendulum'" in log
+    _, payload = read_frames(session.dirs["bad"] / "frames.json")
+    assert payload["counters"]["applied"] == 0 and payload["counters"]["mismatched"] > 10
+
+
+def test_dead_simulation_is_noticed_shown_stale_and_the_mirror_recovers(
+        session: Session) -> None:
+    frames, payload = read_frames(session.dirs["main"] / "frames.json")
+    c = payload["counters"]
+    assert c["liveliness_lost"] >= 1 and c["deadline_missed"] >= 1, c
+    assert c["stale_episodes"] >= 1 and payload["stale_frames"] > 30, c
+    gap_s = np.max(np.diff(frames[:, 0])) * 1e-9
+    assert gap_s > 1.0, "the simulation was dead for longer than the lease"
+    after = frames[np.argmax(np.diff(frames[:, 0])) + 1:]
+    assert len(after) > 30, "the mirror applies states again after the restart"
+    log = session.main.log()
+    assert log.index("lost liveliness") < log.rindex("MbsState stream live")

@@ -1,0 +1,71 @@
+"""Helpers for tests that run vr_sync with mbs_sim and the mock Panda as real processes."""
+
+from __future__ import annotations
+
+import contextlib
+import json
+import os
+import re
+import shutil
+import sys
+import tempfile
+import time
+from collections.abc import Iterator
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from exucobot_bridge.runtime.processes import NodeProcess
+
+SOURCE_CONFIG = Path(__file__).resolve().parents[2] / "config" / "thesis_lab.yaml"
+
+
+def thesis_lab_config() -> Path:
+    installed = Path(sys.prefix) / "share" / "exucobot_vr" / "config" / "thesis_lab.yaml"
+    return installed if installed.is_file() else SOURCE_CONFIG
+
+
+def wait_for_log(proc: NodeProcess, text: str, timeout_s: float, count: int = 1) -> None:
+    """Wait until ``text`` appears ``count`` times in the process log; fail with the log."""
+    deadline = time.monotonic() + timeout_s
+    while time.monotonic() < deadline:
+        if proc.log().count(text) >= count:
+            return
+        if proc.popen.poll() is not None:
+            break
+        time.sleep(0.1)
+    raise AssertionError(f"{proc.name}: no {count}x '{text}' within {timeout_s} s "
+                         f"(exit {proc.popen.poll()}):\n{proc.log()[-4000:]}")
+
+
+def read_frames(path: Path) -> tuple[np.ndarray, dict[str, Any]]:
+    """(frames (n, 5): render_ns, stamp_ns, receive_ns, step, sim_time_s; the whole payload)."""
+    payload = json.loads(path.read_text())
+    frames = np.array(payload["frames"], dtype=float).reshape(-1, 5)
+    return frames, payload
+
+
+def placement_vr_m(log: str) -> np.ndarray:
+    """The MBS origin in the VR frame from vr_sync's 'placed the model' line."""
+    match = re.search(r"placed the model: MBS origin at \[([^\]]+)\] m", log)
+    assert match, f"no placement in the log:\n{log[-3000:]}"
+    return np.array([float(v) for v in match.group(1).split(",")])
+
+
+def fresh_domain() -> int:
+    return 150 + (os.getpid() * 7 + int(time.time())) % 80
+
+
+@contextlib.contextmanager
+def private_dir(prefix: str) -> Iterator[Path]:
+    """A temporary directory of this test only: pytest's numbered basetemp directories are
+    pruned by other pytest runs sharing /tmp (they were seen to vanish under a running test)."""
+    path = Path(tempfile.mkdtemp(prefix=f"exucobot_vr_{prefix}_"))
+    try:
+        yield path
+    finally:
+        if os.environ.get("EXUCOBOT_KEEP_TEST_LOGS"):
+            print(f"kept {path}")
+        else:
+            shutil.rmtree(path, ignore_errors=True)
