@@ -88,6 +88,17 @@ def main() -> int:
         rows.append(("setup", "clean clone → setup / idempotent re-run / venv size",
                      f"{fmt(r['setup_clean_clone_s'], 0)} s / {fmt(r['setup_rerun_s'], 1)} s / "
                      f"{fmt(r['venv_size_mb'], 0)} MB", "", date))
+    # any other result that carries its own summary rows: "table": [[figure, value, goal], ...]
+    handled = {"trajectory_tick", "control_loop_tick", "mbs_realtime", "haptic_loop", "setup"}
+    for path in sorted(RESULTS.glob("*.json")):
+        if path.stem in handled:
+            continue
+        d = json.loads(path.read_text())
+        if not d.get("table"):
+            continue
+        machines.add(machine_of(d))
+        for figure, value, goal in d["table"]:
+            rows.append((path.stem, figure, value, goal, d["date"][:10]))
     lines = [
         "# Benchmarks",
         "",
