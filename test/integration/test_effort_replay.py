@@ -54,6 +54,24 @@ def test_replay_keeps_the_recorded_timing(tmp_path, rate):
     assert match and float(match[2]) < 20.0, log
 
 
+def test_loop_starts_over_until_stopped(tmp_path):
+    observer = Observer({"/replayed": WrenchStamped})
+    try:
+        replay = start_node("effort_replay", tmp_path, "-p", f"input:={PUSH}",
+                            "-p", "output_topic:=/replayed", "-p", "rate:=4.0",
+                            "-p", "loop:=true", params_file=None)
+        observer.wait_for(lambda: len(observer.get("/replayed")) > 2.5 * 695, 60.0,
+                          "two and a half passes of the looped replay")
+        assert replay.popen.poll() is None, replay.log()  # a loop does not exit by itself
+        assert replay.stop() == 0, replay.log()
+    finally:
+        observer.close()
+    fx = np.array([r.msg.wrench.force.x for r in observer.get("/replayed")])
+    pushes = np.flatnonzero(np.diff((fx > 2.5).astype(int)) == 1)
+    assert len(pushes) >= 2, "the push did not come again"
+    assert np.diff(pushes)[0] == 695  # one pass, message for message
+
+
 def test_replayed_wrench_is_the_users_force_without_the_sensor_offset(tmp_path):
     observer = Observer({"/replayed": WrenchStamped})
     try:
