@@ -2,8 +2,8 @@
 # Use with: <executable> --ros-args --params-file config/haptic.yaml
 franka_bridge:
   ros__parameters:
-    backend: mock            # mock | panda | fr3 (panda/fr3: issue #5)
-    robot: panda             # limit profile: panda | fr3
+    backend: mock            # mock | panda (panda-py, libfranka 0.9.2) | fr3 (pylibfranka)
+    # robot: panda           # the mock's limit profile (panda | fr3); panda/fr3 backends use their own
     base_frame: panda_link0
     pose_rate_hz: 100.0      # PoseStamped
     joint_state_rate_hz: 50.0
@@ -17,6 +17,12 @@ franka_bridge:
       resume_policy: catch_up
       drift_policy: reference
       interpolation: quintic
+    franka:                  # the panda and fr3 backends
+      robot_ip: ""           # the robot's FCI address (or the one franky-sim prints)
+      realtime_config: enforce   # ignore: standard kernel (franky-sim; a robot at your own risk)
+      collision_force_threshold_n: 40.0    # thesis §6.3: twice franka_ros's 20 N
+      collision_torque_threshold_nm: 50.0  # twice franka_ros's 25 N·m
+      simulated_user_wrench: false         # true only for franky-sim (it estimates no wrench)
     mock:
       collision_force_threshold_n: 40.0
       collision_torque_threshold_nm: 50.0

@@ -103,7 +103,7 @@ def test_reflex_stops_the_motion_is_named_and_recovers_only_when_asked():
     Robot.mock_config = MockPandaConfig(force_noise_std_n=0.0, torque_noise_std_nm=0.0,
                                         collision_force_threshold_n=20.0)
     loop, channels = make_loop()
-    p0, feed = feeder(loop, channels, lambda t: np.zeros(3), stop_at_tick=10**9)
+    _, feed = feeder(loop, channels, lambda t: np.zeros(3), stop_at_tick=10**9)
 
     def hook(robot: Robot, tick: int) -> None:
         feed(robot, tick)
@@ -123,5 +123,5 @@ def test_reflex_stops_the_motion_is_named_and_recovers_only_when_asked():
 
 def test_unreachable_panda_is_named():
     Robot.refuse = True
-    with pytest.raises(RobotConnectionError, match="cannot connect to the Panda at 172.16.0.2"):
+    with pytest.raises(RobotConnectionError, match=r"cannot connect to the Panda at 172\.16\.0\.2"):
         make_loop()

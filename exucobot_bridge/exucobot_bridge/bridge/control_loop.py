@@ -116,6 +116,7 @@ class ControlLoop:
                     self._sleep(delay_ns * 1e-9)
                 elif delay_ns < -5 * CONTROL_PERIOD_NS:
                     next_deadline = self._mono_ns()  # far behind: do not burst to catch up
+        self._ints[L.S_FINISHED] = int(self._finished)
         self._ints[L.S_RUNNING] = 0
 
     def tick(self) -> None:
@@ -170,6 +171,7 @@ class ControlLoop:
                 if not self._finished and self.state.error is not None:
                     self.state = backend.read()
                 self._write_state(out)
+        self._ints[L.S_FINISHED] = int(self._finished)
         self._ints[L.S_RUNNING] = 0
 
     def _core_tick(self) -> tuple[np.ndarray, TickOutput | None] | None:

@@ -66,6 +66,10 @@ class LoopConfig:
     `cartesian_motion_generator_joint_acceleration_discontinuity` (joint 2 at 1.42x its jerk
     limit) on the mock Panda, which judges joints like the robot does.
 
+    loop_nice: CPU niceness the loop process asks for (root / CAP_SYS_NICE; without the right
+    it keeps its niceness and says so): on a shared standard kernel the 1 kHz loop must win the
+    CPU against the nodes. (libfranka's realtime_config 'enforce' on an RT kernel goes further.)
+
     inertia_compensation: the apparent EE mass removed from the published wrench with the
     measured EE acceleration (effort/inertia_compensation.py). Without it an unmodelled mass
     about twice the simulated one makes the haptic loop oscillate (docs/stability.md)."""
@@ -86,6 +90,7 @@ class LoopConfig:
     envelope_jerk_m_s3: float = 750.0
     inertia_compensation: InertiaCompensationConfig = field(
         default_factory=InertiaCompensationConfig)
+    loop_nice: int = -10
 
     def __post_init__(self) -> None:
         if self.backend not in BACKENDS:
@@ -99,6 +104,8 @@ class LoopConfig:
             value = getattr(self, name)
             if not math.isfinite(value) or value <= 0.0:
                 raise ConfigError(f"{name}={value!r} must be a positive number")
+        if not -20 <= self.loop_nice <= 19:
+            raise ConfigError(f"loop_nice={self.loop_nice} must be in [-20, 19]")
         if self.parent_check_ticks < 1:
             raise ConfigError(f"parent_check_ticks={self.parent_check_ticks} must be >= 1")
 

@@ -10,8 +10,10 @@ from __future__ import annotations
 import contextlib
 import gc
 import multiprocessing as mp
+import os
 import queue
 import signal
+import sys
 import time
 from dataclasses import dataclass
 from multiprocessing import shared_memory
@@ -65,6 +67,11 @@ def _loop_main(shm_name: str, config: LoopConfig, error_queue: Queue[str]) -> No
     # A spawned child shares its parent's resource tracker, so attaching registers nothing new
     # and the segment stays until the node process unlinks it.
     shm = shared_memory.SharedMemory(name=shm_name)
+    try:
+        os.nice(config.loop_nice - os.nice(0))
+    except OSError as exc:
+        print(f"control loop: cannot set niceness {config.loop_nice} ({exc}); running at "
+              f"{os.nice(0)}", file=sys.stderr)
     loop: ControlLoop | None = None
     channels: LoopChannels | None = None
     try:
@@ -173,12 +180,16 @@ class LoopProcess:
     def period_histogram(self) -> np.ndarray:
         return self.channels.period_histogram.copy()
 
-    def close(self, timeout_s: float | None = None) -> None:
-        """Ask the loop to decelerate and finish, wait for it, release the shared memory."""
+    def close(self, timeout_s: float | None = None) -> bool:
+        """Ask the loop to decelerate and finish, wait for it, release the shared memory.
+        Returns True if the loop ended the motion itself (ramp to rest, motion_finished)."""
+        finished = False
         if self._process.is_alive():
             self.request_stop()
             self._process.join(timeout_s if timeout_s is not None else
                                self.config.stop_timeout_s + 2.0)
+        if self.channels is not None and not self._process.is_alive():
+            finished = bool(self.snapshot().int(L.S_FINISHED))
         if self._process.is_alive():
             self._process.terminate()
             self._process.join(2.0)
@@ -192,3 +203,4 @@ class LoopProcess:
             self._shm.unlink()
         except (FileNotFoundError, BufferError):
             pass
+        return finished

@@ -194,7 +194,11 @@ class FrankaBridge(Node):
         self._status_pub.publish(msg)
 
     def close(self) -> None:
-        self.loop.close()
+        if self.loop.close():
+            self.get_logger().info("control loop stopped: motion finished (ramped to rest, "
+                                   "motion_finished sent)")
+        else:
+            self.get_logger().error("control loop ended without finishing the motion")
 
 
 def main() -> int:

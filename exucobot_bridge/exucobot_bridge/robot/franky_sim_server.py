@@ -1,13 +1,23 @@
 """Run franky-sim (a libfranka-protocol FR3 simulator, MuJoCo physics) as a process of its own.
 
-franky-sim must not share a process with its client: in the same process it deadlocks. It binds
-the robot server to a loopback address (`--hostname`) and prints the address to connect to once
-it accepts connections; `FrankySim` waits for that line. Headless: franky-sim renders only with
-`--render`, so MuJoCo needs no display (MUJOCO_GL=egl is set anyway).
+franky-sim must not share a process with its client: in the same process it deadlocks. The
+server binds to a loopback address of its own and prints the address to connect to once it
+accepts connections; `FrankySim` waits for that line. Headless: franky-sim renders only when
+asked to, so MuJoCo needs no display (MUJOCO_GL=egl is set anyway).
+
+Pacing. franky-sim's own `franky-sim` command paces each 1 ms step with `sleep(1 ms − step
+time)`; sleep overshoots, so its clock ran at 0.87× real time here (3.000 s of robot time in
+3.46 s). A real robot's clock is a quartz at 1 kHz, and the references arrive in wall-clock time,
+so a slow robot clock would overflow the jitter buffer. `python -m
+exucobot_bridge.robot.franky_sim_server ADDRESS` (what `FrankySim` runs) therefore drives the
+same server (`SimulationServer.run_once`) from absolute 1 ms deadlines: the robot clock keeps
+wall-clock time on average; a step that is late is followed by immediate ones (after more than
+50 ms behind it re-synchronises instead of bursting).
 """
 
 from __future__ import annotations
 
+import contextlib
 import os
 import signal
 import subprocess
@@ -34,21 +44,29 @@ def loopback_address(seed: int) -> str:
 class FrankySim:
     """`with FrankySim(address, log_path) as sim: ... sim.address` — started, ready, stopped."""
 
-    def __init__(self, address: str, log_path: Path, start_timeout_s: float = 90.0) -> None:
+    def __init__(self, address: str, log_path: Path, start_timeout_s: float = 90.0,
+                 verbose: bool = True, nice: int = -10) -> None:
+        """verbose: franky-sim's -v; it then logs each motion's end ('Sent kMove response:
+        ... status=kSuccess' after motion_finished), not every packet. nice: the simulator's
+        CPU niceness (a robot's controller does not share the CPU with anything; applied when
+        permitted)."""
+        self.nice = nice
+        self.verbose = verbose
         self.address = address
         self.log_path = log_path
         self.start_timeout_s = start_timeout_s
         self.popen: subprocess.Popen[bytes] | None = None
 
     def start(self) -> FrankySim:
-        exe = executable()
-        if not exe.is_file():
-            raise RobotConnectionError(f"franky-sim is not installed ({exe} missing)")
+        if not executable().is_file():
+            raise RobotConnectionError(f"franky-sim is not installed ({executable()} missing)")
         env = dict(os.environ, PYTHONUNBUFFERED="1", MUJOCO_GL=os.environ.get("MUJOCO_GL", "egl"))
         out = self.log_path.open("wb")
-        self.popen = subprocess.Popen([str(exe), "--simulator", "mujoco", "--hostname",
-                                       self.address], stdout=out, stderr=subprocess.STDOUT,
-                                      env=env, start_new_session=True)
+        args = [sys.executable, "-m", "exucobot_bridge.robot.franky_sim_server", self.address]
+        if self.verbose:
+            args.append("--verbose")
+        self.popen = subprocess.Popen(args, stdout=out, stderr=subprocess.STDOUT, env=env,
+                                      start_new_session=True, preexec_fn=self._renice)
         out.close()
         deadline = time.monotonic() + self.start_timeout_s
         while time.monotonic() < deadline:
@@ -62,6 +80,10 @@ class FrankySim:
         self.stop()
         raise RobotConnectionError(f"franky-sim did not become ready within "
                                    f"{self.start_timeout_s} s:\n{self.log()[-2000:]}")
+
+    def _renice(self) -> None:
+        with contextlib.suppress(OSError):  # not permitted: run at the inherited niceness
+            os.nice(self.nice - os.nice(0))
 
     def log(self) -> str:
         return self.log_path.read_text(errors="replace") if self.log_path.exists() else ""
@@ -86,3 +108,36 @@ class FrankySim:
     def __exit__(self, exc_type: type[BaseException] | None, exc: BaseException | None,
                  tb: TracebackType | None) -> None:
         self.stop()
+
+
+def serve(address: str, verbose: bool) -> None:
+    """Run one simulated FR3 on `address` until SIGINT/SIGTERM, paced by 1 ms deadlines."""
+    import logging
+
+    import franky_sim
+    from franky_sim.mujoco_simulator import MujocoSimulator
+
+    logging.basicConfig(level=logging.DEBUG if verbose else logging.WARNING,
+                        format="%(asctime)s - %(levelname)s - %(message)s")
+    logging.getLogger("numba").setLevel(logging.WARNING)
+    signal.signal(signal.SIGTERM, signal.default_int_handler)
+    with MujocoSimulator(enable_visualization=False) as sim:
+        robot = sim.add_robot()
+        with franky_sim.SimulationServer(sim, hostname_candidates=[address]) as server:
+            print(f"{READY_MARKER} '{robot.hostname}' as the robot IP address", flush=True)
+            deadline = time.monotonic()
+            try:
+                while True:
+                    server.run_once(realtime=False)
+                    deadline += 1e-3
+                    delay = deadline - time.monotonic()
+                    if delay > 0.0:
+                        time.sleep(delay)
+                    elif delay < -0.05:
+                        deadline = time.monotonic()
+            except KeyboardInterrupt:
+                print("franky-sim: stopped", flush=True)
+
+
+if __name__ == "__main__":
+    serve(sys.argv[1], "--verbose" in sys.argv[2:])

@@ -1,0 +1,254 @@
+"""franka_bridge with the fr3 backend (real pylibfranka) against franky-sim (a libfranka-protocol
+FR3 simulator with MuJoCo physics, its own process), nodes as real processes over Fast DDS.
+
+What the simulated end effector does is judged from franky-sim's joint states (forward
+kinematics, Pinocchio) — not from the bridge's own pose topic. franky-sim judges no limits and
+detects no collisions, so limit compliance is checked on the commands the bridge sent.
+"""
+
+from __future__ import annotations
+
+import signal
+import time
+
+import numpy as np
+import pytest
+from geometry_msgs.msg import PoseStamped, TwistStamped
+from sensor_msgs.msg import JointState
+
+from exucobot_bridge.kinematics.panda_kinematics import PandaKinematics
+from exucobot_bridge.runtime.processes import Observer, start_node
+from exucobot_bridge.trajectory.limit_profiles import FR3
+from exucobot_interfaces.msg import ReferenceSample, StreamerStatus
+from hardware.reference_stream import ReferenceStream
+
+pytestmark = pytest.mark.dds
+
+# franky-sim's EE frame is the Franka Hand TCP: F_T_EE = 103.4 mm along the flange z axis (it
+# reports it in F_T_EE). The FR3 has the Panda's kinematic parameters.
+FRANKY_SIM_FLANGE_TO_EE_M = 0.1034
+PATH_TUBE_M = 0.003             # FK path vs reference path (franky-sim's velocity tracking)
+WAYPOINT_TOLERANCE_M = 0.002    # closest approach to each waypoint (franky-sim sags ~0.3 mm)
+TRACKING_MAX_TOLERANCE_M = 0.005
+TOPICS = {"/franka/ee_pose": PoseStamped, "/franka/joint_states": JointState,
+          "/franka/commanded_twist": TwistStamped, "/franka/status": StreamerStatus,
+          "/exucobot/reference": ReferenceSample}
+
+
+def header_s(msg) -> float:
+    return msg.header.stamp.sec + msg.header.stamp.nanosec * 1e-9
+
+
+class Fk:
+    def __init__(self) -> None:
+        self.kin = PandaKinematics(ee_offset_m=FRANKY_SIM_FLANGE_TO_EE_M, limits=FR3)
+
+    def __call__(self, q) -> np.ndarray:
+        self.kin.update(np.asarray(q, dtype=float))
+        return self.kin.ee_pose()[0].copy()
+
+
+def start_bridge(tmp_path, sim, *args: str):
+    """franka_bridge on franky-sim with config/haptic.yaml (a standard kernel: realtime ignore).
+
+    drift_policy 'measured': franky-sim turns a Cartesian velocity into joint torques with a
+    velocity-only (D) controller, so it loses position — 1.7 % of the commanded travel
+    unloaded, 14 % (4.2 of 30 mm) with this shared machine at load 6 — where a Franka integrates
+    the commanded velocity into a desired pose it tracks. The measured policy corrects the
+    playout toward the measured position (≤ 50 mm/s, within the limits), so the end effector
+    meets the reference; with 'reference' the test would measure the simulator, not the bridge.
+    """
+    return start_node("franka_bridge", tmp_path, "-p", "backend:=fr3",
+                      "-p", f"franka.robot_ip:={sim.address}",
+                      "-p", "franka.realtime_config:=ignore",
+                      "-p", "streamer.drift_policy:=measured", *args)
+
+
+@pytest.fixture
+def bridge_session(tmp_path, franky_sim):
+    observer = Observer(TOPICS, best_effort=("/exucobot/reference",))
+    bridge = start_bridge(tmp_path, franky_sim)
+    try:
+        observer.wait_for(lambda: len(observer.get("/franka/joint_states")) > 5, 60.0,
+                          f"the bridge's joint states\n{bridge.log()}")
+        yield observer, bridge, franky_sim
+    finally:
+        bridge.stop()
+        observer.close()
+
+
+def measured_ee(observer: Observer, fk: Fk) -> tuple[np.ndarray, np.ndarray]:
+    recs = observer.get("/franka/joint_states")
+    return (np.array([header_s(r.msg) for r in recs]),
+            np.array([fk(r.msg.position) for r in recs]))
+
+
+def twists(observer: Observer) -> tuple[np.ndarray, np.ndarray]:
+    recs = observer.get("/franka/commanded_twist")
+    return (np.array([header_s(r.msg) for r in recs]),
+            np.array([[r.msg.twist.linear.x, r.msg.twist.linear.y, r.msg.twist.linear.z,
+                       r.msg.twist.angular.x, r.msg.twist.angular.y, r.msg.twist.angular.z]
+                      for r in recs]))
+
+
+def start_position(observer: Observer, fk: Fk) -> np.ndarray:
+    return fk(observer.get("/franka/joint_states")[-1].msg.position)
+
+
+def statuses(observer: Observer) -> list[StreamerStatus]:
+    return [r.msg for r in observer.get("/franka/status")]
+
+
+def smooth_steps(steps_m: list[np.ndarray], move_s: float, hold_s: float):
+    """offset(t): from rest through each step in turn (1 − cos blend over move_s, zero velocity
+    at both ends), holding hold_s after each; None after the last hold."""
+    def offset(t: float) -> np.ndarray | None:
+        here = np.zeros(3)
+        for step in steps_m:
+            if t < move_s:
+                return here + step * 0.5 * (1.0 - np.cos(np.pi * t / move_s))
+            here = here + step
+            t -= move_s
+            if t < hold_s:
+                return here
+            t -= hold_s
+        return None
+    return offset
+
+
+def distance_to_polyline(points: np.ndarray, polyline: np.ndarray) -> np.ndarray:
+    """(N,) distance of each point to the polyline through the (M, 3) vertices, m."""
+    a, b = polyline[:-1], polyline[1:]
+    ab = b - a
+    length2 = np.maximum(np.einsum("ij,ij->i", ab, ab), 1e-18)
+    out = np.empty(len(points))
+    for i, p in enumerate(points):
+        u = np.clip(np.einsum("ij,ij->i", p - a, ab) / length2, 0.0, 1.0)
+        out[i] = np.min(np.linalg.norm(a + u[:, None] * ab - p, axis=1))
+    return out
+
+
+def test_simulated_end_effector_follows_the_reference_path_and_reaches_each_waypoint(
+        bridge_session):
+    """Judged without the wall clock (the machine is shared; franky-sim's clock slows under
+    load): the FK path stays in a tube around the reference path and meets every waypoint."""
+    observer, _bridge, _ = bridge_session
+    fk = Fk()
+    p0 = start_position(observer, fk)
+    # a horizontal triangle
+    steps = [np.array([0.0, 0.03, 0.0]), np.array([-0.03, 0.0, 0.0]),
+             np.array([0.03, -0.03, 0.0])]
+    stream = ReferenceStream(observer.node, p0, smooth_steps(steps, 1.2, 0.8))
+    observer.wait_for(lambda: stream.done, 60.0, "the reference stream")
+    observer.wait_for(lambda: np.all(twists(observer)[1][-3:] == 0.0), 30.0, "rest")
+    time.sleep(0.5)
+    ref = np.array([s[2] for s in stream.sent])
+    t_meas, meas = measured_ee(observer, fk)
+    moving = meas[t_meas >= stream.sent[0][1]]
+    tube = distance_to_polyline(moving, ref)
+    worst = int(np.argmax(tube))
+    assert tube.max() < PATH_TUBE_M, (f"left the reference path by {tube.max() * 1e3:.2f} mm "
+                                      f"at {(moving[worst] - p0) * 1e3} mm from the start")
+    for waypoint in np.cumsum(steps, axis=0) + p0:
+        closest = np.min(np.linalg.norm(moving - waypoint, axis=1))
+        assert closest < WAYPOINT_TOLERANCE_M, f"missed {waypoint} by {closest * 1e3:.2f} mm"
+    assert np.linalg.norm(meas[-1] - p0) < WAYPOINT_TOLERANCE_M  # back at the start, at rest
+    # the published pose is franky-sim's O_T_EE: it agrees with the FK of the joint states
+    pose = observer.get("/franka/ee_pose")[-1].msg.pose.position
+    assert np.linalg.norm(np.array([pose.x, pose.y, pose.z]) - meas[-1]) < 1e-3
+    last = statuses(observer)[-1]
+    assert last.robot_mode == "move" and last.last_error == "" and last.command_success_rate > 0.9
+
+
+def test_reference_stall_ramps_the_robot_to_rest_and_it_stays_there(bridge_session):
+    observer, _bridge, _ = bridge_session
+    fk = Fk()
+    p0 = start_position(observer, fk)
+    # stall at t = 0.5 s, where the reference moves fastest (94 mm/s)
+    stream = ReferenceStream(observer.node, p0, lambda t: None if t > 0.5 else
+                             np.array([0.0, 0.03 * (1.0 - np.cos(np.pi * t)), 0.0]))
+    observer.wait_for(lambda: stream.done, 30.0, "the reference stream")
+    stall_s = stream.sent[-1][1]
+    last_reference = stream.sent[-1][2]
+    observer.wait_for(lambda: np.all(twists(observer)[1][-3:] == 0.0), 30.0, "rest")
+    time.sleep(1.0)
+    t_tw, tw = twists(observer)
+    moving_at_stall = np.linalg.norm(tw[(t_tw > stall_s - 0.3) & (t_tw < stall_s)][:, :3], axis=1)
+    assert moving_at_stall.max() > 0.05
+    after = t_tw > stall_s
+    zero = np.all(tw == 0.0, axis=1)
+    first_zero = t_tw[after & zero][0]
+    assert np.all(zero[t_tw >= first_zero]), "the command left zero again"
+    assert any(s.state in ("HOLDING", "RAMPING_DOWN") for s in statuses(observer))
+    assert all(s.last_error == "" for s in statuses(observer))
+    # hold the last velocity for hold_timeout_s (0.1 s), then a jerk-limited ramp of at most
+    # 0.2 s: from 94 mm/s the EE runs on at most 94 mm/s × 0.3 s = 28 mm past the last sample
+    t_meas, meas = measured_ee(observer, fk)
+    rest = meas[t_meas > first_zero + 0.5]
+    overrun = np.linalg.norm(rest[-1] - last_reference)
+    assert overrun < 0.094 * 0.3, f"ran {overrun * 1e3:.1f} mm past the last reference"
+    # never coasts: from 0.5 s after the twist reached zero the EE does not move
+    assert len(rest) > 10 and np.max(np.linalg.norm(rest - rest[0], axis=1)) < 2e-4
+    speeds = np.linalg.norm(tw[after][:, :3], axis=1)
+    assert speeds.max() <= FR3.translation_velocity_m_s
+
+
+def test_reference_beyond_the_limits_is_clamped_never_an_aborted_motion(bridge_session):
+    observer, _bridge, sim = bridge_session
+    fk = Fk()
+    p0 = start_position(observer, fk)
+    # a 100 mm step of the reference: a 20 m/s segment, far beyond every limit
+    stream = ReferenceStream(observer.node, p0, lambda t: None if t > 3.0 else
+                             np.array([0.0, 0.0, -0.10 if t > 0.5 else 0.0]))
+    observer.wait_for(lambda: stream.done, 30.0, "the reference stream")
+    time.sleep(1.0)
+    st = statuses(observer)
+    assert st[-1].limit_clamps > 0 or st[-1].rejected_samples > 0, st[-1]
+    assert all(s.robot_mode == "move" and s.last_error == "" for s in st)
+    _, tw = twists(observer)
+    assert np.linalg.norm(tw[:, :3], axis=1).max() <= 0.5 + 1e-9  # the joint-safe envelope
+    _, meas = measured_ee(observer, fk)
+    assert abs(meas[-1][2] - (p0[2] - 0.10)) < TRACKING_MAX_TOLERANCE_M  # it still got there
+    assert "status=kSuccess" not in sim.log() and "kAborted" not in sim.log()  # still moving
+
+
+def test_sigint_decelerates_and_ends_the_motion_with_motion_finished(bridge_session):
+    observer, bridge, sim = bridge_session
+    fk = Fk()
+    p0 = start_position(observer, fk)
+    stream = ReferenceStream(observer.node, p0,
+                             lambda t: np.array([0.0, 0.03 * (1.0 - np.cos(np.pi * t)), 0.0]))
+    observer.wait_for(lambda: any(np.linalg.norm(t[:3]) > 0.05 for t in twists(observer)[1]),
+                      20.0, "the robot to move fast")
+    try:
+        code = bridge.stop(signal.SIGINT)
+    finally:
+        stream.stop()
+    log = bridge.log()
+    assert code == 0, log
+    assert "Traceback" not in log, log
+    assert "motion finished" in log, log
+    observer.wait_for(lambda: "status=kSuccess" in sim.log(), 10.0,
+                      f"franky-sim to report the motion finished\n{sim.log()[-2000:]}")
+    assert "kPreempted" not in sim.log() and "kAborted" not in sim.log()
+    assert sim.log().count("status=kSuccess") == 1  # one motion, ended by motion_finished
+
+
+def test_fr3_without_a_running_simulator_refuses_to_start_and_names_it(tmp_path):
+    proc = start_node("franka_bridge", tmp_path, "-p", "backend:=fr3",
+                      "-p", "franka.robot_ip:=127.254.0.9", "-p", "franka.realtime_config:=ignore")
+    try:
+        code = proc.popen.wait(timeout=60)
+    finally:
+        proc.stop()
+    log = proc.log()
+    assert code == 2, log
+    assert "refusing to start" in log and "cannot connect to the FR3 at 127.254.0.9" in log, log
+    assert "Traceback" not in log, log
+
+
+def test_fr3_without_robot_ip_refuses_to_start_and_names_the_parameter(tmp_path):
+    proc = start_node("franka_bridge", tmp_path, "-p", "backend:=fr3")
+    code = proc.popen.wait(timeout=60)
+    log = proc.log()
+    assert code == 2 and "refusing to start" in log and "franka.robot_ip" in log, log
