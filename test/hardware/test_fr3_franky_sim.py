@@ -252,3 +252,40 @@ def test_fr3_without_robot_ip_refuses_to_start_and_names_the_parameter(tmp_path)
     code = proc.popen.wait(timeout=60)
     log = proc.log()
     assert code == 2 and "refusing to start" in log and "franka.robot_ip" in log, log
+
+
+def test_mbs_sim_push_swings_the_pendulum_and_the_simulated_robot_follows(tmp_path, franky_sim):
+    """The closed haptic loop on franky-sim: franky-sim estimates no external wrench, so the
+    bridge subtracts a scripted 5 N push along +x (franka.simulated_user_wrench) from
+    O_F_ext_hat_K; mbs_sim calibrates, feels the push, swings the pendulum and streams the
+    tip; the simulated FR3 follows it."""
+    observer = Observer(TOPICS, best_effort=("/exucobot/reference",))
+    bridge = start_bridge(tmp_path, franky_sim, "-p", "franka.simulated_user_wrench:=true",
+                          "-p", "mock.push_force_n:=[5.0, 0.0, 0.0]",
+                          "-p", "mock.push_start_s:=1.0", "-p", "mock.push_duration_s:=0.3")
+    sim = start_node("mbs_sim", tmp_path)
+    try:
+        observer.wait_for(lambda: len(observer.get("/exucobot/reference")) > 1400, 90.0,
+                          f"7 s of mbs_sim references\n{sim.log()[-3000:]}")
+    finally:
+        sim.stop()
+        bridge.stop()
+        observer.close()
+    assert sim.popen.returncode == 0, sim.log()
+    assert bridge.popen.returncode == 0, bridge.log()
+    fk = Fk()
+    refs = [r.msg for r in observer.get("/exucobot/reference")]
+    ref = np.array([[m.position.x, m.position.y, m.position.z] for m in refs])
+    t_meas, meas = measured_ee(observer, fk)
+    start = ref[0]
+    swing = ref[:, 0] - start[0]
+    assert swing.max() > 0.005, f"the push moved the reference only {swing.max() * 1e3:.2f} mm"
+    assert swing.max() > -swing.min() * 0.5  # first along the push (+x), then swinging back
+    after_start = meas[t_meas >= observer.get("/exucobot/reference")[0].stamp_s]
+    tube = distance_to_polyline(after_start, ref)
+    assert tube.max() < PATH_TUBE_M, f"left the reference path by {tube.max() * 1e3:.2f} mm"
+    moved = after_start[:, 0] - start[0]
+    # the robot reaches the swing's peak (within the path tube, plus what a clamped or
+    # decimated playout under load cuts off the peak: ≤ 5 mm of 40 mm)
+    assert abs(moved.max() - swing.max()) < 0.005, (moved.max(), swing.max())
+    assert all(s.last_error == "" for s in statuses(observer))
