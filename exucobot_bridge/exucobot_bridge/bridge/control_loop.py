@@ -66,6 +66,10 @@ class ControlLoop:
         self._errors = 0
         self._error_since_ns: int | None = None
         self._overruns = 0
+        self._gaps = 0
+        self._missed_ticks = 0
+        self._robot_step_max_ns = 0
+        self._last_robot_ns: int | None = None
         self._period_max_s = 0.0
         self._last_tick_mono: int | None = None
         self._ticks = 0
@@ -185,6 +189,13 @@ class ControlLoop:
         self._last_tick_mono = now_mono
         self._ticks += 1
         now_ns = self.state.time_ns
+        if self._last_robot_ns is not None and self.state.error is None:
+            step_ns = now_ns - self._last_robot_ns
+            if step_ns > CONTROL_PERIOD_NS:
+                self._missed_ticks += step_ns // CONTROL_PERIOD_NS - 1
+            if step_ns > self._robot_step_max_ns:
+                self._robot_step_max_ns = step_ns
+        self._last_robot_ns = now_ns
         self._handle_commands(now_ns)
         self._feed_user_wrench(now_ns)
         if self._ticks % self.config.parent_check_ticks == 0 and os.getppid() != self._parent:
@@ -305,6 +316,8 @@ class ControlLoop:
         hist[min(int(period_s / L.HIST_BIN_S), L.HIST_BINS - 1)] += 1
         if period_s > 1.5e-3:
             self._overruns += 1
+        if period_s >= L.GAP_S:
+            self._gaps += 1
         if period_s > self._period_max_s:
             self._period_max_s = period_s
         self._record[L.S_PERIOD_LAST] = period_s
@@ -355,3 +368,6 @@ class ControlLoop:
         rec[L.S_SUCCESS] = st.control_command_success_rate
         ints[L.S_ERRORS], ints[L.S_OVERRUNS] = self._errors, self._overruns
         rec[L.S_PERIOD_MAX] = self._period_max_s
+        ints[L.S_GAPS] = self._gaps
+        ints[L.S_MISSED_TICKS] = self._missed_ticks
+        ints[L.S_ROBOT_STEP_MAX_NS] = self._robot_step_max_ns

@@ -70,6 +70,9 @@ class LoopConfig:
     it keeps its niceness and says so): on a shared standard kernel the 1 kHz loop must win the
     CPU against the nodes. (libfranka's realtime_config 'enforce' on an RT kernel goes further.)
 
+    period_histogram_path: when set, the loop process writes its loop-period histogram there
+    (JSON, `loop_period_summary`) when it ends — for benchmarks.
+
     inertia_compensation: the apparent EE mass removed from the published wrench with the
     measured EE acceleration (effort/inertia_compensation.py). Without it an unmodelled mass
     about twice the simulated one makes the haptic loop oscillate (docs/stability.md)."""
@@ -91,6 +94,7 @@ class LoopConfig:
     inertia_compensation: InertiaCompensationConfig = field(
         default_factory=InertiaCompensationConfig)
     loop_nice: int = -10
+    period_histogram_path: str = ""
 
     def __post_init__(self) -> None:
         if self.backend not in BACKENDS:

@@ -90,6 +90,8 @@ def _loop_main(shm_name: str, config: LoopConfig, error_queue: Queue[str]) -> No
 
         signal.signal(signal.SIGTERM, on_sigterm)
         loop.run()
+        if config.period_histogram_path:
+            write_period_summary(config.period_histogram_path, channels)
     finally:
         close = getattr(loop.backend if loop is not None else None, "close", None)
         if callable(close):
@@ -98,6 +100,40 @@ def _loop_main(shm_name: str, config: LoopConfig, error_queue: Queue[str]) -> No
         gc.collect()
         with contextlib.suppress(BufferError):
             shm.close()
+
+
+def loop_period_summary(channels: LoopChannels) -> dict[str, object]:
+    """Loop-period statistics from the shared histogram (10 µs bins) and state slot: ticks,
+    p50/p99/p99.9 (bin centres, ms), exact max (ms), periods >= 20 ms, the raw histogram."""
+    hist = channels.period_histogram.copy()
+    state = np.zeros(L.STATE_WORDS)
+    channels.state.read_into(state)
+    ints = state.view(np.int64)
+    n = int(hist.sum())
+    centres_ms = (np.arange(L.HIST_BINS) + 0.5) * L.HIST_BIN_S * 1e3
+    cumulative = np.cumsum(hist)
+
+    def pct(q: float) -> float:
+        return float(centres_ms[min(int(np.searchsorted(cumulative, q * n)), L.HIST_BINS - 1)])
+
+    nonzero = np.nonzero(hist)[0]
+    return {"periods": n, "p50_ms": pct(0.5) if n else None, "p99_ms": pct(0.99) if n else None,
+            "p999_ms": pct(0.999) if n else None,
+            "max_ms": float(state[L.S_PERIOD_MAX]) * 1e3,
+            "gaps_ge_20ms": int(ints[L.S_GAPS]),
+            "over_1_5ms": int(ints[L.S_OVERRUNS]),
+            "missed_robot_ticks": int(ints[L.S_MISSED_TICKS]),
+            "robot_clock_step_max_ms": int(ints[L.S_ROBOT_STEP_MAX_NS]) * 1e-6,
+            "ticks": int(ints[L.S_TICK]),
+            "histogram_bin_ms": L.HIST_BIN_S * 1e3,
+            "histogram": {str(int(i)): int(hist[i]) for i in nonzero}}
+
+
+def write_period_summary(path: str, channels: LoopChannels) -> None:
+    import json
+
+    with open(path, "w") as out:
+        json.dump(loop_period_summary(channels), out)
 
 
 @dataclass(frozen=True)
