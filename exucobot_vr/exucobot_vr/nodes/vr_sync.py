@@ -163,10 +163,10 @@ class VrSync(Node):
     # ------------------------------------------------------------------ frame
     def _on_frame(self) -> None:
         now_ns = time.time_ns()
-        self.log.render_ticks += 1
         pending, self._pending = self._pending, None
         if pending is not None:
             self._apply(pending[0], pending[1], now_ns)
+        self.log.tick(now_ns)
         self._place_scene(now_ns)
         stale = self.gate.is_stale(now_ns)
         if stale:

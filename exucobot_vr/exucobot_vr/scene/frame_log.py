@@ -15,6 +15,8 @@ class FrameLog:
     the subscription callback got it."""
 
     frames: list[tuple[int, int, int, int, float]] = field(default_factory=list)
+    ticks: list[tuple[int, int]] = field(default_factory=list)
+    """Every render tick: ``[render_ns, shown_stamp_ns]`` (0 before the first state)."""
     stale_frames: int = 0
     render_ticks: int = 0
 
@@ -22,9 +24,13 @@ class FrameLog:
             sim_time_s: float) -> None:
         self.frames.append((render_ns, stamp_ns, receive_ns, step, sim_time_s))
 
+    def tick(self, render_ns: int) -> None:
+        self.render_ticks += 1
+        self.ticks.append((render_ns, self.frames[-1][1] if self.frames else 0))
+
     def write(self, path: Path, counters: dict[str, object]) -> None:
         payload = {"columns": ["render_ns", "stamp_ns", "receive_ns", "step", "sim_time_s"],
-                   "frames": self.frames, "render_ticks": self.render_ticks,
+                   "frames": self.frames, "ticks": self.ticks, "render_ticks": self.render_ticks,
                    "stale_frames": self.stale_frames, "counters": counters}
         path.parent.mkdir(parents=True, exist_ok=True)
         tmp = path.with_suffix(path.suffix + ".tmp")

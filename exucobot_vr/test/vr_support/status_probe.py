@@ -1,0 +1,41 @@
+"""Record /franka/status (the robot loop's statistics) until SIGINT; write JSON. Harness only.
+
+    python status_probe.py <out.json>
+"""
+
+from __future__ import annotations
+
+import json
+import sys
+import time
+
+import rclpy
+
+from exucobot_interfaces.msg import StreamerStatus
+
+FIELDS = ("underruns", "late_samples", "dropped_samples", "rejected_samples", "loop_overruns",
+          "loop_period_mean", "loop_period_p99", "loop_period_max", "robot_mode", "last_error",
+          "buffer_fill", "state")
+
+
+def main() -> None:
+    rclpy.init()
+    node = rclpy.create_node("status_probe")
+    rows: list[dict[str, object]] = []
+
+    def on_status(msg: StreamerStatus) -> None:
+        rows.append({"t": time.time(), **{f: getattr(msg, f) for f in FIELDS}})
+
+    node.create_subscription(StreamerStatus, "/franka/status", on_status, 10)
+    try:
+        rclpy.spin(node)
+    except (KeyboardInterrupt, rclpy.executors.ExternalShutdownException):
+        pass
+    finally:
+        with open(sys.argv[1], "w") as f:
+            json.dump(rows, f)
+        rclpy.try_shutdown()
+
+
+if __name__ == "__main__":
+    main()
