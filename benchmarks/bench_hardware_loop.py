@@ -114,7 +114,7 @@ def stop(proc: subprocess.Popen[bytes], timeout_s: float = 20.0) -> int:
 
 
 def run_config(mode: str, duration_s: float, work: Path, address: str) -> dict[str, object]:
-    from exucobot_bridge.robot.franky_sim_server import FrankySim
+    from exucobot_bridge.robot.franky_sim_server import FrankySim, step_period_summary
     from exucobot_bridge.runtime.processes import default_config
 
     work.mkdir(parents=True, exist_ok=True)
@@ -125,7 +125,7 @@ def run_config(mode: str, duration_s: float, work: Path, address: str) -> dict[s
               "-p", "mock.push_force_n:=[5.0, 0.0, 0.0]", "-p", "mock.push_start_s:=2.0",
               "-p", "mock.push_duration_s:=0.3", "-p", f"period_histogram_path:={summary_path}"]
     recorder_exe = BIN / "recorder"
-    with FrankySim(address, work / "franky-sim.log", verbose=False):
+    with FrankySim(address, work / "franky-sim.log", verbose=False) as franky:
         if mode == ISOLATED:
             bridge = start([str(BIN / "franka_bridge"), "--ros-args", *params],
                            work / "franka_bridge.log")
@@ -152,7 +152,8 @@ def run_config(mode: str, duration_s: float, work: Path, address: str) -> dict[s
                            f"{(work / 'franka_bridge.log').read_text()[-3000:]}")
     summary = json.loads(summary_path.read_text())
     bridge_log = (work / "franka_bridge.log").read_text(errors="replace")
-    return {**summary, "exit_codes": codes, "recorder_running": recorder is not None,
+    return {**summary, "franky_sim_step_periods": step_period_summary(franky.log()),
+            "exit_codes": codes, "recorder_running": recorder is not None,
             "streaming_s": round(wall_s, 1),
             "load_average_1min_start_end": [round(load_start[0], 2), round(load_end[0], 2)],
             "motion_finished": "motion finished" in bridge_log,
@@ -181,8 +182,8 @@ def main() -> int:
         print(f"   p50 {r['p50_ms']} / p99 {r['p99_ms']} / p99.9 {r['p999_ms']} / max "
               f"{float(r['max_ms']):.2f} ms, gaps >= 20 ms: {r['gaps_ge_20ms']}, "
               f"periods {r['periods']}, missed robot ticks {r['missed_robot_ticks']} (max step "
-              f"{r['robot_clock_step_max_ms']} ms), load {r['load_average_1min_start_end']}",
-              flush=True)
+              f"{r['robot_clock_step_max_ms']} ms), load {r['load_average_1min_start_end']}; "
+              f"franky-sim steps {r['franky_sim_step_periods']}", flush=True)
         r["histogram_nonzero_bins"] = len(hist)
     iso = results.get(ISOLATED)
     goal = None
@@ -198,6 +199,8 @@ def main() -> int:
                   "over_1_5ms": "count of periods > 1.5 ms", "periods": "count",
                   "missed_robot_ticks": "robot ticks (1 ms) whose state the loop never saw",
                   "robot_clock_step_max_ms": "ms of robot time between two loop ticks",
+                  "franky_sim_step_periods": "the simulator's own step period (ms, count): "
+                                             "a long loop period it shares is the robot's",
                   "streaming_s": "s", "load_average_1min_start_end": "1-min load average"},
         "configuration": {"duration_s": args.duration, "modes": args.modes.split(","),
                           "loop_nice": -10, "franky_sim_nice": -10,

@@ -18,6 +18,7 @@ wall-clock time on average; a step that is late is followed by immediate ones (a
 from __future__ import annotations
 
 import contextlib
+import json
 import os
 import signal
 import subprocess
@@ -29,6 +30,7 @@ from types import TracebackType
 from exucobot_bridge.robot.backend import RobotConnectionError
 
 READY_MARKER = "Connect to the server using"
+PERIODS_MARKER = "franky-sim step periods:"
 
 
 def executable() -> Path:
@@ -110,6 +112,52 @@ class FrankySim:
         self.stop()
 
 
+class PeriodHistogram:
+    """The simulator's own step period (10 µs bins to 20 ms, exact max, count >= 20 ms): when
+    the loop sees a long period, this tells whether the simulated robot itself stalled."""
+
+    BIN_S, BINS = 10e-6, 2000
+
+    def __init__(self) -> None:
+        import numpy as np
+
+        self._np = np
+        self.counts = np.zeros(self.BINS, dtype=np.int64)
+        self.last: float | None = None
+        self.max_s = 0.0
+        self.gaps = 0
+
+    def add(self, now_s: float) -> None:
+        if self.last is not None:
+            period = now_s - self.last
+            self.counts[min(int(period / self.BIN_S), self.BINS - 1)] += 1
+            self.max_s = max(self.max_s, period)
+            self.gaps += period >= 0.020
+        self.last = now_s
+
+    def summary(self) -> dict[str, float | int | None]:
+        n = int(self.counts.sum())
+        cumulative = self._np.cumsum(self.counts)
+
+        def pct(q: float) -> float | None:
+            if not n:
+                return None
+            i = min(int(self._np.searchsorted(cumulative, q * n)), self.BINS - 1)
+            return round((i + 0.5) * self.BIN_S * 1e3, 3)
+
+        return {"steps": n, "p50_ms": pct(0.5), "p99_ms": pct(0.99), "p999_ms": pct(0.999),
+                "max_ms": round(self.max_s * 1e3, 3), "gaps_ge_20ms": int(self.gaps)}
+
+
+def step_period_summary(log: str) -> dict[str, float | int | None] | None:
+    """The step-period summary a stopped simulator printed into its log, if any."""
+    for line in reversed(log.splitlines()):
+        if line.startswith(PERIODS_MARKER):
+            parsed: dict[str, float | int | None] = json.loads(line[len(PERIODS_MARKER):])
+            return parsed
+    return None
+
+
 def serve(address: str, verbose: bool) -> None:
     """Run one simulated FR3 on `address` until SIGINT/SIGTERM, paced by 1 ms deadlines."""
     import logging
@@ -126,9 +174,11 @@ def serve(address: str, verbose: bool) -> None:
         with franky_sim.SimulationServer(sim, hostname_candidates=[address]) as server:
             print(f"{READY_MARKER} '{robot.hostname}' as the robot IP address", flush=True)
             deadline = time.monotonic()
+            periods = PeriodHistogram()
             try:
                 while True:
                     server.run_once(realtime=False)
+                    periods.add(time.monotonic())
                     deadline += 1e-3
                     delay = deadline - time.monotonic()
                     if delay > 0.0:
@@ -136,6 +186,7 @@ def serve(address: str, verbose: bool) -> None:
                     elif delay < -0.05:
                         deadline = time.monotonic()
             except KeyboardInterrupt:
+                print(f"{PERIODS_MARKER} {json.dumps(periods.summary())}", flush=True)
                 print("franky-sim: stopped", flush=True)
 
 
