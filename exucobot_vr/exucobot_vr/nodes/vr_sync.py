@@ -58,6 +58,7 @@ class VrSync(Node):
                                                   "/franka/joint_states").value)
         ee_offset_m = float(self.declare_parameter("ee_offset_m", 0.060).value)
         self.render = bool(self.declare_parameter("render", True).value)
+        self.apply_on_arrival = bool(self.declare_parameter("apply_on_arrival", True).value)
         frame_log = str(self.declare_parameter("frame_log", "").value)
         self._frame_log_path = Path(frame_log) if frame_log else None
         if self.ee_source not in EE_SOURCES:
@@ -65,7 +66,10 @@ class VrSync(Node):
                                 f"{', '.join(EE_SOURCES)}")
         self.tracking = declare_config(self, "tracking", TrackingConfig)
         self.room = declare_config(self, "room", RoomConfig)
-        self.view = declare_config(self, "view", ViewConfig)
+        window = self.declare_parameter("view.window_size_px",
+                                        list(ViewConfig().window_size_px)).value  # integers
+        self.view = declare_config(self, "view", ViewConfig,
+                                   overrides={"window_size_px": tuple(window)})
         self.devices = declare_config(self, "devices", DeviceConfig, overrides={
             "static_serials": tuple(declare_str_list(self, "devices.static_serials", [])),
             "static_poses": tuple(self._double_list("devices.static_poses")),
@@ -126,7 +130,13 @@ class VrSync(Node):
     # ------------------------------------------------------------------ callbacks
     def _on_state(self, msg: MbsState) -> None:
         self._counts["received"] += 1
-        self._pending = (msg, time.time_ns())
+        now_ns = time.time_ns()
+        if not self.apply_on_arrival:
+            self._pending = (msg, now_ns)  # shown at the next frame tick
+            return
+        # shown now: applying signals Exudyn's render thread to redraw; the frame tick keeps
+        # hand, knob and the stale view going at vr_fps
+        self._apply(msg, now_ns, now_ns)
 
     def _on_deadline(self, status: Any) -> None:
         self._counts["deadline_missed"] = int(status.total_count)
@@ -185,6 +195,7 @@ class VrSync(Node):
             self.renderer.frame()
 
     def _apply(self, msg: MbsState, receive_ns: int, now_ns: int) -> None:
+        """Apply a received state (if it fits and is newer); logged as shown at ``now_ns``."""
         state = conv.state_from_msg(msg)
         try:
             self.scene.check(state)
