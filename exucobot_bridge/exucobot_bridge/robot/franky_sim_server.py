@@ -168,26 +168,30 @@ def serve(address: str, verbose: bool) -> None:
     logging.basicConfig(level=logging.DEBUG if verbose else logging.WARNING,
                         format="%(asctime)s - %(levelname)s - %(message)s")
     logging.getLogger("numba").setLevel(logging.WARNING)
-    signal.signal(signal.SIGTERM, signal.default_int_handler)
+    stop: list[bool] = []  # set by SIGINT/SIGTERM; a KeyboardInterrupt could be swallowed inside a step
+
+    def on_signal(*_: object) -> None:
+        stop.append(True)
+
     with MujocoSimulator(enable_visualization=False) as sim:
         robot = sim.add_robot()
         with franky_sim.SimulationServer(sim, hostname_candidates=[address]) as server:
+            signal.signal(signal.SIGINT, on_signal)
+            signal.signal(signal.SIGTERM, on_signal)
             print(f"{READY_MARKER} '{robot.hostname}' as the robot IP address", flush=True)
             deadline = time.monotonic()
             periods = PeriodHistogram()
-            try:
-                while True:
-                    server.run_once(realtime=False)
-                    periods.add(time.monotonic())
-                    deadline += 1e-3
-                    delay = deadline - time.monotonic()
-                    if delay > 0.0:
-                        time.sleep(delay)
-                    elif delay < -0.05:
-                        deadline = time.monotonic()
-            except KeyboardInterrupt:
-                print(f"{PERIODS_MARKER} {json.dumps(periods.summary())}", flush=True)
-                print("franky-sim: stopped", flush=True)
+            while not stop:
+                server.run_once(realtime=False)
+                periods.add(time.monotonic())
+                deadline += 1e-3
+                delay = deadline - time.monotonic()
+                if delay > 0.0:
+                    time.sleep(delay)
+                elif delay < -0.05:
+                    deadline = time.monotonic()
+            print(f"{PERIODS_MARKER} {json.dumps(periods.summary())}", flush=True)
+            print("franky-sim: stopped", flush=True)
 
 
 if __name__ == "__main__":
