@@ -168,7 +168,7 @@ def serve(address: str, verbose: bool) -> None:
     logging.basicConfig(level=logging.DEBUG if verbose else logging.WARNING,
                         format="%(asctime)s - %(levelname)s - %(message)s")
     logging.getLogger("numba").setLevel(logging.WARNING)
-    stop: list[bool] = []  # set by SIGINT/SIGTERM; a KeyboardInterrupt could be swallowed inside a step
+    stop: list[bool] = []  # set by SIGINT/SIGTERM (a KeyboardInterrupt may be swallowed)
 
     def on_signal(*_: object) -> None:
         stop.append(True)
