@@ -64,3 +64,13 @@ def test_room_hand_and_knob_start_hidden_and_are_placed_in_the_mbs_frame() -> No
     assert hand is not None and np.allclose(hand.translation_m, [0.1, 0.2, 0.3])
     scene.place_hand(None)
     assert scene.object_pose("hand") is None
+
+
+def test_a_50_link_chain_mirrors_too() -> None:
+    sim = InteractiveModel.load("chain")
+    sim.set_wrench([0.0, 2.0, 0.0])
+    sim.step(100)
+    scene = MirrorScene("chain")
+    assert scene.local_sizes == (150, 150, 0, 50, 0)
+    scene.apply(sim.system_state())
+    assert np.allclose(scene.uip_position_mbs_m(), sim.uip_state().position_m, atol=1e-9)
