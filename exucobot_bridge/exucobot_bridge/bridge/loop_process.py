@@ -114,7 +114,8 @@ def loop_period_summary(channels: LoopChannels) -> dict[str, object]:
     cumulative = np.cumsum(hist)
 
     def pct(q: float) -> float:
-        return float(centres_ms[min(int(np.searchsorted(cumulative, q * n)), L.HIST_BINS - 1)])
+        i = min(int(np.searchsorted(cumulative, q * n)), L.HIST_BINS - 1)
+        return round(float(centres_ms[i]), 3)
 
     nonzero = np.nonzero(hist)[0]
     return {"periods": n, "p50_ms": pct(0.5) if n else None, "p99_ms": pct(0.99) if n else None,
