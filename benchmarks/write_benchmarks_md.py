@@ -88,8 +88,23 @@ def main() -> int:
         rows.append(("setup", "clean clone → setup / idempotent re-run / venv size",
                      f"{fmt(r['setup_clean_clone_s'], 0)} s / {fmt(r['setup_rerun_s'], 1)} s / "
                      f"{fmt(r['venv_size_mb'], 0)} MB", "", date))
+    if d := load("hardware_loop"):
+        machines.add(machine_of(d))
+        date = d["date"][:10]
+        for mode, r in d["results"].items():
+            sim = r.get("franky_sim_step_periods", {})
+            rows.append(("hardware_loop", f"fr3 on franky-sim, {mode} loop, with mbs_sim + "
+                         "recorder: period p50 / p99 / p99.9 / max; gaps ≥ 20 ms",
+                         f"{fmt(r['p50_ms'], 2)} / {fmt(r['p99_ms'], 2)} / {fmt(r['p999_ms'], 1)}"
+                         f" / {fmt(r['max_ms'], 1)} ms; {r['gaps_ge_20ms']}",
+                         "isolated p99.9 ≤ 1.5 ms, 0 gaps" if mode == "isolated" else "", date))
+            rows.append(("hardware_loop", f"{mode}: robot ticks missed by the loop; franky-sim's "
+                         "own step p99.9 / max",
+                         f"{r['missed_robot_ticks']}; {fmt(sim.get('p999_ms'), 1)} / "
+                         f"{fmt(sim.get('max_ms'), 1)} ms", "", date))
     # any other result that carries its own summary rows: "table": [[figure, value, goal], ...]
-    handled = {"trajectory_tick", "control_loop_tick", "mbs_realtime", "haptic_loop", "setup"}
+    handled = {"trajectory_tick", "control_loop_tick", "mbs_realtime", "haptic_loop", "setup",
+               "hardware_loop"}
     for path in sorted(RESULTS.glob("*.json")):
         if path.stem in handled:
             continue

@@ -25,7 +25,8 @@ ROOT = Path(__file__).resolve().parent.parent
 
 def bundled_push() -> Path:
     installed = Path(sys.prefix) / "share" / "exucobot_bridge" / "data" / "user_push.mcap"
-    return installed if installed.is_file() else ROOT / "exucobot_bridge" / "data" / "user_push.mcap"
+    source = ROOT / "exucobot_bridge" / "data" / "user_push.mcap"
+    return installed if installed.is_file() else source
 
 
 def main() -> int:

@@ -4,7 +4,8 @@
 Runs the haptic loop (pendulum + mock Panda) with the recorder, the mock feeling a scripted push
 of (5, 2, 0) N for 0.3 s, then keeps 1 s before to 1.5 s after the push of the recorded
 /franka/external_wrench (the mock's measured wrench: its sensor offsets and noise included) in a
-small MCAP written with the project's recording core. Usage: .venv/bin/python tools/make_push_recording.py
+small MCAP written with the project's recording core.
+Usage: .venv/bin/python tools/make_push_recording.py
 """
 
 from __future__ import annotations
