@@ -53,12 +53,12 @@ def build(mbs: Any, params: Mapping[str, object]) -> ModelBuild:
     last_mass = ground
     for i in range(1, n + 1):
         mass = mbs.CreateMassPoint(
-            referencePosition=[0.0, 0.0, -i * length], physicsMass=p["link_mass_kg"],
+            referencePosition=[0.0, 0.0, -i * length], mass=p["link_mass_kg"],
             gravity=[0.0, 0.0, -p["gravity_m_s2"]],
             graphicsDataList=[graphics.Sphere(radius=0.4 * length, color=graphics.color.red
                                               if i == n else graphics.color.steelblue,
                                               nTiles=8)])
-        mbs.CreateDistanceConstraint(bodyNumbers=[previous, mass], distance=length)
+        mbs.CreateDistanceConstraint(itemNumbers=[previous, mass], distance=length)
         if p["damping_ns_m"] > 0.0:
             on_ground = mbs.AddMarker(MarkerBodyPosition(bodyNumber=ground,
                                                          localPosition=[0.0, 0.0, -i * length]))
