@@ -13,11 +13,13 @@ import argparse
 import os
 import sys
 import time
+from dataclasses import replace
 from pathlib import Path
 
 from exucobot_bridge.recording.errors import RecordingError
 from exucobot_bridge.report.cli import write_report
 from exucobot_bridge.report.metrics import format_table
+from exucobot_bridge.robot.franky_sim_server import FrankySim, loopback_address
 from exucobot_bridge.runtime.session import SessionSpec, run_session
 
 ROOT = Path(__file__).resolve().parent.parent
@@ -34,16 +36,33 @@ def main() -> int:
     parser.add_argument("--duration", type=float, default=10.0, help="seconds of simulation")
     parser.add_argument("--replay", type=Path, default=None,
                         help="the recording whose wrench is replayed (default: the bundled push)")
+    parser.add_argument("--robot", choices=("mock", "fr3"), default="mock",
+                        help="mock: the mock Panda; fr3: franka_bridge's fr3 backend (pylibfranka)"
+                             " against franky-sim, a libfranka-protocol FR3 simulator")
     args = parser.parse_args()
     os.environ.setdefault("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
     run_dir = ROOT / "runs" / time.strftime("%Y%m%d-%H%M%S")
     push = (args.replay or bundled_push()).resolve()
     session = run_dir / "session.mcap"
-    print(f"demo: pendulum + mock Panda + recorder for {args.duration:.0f} s; replaying the "
+    robot = "mock Panda" if args.robot == "mock" else "fr3 backend on franky-sim"
+    print(f"demo: pendulum + {robot} + recorder for {args.duration:.0f} s; replaying the "
           f"push of {push} 1 s after the simulation starts (logs in {run_dir})", flush=True)
-    result = run_session(SessionSpec(duration_s=args.duration, push_duration_s=0.0,
-                                     record_to=session, replay_file=push, replay_delay_s=1.0),
-                         run_dir)
+    spec = SessionSpec(duration_s=args.duration, push_duration_s=0.0, record_to=session,
+                       replay_file=push, replay_delay_s=1.0)
+    if args.robot == "fr3":
+        run_dir.mkdir(parents=True, exist_ok=True)
+        with FrankySim(loopback_address(os.getpid()), run_dir / "franky-sim.log") as sim:
+            # franky-sim estimates no external wrench: the bridge subtracts the replayed user
+            # wrench from O_F_ext_hat_K (franka.simulated_user_wrench); franky-sim's velocity
+            # control drifts, so the playout follows the measured pose (drift_policy measured)
+            spec = replace(spec, bridge_executable="franka_bridge", bridge_args=(
+                "-p", "backend:=fr3", "-p", f"franka.robot_ip:={sim.address}",
+                "-p", "franka.realtime_config:=ignore",
+                "-p", "franka.simulated_user_wrench:=true",
+                "-p", "streamer.drift_policy:=measured"))
+            result = run_session(spec, run_dir)
+    else:
+        result = run_session(spec, run_dir)
     for proc in (result.bridge, result.sim, result.recorder, result.replay):
         if proc is not None and proc.popen.returncode != 0:
             print(f"demo: {proc.name} exited with {proc.popen.returncode}; its log:\n{proc.log()}")

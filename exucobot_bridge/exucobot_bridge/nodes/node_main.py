@@ -10,6 +10,8 @@ from rclpy.exceptions import ParameterException
 from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
 
+from exucobot_bridge.errors import ExucobotBridgeError
+
 
 def run_node(make_node: Callable[[], Node], args: list[str] | None = None) -> int:
     """Create the node, spin it until shutdown; exit 0 on SIGINT/SIGTERM, 2 on invalid config.
@@ -26,7 +28,7 @@ def run_node(make_node: Callable[[], Node], args: list[str] | None = None) -> in
         return 0
     except (KeyboardInterrupt, ExternalShutdownException):
         return 0
-    except (ValueError, ParameterException) as exc:
+    except (ValueError, ParameterException, ExucobotBridgeError) as exc:
         if node is not None and not rclpy.ok():
             return 0  # see below
         print(f"refusing to start: {exc}", file=sys.stderr)

@@ -47,6 +47,8 @@ class SessionSpec:
     sim_args: tuple[str, ...] = ()
     reference_topic: str = "/exucobot/reference"
     """Where the bridge listens; a relay may sit between mbs_sim and it."""
+    bridge_executable: str = "mock_panda"
+    """`mock_panda`, or `franka_bridge` with `-p backend:=fr3 ...` in bridge_args."""
     record_to: Path | None = None
     """If set, a `recorder` records every topic into this MCAP (started first, stopped last)."""
     recorder_args: tuple[str, ...] = ()
@@ -149,7 +151,7 @@ def _observe(spec: SessionSpec, log_dir: Path, relay: list[str] | None,
         # of the bridge were seen to be discovered up to 2.5 s late); then mbs_sim, which starts
         # simulating only after the bridge's start pose and a 1 s calibration, so the observer
         # has discovered its publisher before the first sample.
-        bridge = start_node("mock_panda", log_dir,
+        bridge = start_node(spec.bridge_executable, log_dir,
                             "-p", f"mock.push_force_n:=[{f[0]}, {f[1]}, {f[2]}]",
                             "-p", f"mock.push_start_s:={spec.push_start_s}",
                             "-p", f"mock.push_duration_s:={spec.push_duration_s}",
