@@ -31,6 +31,7 @@ class SceneRenderer:
         vs.view0.scene.drawCoordinateSystem = False
         vs.view0.scene.drawWorldBasis = False
         vs.window.limitWindowToScreenSize = False
+        vs.loads.show = False  # the framework's user-force load at the UIP is not scenery
         vs.interactive.lockModelView = True
         vs.openGL.advanced.initialModelRotation = view.rotation_matrix().tolist()
         vs.openGL.advanced.initialCenterPoint = list(view.center_m)

@@ -80,7 +80,11 @@ def _session(root: Path) -> Iterator[Session]:
             main = _start_vr("vr_sync", dirs["main"], display=display,
                              params_file=thesis_lab_config())
             fk = _start_vr("vr_sync_fk", dirs["fk"], "-p", "ee_source:=joint_states",
-                           "-p", "render:=false")
+                           "-p", "render:=false", "-p", "devices.source:=static",
+                           "-p", "devices.static_serials:=[LHR-CTRL, LHR-HAND]",
+                           "-p", "devices.static_poses:=[1.0, 1.0, 0.3, 0, 0, 0, 1, "
+                                 "1.9, 1.2, -0.1, 0, 0, 0, 1]",
+                           "-p", "devices.hand_tracker_serial:=LHR-HAND")
             bad = _start_vr("vr_sync_bad", dirs["bad"], "-p", "model:=mass_spring_damper",
                             "-p", "render:=false")
             procs += [main, fk, bad]
@@ -99,7 +103,11 @@ def _session(root: Path) -> Iterator[Session]:
             wait_for_log(main, "lost liveliness", 15.0)
             sim2 = start_node("mbs_sim", dirs["sim2"])
             procs.append(sim2)
-            wait_for_log(main, "MbsState stream live", 90.0, count=2)
+            try:
+                wait_for_log(main, "MbsState stream live", 90.0, count=2)
+            except AssertionError as exc:
+                raise AssertionError(f"{exc}\nmbs_sim after the restart:\n"
+                                     f"{sim2.log()[-3000:]}") from exc
             time.sleep(2.0)  # some frames after the recovery
             for p in (main, fk, bad):
                 assert p.stop() == 0, p.log()[-3000:]

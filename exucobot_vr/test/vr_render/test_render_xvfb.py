@@ -18,6 +18,7 @@ from exucobot_vr.scene.mirror_scene import MirrorScene
 from exucobot_vr.scene.room_config import RoomConfig
 from exucobot_vr.scene.scene_renderer import SceneRenderer
 from exucobot_vr.scene.view_config import ViewConfig
+from exucobot_vr.tracking import RigidTransform
 
 # looking along +x of the MBS frame: screen x = MBS y, screen y = MBS z (a swing in y shows)
 VIEW = ViewConfig(window_size_px=(640, 480), rotation=(0, 0, 1, 1, 0, 0, 0, 1, 0),
@@ -80,6 +81,25 @@ def test_tip_is_drawn_where_the_known_state_puts_it(renderer_and_scene, swung_si
     assert np.hypot(u - expected_px[0], v - expected_px[1]) < TOLERANCE_PX, (
         f"tip drawn at ({u:.0f}, {v:.0f}) px, the state puts it at "
         f"({expected_px[0]:.0f}, {expected_px[1]:.0f}) px")
+
+
+def test_hand_marker_is_drawn_where_it_is_placed(renderer_and_scene, tmp_path: Path) -> None:
+    renderer, scene = renderer_and_scene
+    hand_mbs = np.array([0.0, -0.3, -0.2])  # left of the pivot, in the view plane
+    palm_to_viewer = np.reshape(VIEW.rotation, (3, 3))  # hand z towards the viewer, fingers up
+    scene.place_hand(RigidTransform(palm_to_viewer, hand_mbs))
+    try:
+        _show(renderer)
+        rgb = np.asarray(Image.open(renderer.save_image(tmp_path / "hand")).convert("RGB"))
+    finally:
+        scene.place_hand(None)
+    r, g, b = (rgb[:, :, i].astype(int) for i in range(3))
+    skin = (r > 120) & (r - b > 15) & (g > 0.6 * r) & (r - g < 60)  # lit skin, not the red tip
+    ys, xs = np.nonzero(skin)
+    assert len(xs) > 200, "no hand drawn"
+    u, v = VIEW.pixel_of(hand_mbs)
+    assert abs(np.median(xs) - u) < 30 and abs(np.median(ys) - v) < 30, (
+        np.median(xs), np.median(ys), u, v)
 
 
 def test_stale_indication_changes_the_background_and_keeps_the_last_state(
