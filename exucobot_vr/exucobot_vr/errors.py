@@ -17,6 +17,11 @@ class VrConfigError(ExucobotVrError, ConfigError):
     """
 
 
+class StartupError(ExucobotVrError, ValueError):
+    """vr_sync cannot start (model, device source or renderer unusable); a ``ValueError`` so
+    ``run_node`` reports ``refusing to start: ...`` with the reason and exits 2."""
+
+
 class StateMismatchError(ExucobotVrError):
     """A received MbsState does not fit the locally built model (different model file or
     parameters on the two machines); the message lists the differing array sizes."""

@@ -21,12 +21,19 @@ from rclpy.parameter_client import AsyncParameterClient
 from rclpy.qos import QoSProfile
 from sensor_msgs.msg import JointState
 
+from exucobot_bridge.errors import ExucobotBridgeError
 from exucobot_bridge.nodes.mbs_sim import parse_model_params
 from exucobot_bridge.nodes.node_main import run_node
 from exucobot_bridge.nodes.params import declare_config, declare_str_list
 from exucobot_interfaces.msg import MbsState
 from exucobot_vr.devices import DeviceConfig, DeviceSelection, open_source
-from exucobot_vr.errors import StateMismatchError, VrConfigError
+from exucobot_vr.errors import (
+    DeviceUnavailableError,
+    RendererUnavailableError,
+    StartupError,
+    StateMismatchError,
+    VrConfigError,
+)
 from exucobot_vr.nodes import conversions as conv
 from exucobot_vr.nodes.state_qos import requested_state_qos
 from exucobot_vr.scene.frame_log import FrameLog
@@ -77,15 +84,24 @@ class VrSync(Node):
         qos = requested_state_qos(state_rate_hz, deadline_periods, lease_s)
         self.gate = StateGate(stale_after_s)
 
-        self.scene = MirrorScene(self.model, self.model_params, self.room)
+        try:
+            self.scene = MirrorScene(self.model, self.model_params, self.room)
+        except (ValueError, ExucobotBridgeError) as exc:  # ModelLoadError / ModelBuildError
+            raise StartupError(f"parameter model={self.model!r}: {exc}") from exc
         self.chain = TrackingChain(self.tracking, self.scene.rotation_base_mbs)
         self.selection = DeviceSelection(self.devices.hhc_serial, self.devices.hand_tracker_serial)
-        self.source = open_source(self.devices, self.get_logger().warning)
+        try:
+            self.source = open_source(self.devices, self.get_logger().warning)
+        except DeviceUnavailableError as exc:
+            raise StartupError(f"devices.source={self.devices.source!r}: {exc}") from exc
         self.renderer: SceneRenderer | None = None
         if self.render:
             self.renderer = SceneRenderer(self.scene.system_container, self.view,
                                           self.tracking.vr_fps)
-            self.renderer.start()
+            try:
+                self.renderer.start()
+            except RendererUnavailableError as exc:
+                raise StartupError(str(exc)) from exc
         self.kinematics: Any = None
         if self.ee_source == "joint_states":
             from exucobot_bridge.kinematics.panda_kinematics import PandaKinematics

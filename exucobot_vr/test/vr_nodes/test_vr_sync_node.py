@@ -82,8 +82,8 @@ def _session(root: Path) -> Iterator[Session]:
             fk = _start_vr("vr_sync_fk", dirs["fk"], "-p", "ee_source:=joint_states",
                            "-p", "render:=false", "-p", "devices.source:=static",
                            "-p", "devices.static_serials:=[LHR-CTRL, LHR-HAND]",
-                           "-p", "devices.static_poses:=[1.0, 1.0, 0.3, 0, 0, 0, 1, "
-                                 "1.9, 1.2, -0.1, 0, 0, 0, 1]",
+                           "-p", "devices.static_poses:=[1.0, 1.0, 0.3, 0.0, 0.0, 0.0, 1.0, "
+                                 "1.9, 1.2, -0.1, 0.0, 0.0, 0.0, 1.0]",
                            "-p", "devices.hand_tracker_serial:=LHR-HAND")
             bad = _start_vr("vr_sync_bad", dirs["bad"], "-p", "model:=mass_spring_damper",
                             "-p", "render:=false")

@@ -1,0 +1,45 @@
+"""vr_sync refuses to start on invalid input and names it (exit 2, no traceback)."""
+
+from __future__ import annotations
+
+import os
+
+import openvr
+import pytest
+
+from exucobot_bridge.runtime.processes import start_node
+
+pytestmark = pytest.mark.dds
+
+CASES = [
+    (("-p", "ee_source:=tcp"), "unknown ee_source 'tcp'; choose one of: pose, joint_states"),
+    (("-p", "model:=no_such_model"), "no_such_model"),
+    (("-p", "tracking.vr_fps:=0.0"), "vr_fps"),
+    (("-p", "tracking.rotation_vr_robotbase:=[1.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, -1.0]"),
+     "rotation_vr_robotbase is a reflection"),
+    (("-p", "room.tables_room_m:=[0.0, 0.0, 0.0]"), "8 per table"),
+    (("-p", "devices.source:=vive"), "unknown devices.source 'vive'"),
+    (("-p", "deadline_periods:=1.0"), "deadline_periods"),
+    (("-p", "render:=true"), "no DISPLAY for the Exudyn renderer"),
+]
+if not openvr.isRuntimeInstalled():
+    CASES.append((("-p", "devices.source:=openvr", "-p", "render:=false"),
+                  "no OpenVR runtime (SteamVR) is installed"))
+
+
+@pytest.mark.parametrize(("args", "named"), CASES)
+def test_vr_sync_refuses_to_start_and_names_the_problem(tmp_path, monkeypatch, args,
+                                                         named) -> None:
+    monkeypatch.delenv("DISPLAY", raising=False)
+    monkeypatch.delenv("WAYLAND_DISPLAY", raising=False)
+    assert "DISPLAY" not in os.environ
+    extra = () if "render:=true" in args or "render:=false" in args else ("-p", "render:=false")
+    proc = start_node("vr_sync", tmp_path, *args, *extra, params_file=None)
+    try:
+        code = proc.popen.wait(timeout=60)
+    finally:
+        proc.stop()
+    log = proc.log()
+    assert code == 2, f"vr_sync {args} exited {code}:\n{log}"
+    assert "refusing to start" in log and named in log, log
+    assert "Traceback" not in log, log
