@@ -15,7 +15,9 @@
   <depend>exucobot_bridge</depend>
   <exec_depend>python3-numpy</exec_depend>
 
+  <!-- pip, not in rosdep: exudyn, openvr, mcap-ros2-support (pins in the workspace pyproject) -->
   <test_depend>python3-pytest</test_depend>
+  <test_depend>python3-pil</test_depend>
 
   <export>
     <build_type>ament_python</build_type>

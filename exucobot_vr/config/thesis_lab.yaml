@@ -9,6 +9,7 @@ vr_sync:
     state_rate_hz: 60.0          # mbs_sim's state_rate_hz (sets the requested deadline)
     deadline_periods: 3.0        # deadline = 3 / 60 Hz = 50 ms (mbs_sim offers 2 periods)
     liveliness_lease_s: 1.0      # >= the 0.5 s mbs_sim offers; stale after this without states
+    apply_on_arrival: true       # show a state when it arrives (false: at the next frame tick)
     ee_source: pose              # pose (/franka/ee_pose) | joint_states (Pinocchio FK) | none
     render: true
     tracking:

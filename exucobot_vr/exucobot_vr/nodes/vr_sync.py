@@ -7,6 +7,7 @@ the local model.
 
 from __future__ import annotations
 
+import os
 import time
 from pathlib import Path
 from typing import Any
@@ -309,6 +310,9 @@ class VrSync(Node):
 
 
 def main() -> int:
+    # localhost-only unless the user chose otherwise; a second PC is named by ROS_STATIC_PEERS
+    # (or ROS_AUTOMATIC_DISCOVERY_RANGE=SUBNET), see the README's two-PC setup
+    os.environ.setdefault("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
     return run_node(VrSync)
 
 
