@@ -246,8 +246,8 @@ def main() -> int:
             "measured_s_per_config": args.duration, "warmup_s": WARMUP_S,
             "publisher": "replays MbsState of the real model (3 s simulated beforehand, pushed "
                          "3 N along y for 1 s), wall-clock stamp at publish, mbs_sim's QoS",
-            "vr_sync": "render:=true under Xvfb (Mesa software GL), window 800x600, room off, "
-                       "ee_source:=none, vr_fps = state rate",
+            "vr_sync": "render:=true under Xvfb (Mesa software GL; rows with render false: no "
+                       "window), window 800x600, room off, ee_source:=none, vr_fps = state rate",
             "latency": "state_to_render = when vr_sync applied the state and signalled Exudyn's "
                        "render thread to redraw - publish stamp; 'at the next frame tick' adds "
                        "the wait for the vr_fps timer (up to one frame); Exudyn's own draw time "

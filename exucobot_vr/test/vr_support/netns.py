@@ -85,7 +85,11 @@ def netns_pair(tag: str | None = None) -> Iterator[NetnsPair]:
     reason = _skip_reason()
     if reason:
         pytest.skip(reason)
+    existing = {line.split()[0] for line in _run(["ip", "netns", "list"],
+                                                 check=False).splitlines() if line.strip()}
     n = (os.getpid() % 200) + 20 if tag is None else int(tag)
+    while f"exvr_sim_{n}" in existing or f"exvr_vr_{n}" in existing:
+        n = 20 + (n - 19) % 200  # taken by a concurrent run: the next number
     pair = NetnsPair(f"exvr_sim_{n}", f"exvr_vr_{n}", f"exvs{n}", f"exvv{n}",
                      f"10.231.{n}.1", f"10.231.{n}.2")
     created: list[str] = []
