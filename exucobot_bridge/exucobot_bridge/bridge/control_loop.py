@@ -111,17 +111,34 @@ class ControlLoop:
             self._run_callback_driven(max_ticks)
             return
         next_deadline = self._mono_ns()
+        paced = self.config.realtime and self.config.backend == "mock"
+        catch_up = isinstance(self.backend, MockPanda)
         while not self._finished and (max_ticks is None or self._ticks < max_ticks):
             self.tick()
-            if self.config.realtime and self.config.backend == "mock":
+            if paced:
                 next_deadline += CONTROL_PERIOD_NS
                 delay_ns = next_deadline - self._mono_ns()
                 if delay_ns > 0:
                     self._sleep(delay_ns * 1e-9)
+                elif delay_ns <= -CONTROL_PERIOD_NS and catch_up and not self._finished:
+                    # Late by whole periods: like a real robot, the mock's clock has advanced
+                    # (robot time = elapsed time), the missed periods held the last command.
+                    missed = -delay_ns // CONTROL_PERIOD_NS
+                    next_deadline += missed * CONTROL_PERIOD_NS
+                    self._miss_periods(missed)
                 elif delay_ns < -5 * CONTROL_PERIOD_NS:
-                    next_deadline = self._mono_ns()  # far behind: do not burst to catch up
+                    next_deadline = self._mono_ns()  # not a MockPanda: re-synchronise
         self._ints[L.S_FINISHED] = int(self._finished)
         self._ints[L.S_RUNNING] = 0
+
+    def _miss_periods(self, periods: int) -> None:
+        """The mock robot lived `periods` control periods without a command."""
+        backend = cast("MockPanda", self.backend)
+        try:
+            self.state = backend.miss_periods(periods)
+        except RobotError as exc:
+            self._on_robot_error(exc, self.state.time_ns)
+            self._write_state(None)
 
     def tick(self) -> None:
         """One control period of a stepped backend (mock, fr3): core tick → step → publish.

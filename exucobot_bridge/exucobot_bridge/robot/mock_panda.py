@@ -20,6 +20,15 @@ Per tick (`step(twist_base)`), in this order:
    threshold stops the motion with `cartesian_reflex`.
 4. The simulated clock advances by exactly 1 ms.
 
+The clock is a quartz, like the robot's: when the controller is late, `miss_periods(n)` lets n
+periods pass without a command, as the robot does when packets do not arrive in time. The robot
+keeps executing the last received twist (mapped to the joints at the current configuration each
+period); the missed periods are not judged (no command arrived), and the next received command
+is judged against the last received one — the backward-Euler model of the limit guard, which
+sees exactly the commands sent. The misses lower `control_command_success_rate` (the fraction
+of the last 100 periods whose command arrived), and more than `max_consecutive_misses` in a row
+stop the motion with `communication_constraints_violation`, as libfranka does.
+
 After an error the motion is stopped, exactly like libfranka: `step` raises `RobotError` once, the
 robot brakes, later commands are ignored (the returned state carries the error) until `recover()`.
 """
@@ -60,6 +69,9 @@ from exucobot_bridge.trajectory.limit_profiles import PANDA, LimitProfile
 
 # Not a franka::Errors member: libfranka itself rejects non-finite commands and aborts control.
 COMMAND_NOT_FINITE = "command_not_finite"
+# franka::Errors member: too many consecutive command packets missed their period.
+COMMUNICATION_CONSTRAINTS_VIOLATION = "communication_constraints_violation"
+SUCCESS_RATE_WINDOW = 100  # libfranka: the last 100 control commands
 WrenchProfile = Callable[[float], np.ndarray]
 _READY = tuple(float(x) for x in READY_Q_RAD)
 _SETTLE_TICKS_MAX = 2000
@@ -98,6 +110,12 @@ class MockPandaConfig:
         collision_torque_threshold_nm: per-axis torque that triggers `cartesian_reflex`, N·m.
         limit_tolerance: relative slack on every limit, for floating-point rounding only.
         start_time_ns: robot clock at construction, ns.
+        max_consecutive_misses: more missed periods in a row than this stop the motion with
+            `communication_constraints_violation` (`miss_periods`); 0 = no limit. Default 0:
+            this shared, non-real-time machine stalls the loop process for up to ~240 ms
+            (README, loop period against franky-sim), which a real robot would not survive
+            (it aborts after ~20 lost packets) but which the mock's tests must. Set 20 to judge
+            the loop's timing like the robot does.
         seed: seed of the noise generator (same seed, same commands -> same states).
     """
 
@@ -117,6 +135,7 @@ class MockPandaConfig:
     collision_torque_threshold_nm: float = 50.0
     limit_tolerance: float = 1e-6
     start_time_ns: int = 0
+    max_consecutive_misses: int = 0
     seed: int = 0
 
     def __post_init__(self) -> None:
@@ -153,6 +172,13 @@ class MockPandaConfig:
                 )
         if not isinstance(self.start_time_ns, numbers.Integral) or self.start_time_ns < 0:
             raise ConfigError(f"start_time_ns={self.start_time_ns!r} must be an integer >= 0")
+        if not isinstance(self.max_consecutive_misses, numbers.Integral) or not (
+            0 <= self.max_consecutive_misses <= 1_000_000
+        ):
+            raise ConfigError(
+                f"max_consecutive_misses={self.max_consecutive_misses!r} must be an integer in "
+                "[0, 1000000] (0 = no limit)"
+            )
         if not isinstance(self.seed, numbers.Integral):
             raise ConfigError(f"seed={self.seed!r} must be an integer")
 
@@ -194,6 +220,11 @@ class MockPanda:
         self._user_profile: WrenchProfile | None = None
         self._mode = MODE_IDLE
         self._error: str | None = None
+        self._arrived = bytearray([1]) * SUCCESS_RATE_WINDOW  # 1 = that period's command came
+        self._arrived_index = 0
+        self._arrived_sum = SUCCESS_RATE_WINDOW
+        self._consecutive_misses = 0
+        self.missed_periods = 0  # total, for statistics
         self._reset_command_history()
         self._kin.update(self._q)
         self._ee_velocity = np.zeros(3)
@@ -247,9 +278,41 @@ class MockPanda:
         twist = np.asarray(twist_base, dtype=float)
         if twist.shape != (6,):  # a programming error, not a robot event: state unchanged
             raise ValueError(f"twist_base must have shape (6,), got {twist.shape}")
+        self._record_period(arrived=True)
         if not np.all(np.isfinite(twist)):
             return self._stop(COMMAND_NOT_FINITE, f"twist {twist} is not finite")
         return self._move_tick(twist)
+
+    def miss_periods(self, periods: int) -> RobotState:
+        """`periods` control periods passed without a command (the controller was late).
+
+        Moving: the robot executes the last received twist each period (not judged), the misses
+        count into the success rate, and more than `max_consecutive_misses` in a row stop the
+        motion with `communication_constraints_violation` (raises RobotError, like `step`).
+        After an error the robot brakes; idle, only the clock advances. Returns the state of the
+        last period.
+        """
+        if periods <= 0:
+            return self._state
+        if self._mode == MODE_REFLEX:
+            for _ in range(periods):
+                self._brake_tick()
+            return self._state
+        if self._mode == MODE_IDLE:
+            self._time_ns += periods * CONTROL_PERIOD_NS
+            self._state = replace(self._state, time_ns=self._time_ns)
+            return self._state
+        limit = self.config.max_consecutive_misses
+        for _ in range(periods):
+            self._record_period(arrived=False)
+            if limit and self._consecutive_misses > limit:
+                return self._stop(
+                    COMMUNICATION_CONSTRAINTS_VIOLATION,
+                    f"{self._consecutive_misses} consecutive control periods without a command "
+                    f"(limit {limit})",
+                )
+            self._held_tick()
+        return self._state
 
     def finish(self) -> RobotState:
         """Ramp the command to zero within the Cartesian limits, then end the motion (idle)."""
@@ -279,6 +342,7 @@ class MockPanda:
                 self._brake_tick()
         self._dq[:] = 0.0
         self._q_c = self._q.copy()
+        self._consecutive_misses = 0
         self._error = None
         self._mode = MODE_IDLE
         self._reset_command_history()
@@ -286,6 +350,31 @@ class MockPanda:
         return self._state
 
     # --- one tick --------------------------------------------------------------------------------
+
+    def _record_period(self, arrived: bool) -> None:
+        i = self._arrived_index
+        self._arrived_sum += int(arrived) - self._arrived[i]
+        self._arrived[i] = int(arrived)
+        self._arrived_index = (i + 1) % SUCCESS_RATE_WINDOW
+        if arrived:
+            self._consecutive_misses = 0
+        else:
+            self._consecutive_misses += 1
+            self.missed_periods += 1
+
+    def _held_tick(self) -> RobotState:
+        """One period without a command: the last received twist, mapped at the current
+        configuration, not judged. The joint velocity history follows the held motion (so the
+        next command is not judged against a stale configuration); the Cartesian history and
+        the joint acceleration stay those of the last received command."""
+        self._kin.update(self._q_c)
+        dq_c = self._kin.joint_velocity_for(
+            self._prev_twist, self.config.damping, self._q_home, self._null_gain()
+        )
+        self._advance_null_fade()
+        self._prev_dq_c = dq_c
+        self._q_c = self._q_c + dq_c * CONTROL_PERIOD_S
+        return self._advance(dq_c, check_reflex=False)
 
     def _reset_command_history(self) -> None:
         self._prev_twist = np.zeros(6)
@@ -430,7 +519,7 @@ class MockPanda:
             wrench_ext_base=_frozen(wrench),
             robot_mode=self._mode,
             error=self._error,
-            control_command_success_rate=1.0,
+            control_command_success_rate=self._arrived_sum / SUCCESS_RATE_WINDOW,
         )
 
     def _with_mode(self, state: RobotState) -> RobotState:

@@ -404,3 +404,62 @@ def test_smooth_commands_within_the_limits_never_trip_an_error(amplitude, freque
         state = mock.step(peak * smooth_ramp(k, 200) * math.sin(phase))
     assert state.error is None
     assert mock.finish().robot_mode == MODE_IDLE
+
+
+# --- missed periods: the clock is a quartz ----------------------------------------------------
+
+
+def test_missed_periods_advance_the_clock_by_the_elapsed_time_and_lower_the_success_rate() -> None:
+    mock = MockPanda(MockPandaConfig(**QUIET))
+    start = mock.start().time_ns
+    twist = np.array([0.01, 0.0, 0.0, 0.0, 0.0, 0.0])
+    drive(mock, twist, 200, 0)
+    before = mock.state
+    state = mock.miss_periods(10)
+    assert state.time_ns == start + 210 * 1_000_000
+    assert state.control_command_success_rate == pytest.approx(0.90)  # 10 of the last 100
+    assert mock.missed_periods == 10
+    # the held twist kept the end effector moving at the last command (10 mm/s) for 10 ms
+    moved = state.position_base_m[0] - before.position_base_m[0]
+    assert moved == pytest.approx(0.01 * 0.010, rel=0.05)
+    for _ in range(100):  # the misses leave the window of the last 100 periods
+        state = mock.step(twist)
+    assert state.control_command_success_rate == 1.0 and state.error is None
+
+
+def test_the_command_after_missed_periods_is_judged_against_the_last_received_one() -> None:
+    mock = MockPanda(MockPandaConfig(**QUIET))
+    mock.start()
+    peak = np.array([0.05, 0.0, 0.03, 0.0, 0.0, 0.0])
+    drive(mock, peak, 300, 0)  # still accelerating at the end
+    mock.miss_periods(120)  # a 120 ms stall of the loop
+    continued = [mock.step(peak * smooth_ramp(k, 300)) for k in range(300, 400)]
+    assert all(s.error is None for s in continued)
+
+
+def test_more_consecutive_misses_than_the_limit_stop_with_communication_constraints_violation(
+) -> None:
+    mock = MockPanda(MockPandaConfig(max_consecutive_misses=20, **QUIET))
+    start = mock.start().time_ns
+    mock.step(np.zeros(6))
+    mock.miss_periods(20)  # at the limit: still moving
+    mock.step(np.zeros(6))  # an arrived command resets the count
+    assert mock.state.robot_mode == MODE_MOVE
+    with pytest.raises(RobotError, match=r"communication_constraints_violation: 21 consecutive"):
+        mock.miss_periods(25)
+    state = mock.state
+    assert state.robot_mode == MODE_REFLEX and state.error == "communication_constraints_violation"
+    assert state.time_ns == start + (1 + 20 + 1 + 21) * 1_000_000
+    assert mock.recover().error is None
+
+
+def test_without_a_limit_a_long_stall_only_costs_success_rate() -> None:
+    mock = MockPanda(MockPandaConfig(**QUIET))  # default: max_consecutive_misses 0 = no limit
+    mock.start()
+    state = mock.miss_periods(500)
+    assert state.robot_mode == MODE_MOVE and state.control_command_success_rate == 0.0
+
+
+def test_an_invalid_miss_limit_is_named() -> None:
+    with pytest.raises(ConfigError, match=r"max_consecutive_misses=-1 must be an integer"):
+        MockPanda(MockPandaConfig(max_consecutive_misses=-1))
