@@ -4,10 +4,13 @@
   to zero with a jerk-limited profile (`plan_ramp_to_zero`), instead of coasting forever.
 - Resume, `ResumePolicy.FULL_DURATION`: the late sample's segment is evaluated as if it had come
   on time (thesis principle 2); the guard absorbs the velocity step, the position drifts.
-- Resume, `ResumePolicy.CATCH_UP`: Ruckig plans from the current commanded state to the late
-  sample's state, taking at least the remaining segment time (`minimum_duration`) and longer if
-  the limits require it (position interface) - the "more sophisticated principle" the thesis
-  could not implement. The time lost is then recovered by the clock-skew regulator.
+- Resume, `ResumePolicy.CATCH_UP`: the playout keeps its schedule (the late samples are played
+  as if they had come on time, but never so far that fewer than target − 1 stay buffered) and a
+  Ruckig blend (`RuckigPlanner.offset_to_zero`) takes the robot from its current commanded state
+  onto that moving reference within `blend_fraction` of the limits - the "more sophisticated
+  principle" the thesis could not implement. Aiming at the on-schedule (future) reference
+  instead of the late sample's state means no time is lost; the same blend starts the playout
+  on a reference that is already moving and skips persistent excess fill (streamer.py).
 - Drift, `DriftPolicy.REFERENCE`: each segment starts at the previous reference end (thesis
   `allowDrift_ = true`); `DriftPolicy.MEASURED` adds a bounded velocity correction towards the
   measured position (see `drift_correction`).
@@ -128,6 +131,25 @@ class RuckigPlanner:
         inp.target_acceleration = [min(amax, max(-amax, x)) for x in target[6:9]]
         inp.minimum_duration = max(minimum_duration_s, 0.0)
         return self._calculate(inp)
+
+    def offset_to_zero(self, offset: Sequence[float]) -> RuckigSegment | None:
+        """Time-optimal plan of an offset state (9 floats: Δp, Δv, Δa) to zero, within this
+        planner's limits: added to a reference, it blends the robot from where it is onto the
+        (moving) reference. States beyond the limits are brought back first (Ruckig)."""
+        inp = self._start(offset)
+        inp.control_interface = ControlInterface.Position
+        inp.target_position = [0.0, 0.0, 0.0]
+        inp.target_velocity = [0.0, 0.0, 0.0]
+        inp.target_acceleration = [0.0, 0.0, 0.0]
+        inp.minimum_duration = None
+        # Ruckig clips an acceleration beyond the limit at once (a jerk spike): allow the
+        # offset's own acceleration (reference and robot both inside the envelope) instead.
+        amax = self.max_acceleration
+        inp.max_acceleration = [max(amax, 1.001 * abs(x)) for x in offset[6:9]]
+        try:
+            return self._calculate(inp)
+        finally:
+            inp.max_acceleration = [amax] * 3
 
     def ramp_to_zero(self, current: Sequence[float]) -> RuckigSegment | None:
         """Velocity-interface plan from state `current` to rest (zero velocity, acceleration)."""

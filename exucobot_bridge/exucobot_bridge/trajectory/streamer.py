@@ -11,6 +11,13 @@ optional drift correction → limit guard → command. States:
 Time is passed in as integer ns of the loop's (robot's) clock. The reference advances by the
 elapsed time times the clock-skew factor; the guard judges every command at `tick_s`, as the
 robot does. Nothing here raises on bad samples: they are counted with their reason.
+
+Lag recovery (resume_policy 'catch_up'): the playout never lets the delay grow. It starts on a
+reference that may already move, resumes after an underrun on schedule, and skips a persistent
+excess fill (or a burst that would overflow the buffer) by jumping ahead in simulation time —
+each time with a blend: a Ruckig plan of the offset (commanded state − new reference state) to
+zero within `blend_fraction` of the limits, added to the reference until it ends. The playout
+delay is so held at about target_fill sample periods after any stall, underrun or burst.
 """
 
 from __future__ import annotations
@@ -88,6 +95,13 @@ class Streamer:
         )
         self._guard = LimitGuard(profile, c.tick_s, c.limit_scale)
         self._planner = RuckigPlanner(profile, c.ruckig_fraction)
+        self._blender = RuckigPlanner(profile, c.blend_fraction)
+        self._blend: Segment | None = None
+        self._blend_t_s = 0.0
+        self._blend_out = [0.0] * 12
+        self._window_min = math.inf
+        self._window_t_s = 0.0
+        self._skipped = 0
         self._skew = SkewRegulator(c.skew_bound, c.skew_gain_per_s)
         self._jitter = ArrivalJitter()
         self._make = quintic_segment if c.interpolation == "quintic" else cubic_segment
@@ -125,6 +139,13 @@ class Streamer:
             self._last_reason = f"sequence {sample.sequence}: {reason.value}"
             self._by_reason[reason.name] = self._by_reason.get(reason.name, 0) + 1
             return
+        if (
+            self._catch_up
+            and self._state is _P
+            and len(self._buffer) >= self._buffer.capacity
+            and sample.sequence > self._buffer.last_sequence()
+        ):  # a burst would overflow: skip the oldest sample on purpose, with a blend
+            self._jump(self._mean_duration_s or sample.duration_s)
         if self._buffer.insert(sample) in (InsertResult.DUPLICATE, InsertResult.LATE):
             return
         self._jitter.observe(now_ns, sample.duration_s)
@@ -156,8 +177,10 @@ class Streamer:
         self._last_now_ns = now_ns
         state = self._state
         ref = self._ref
+        factor = self._skew.factor
         if state is _P:
-            self._segment_t_s += dt * self._skew.factor
+            self._segment_t_s += dt * factor
+            self._blend_t_s += dt
             self._advance_segments()
         elif state is _H or state is _R:
             self._overdue_s += dt
@@ -176,7 +199,9 @@ class Streamer:
             ref[3:12] = [0.0] * 9
             vx = vy = vz = 0.0
         else:
-            self._segment.evaluate_into(self._segment_t_s, ref)
+            self._reference_into(ref)
+            if self._blend is not None:
+                self._add_blend(ref)
             vx, vy, vz = ref[3], ref[4], ref[5]
         est = self._cmd_position if measured_position_base_m is None else measured_position_base_m
         ex, ey, ez = ref[0] - est[0], ref[1] - est[1], ref[2] - est[2]
@@ -195,6 +220,8 @@ class Streamer:
             d = self._segment.duration_s
             fill = len(self._buffer) + (max(0.0, 1.0 - self._segment_t_s / d) if d > 0.0 else 0.0)
             self._skew.update(fill, self._target_fill - 0.5, self._mean_duration_s, dt)
+            if c.skip_window_s > 0.0 and self._catch_up:
+                self._watch_excess(fill, dt)
         out = self._out
         out.twist_base[:] = cmd
         out.position_base_m[:] = ref[0:3]
@@ -231,7 +258,8 @@ class Streamer:
             if sample is None:
                 self._underruns += 1
                 self._state = _H
-                end = self._end_state
+                end = self._cmd_position if self._blend is not None else self._end_state
+                self._blend = None  # the hold extrapolates the command, blend included
                 self._segment = HoldSegment(end[0:3], self._guard.command[0:3], math.inf)
                 self._segment_t_s = self._overdue_s = overdue
                 return
@@ -241,46 +269,124 @@ class Streamer:
             self._segment_t_s = overdue
 
     def _start_playout(self) -> None:
-        sample = self._buffer.pop()
-        assert sample is not None
-        start = [*self._cmd_position, *self._guard.command[0:3], 0.0, 0.0, 0.0]
+        buffer = self._buffer
         self._end_sequence = None
         self._state = _P
         self._skew.reset(float(self._target_fill))
-        if self._catch_up:
-            self._plan_catch_up(start, sample, 0.0)
-        else:
+        self._window_min, self._window_t_s = math.inf, 0.0
+        if not self._catch_up:
+            sample = buffer.pop()
+            assert sample is not None
+            start = [*self._cmd_position, *self._guard.command[0:3], 0.0, 0.0, 0.0]
             self._segment = self._segment_to(sample, start)
             self._end_state = _state_of(sample)
             self._segment_t_s = 0.0
-
-    def _current_state(self) -> list[float]:
-        ref, g = self._ref, self._guard
-        self._segment.evaluate_into(self._segment_t_s, ref)
-        return [*ref[0:3], *g.command[0:3], *g.acceleration[0:3]]
-
-    def _plan_catch_up(
-        self, current: list[float], sample: ReferenceSample, remaining: float
-    ) -> None:
-        """Ruckig from `current` to `sample`, at least its span plus `remaining` (s) long."""
-        remaining += self._span_s(sample)
-        ruckig = self._planner.catch_up(current, _state_of(sample), max(remaining, 0.0))
-        plan: Segment
-        if ruckig is None:  # fall back to a polynomial over the remaining time
-            plan = self._make(current, _state_of(sample), max(remaining, self.config.tick_s))
-        else:
-            plan = ruckig
-            self._catch_ups += 1
-        self._segment = plan
-        self._end_state = _state_of(sample)
+            return
+        while len(buffer) > self._target_fill:  # a burst while waiting: keep the newest
+            buffer.pop()
+            self._skipped += 1
+        sample = buffer.pop()
+        assert sample is not None
+        # The reference reaches the first sample one span from now (the delay of the target
+        # fill), coming from its state extrapolated back; the robot, at rest, blends onto it.
+        end = _state_of(sample)
+        d = self._span_s(sample)
+        back = [end[i] - d * (end[3 + i] - 0.5 * d * end[6 + i]) for i in range(3)]
+        back += [end[3 + i] - d * end[6 + i] for i in range(3)] + end[6:9]
+        self._segment = self._make(back, end, d)
+        self._end_state = end
         self._segment_t_s = 0.0
+        self._plan_blend(self._commanded_state())
+
+    def _commanded_state(self) -> list[float]:
+        """The command continued to this tick: position (integral of the commands, already at
+        this tick), the last velocity advanced by its acceleration, that acceleration."""
+        v, a, dt = self._guard.command, self._guard.acceleration, self.config.tick_s
+        return [*self._cmd_position, v[0] + a[0] * dt, v[1] + a[1] * dt, v[2] + a[2] * dt,
+                a[0], a[1], a[2]]  # fmt: skip
+
+    def _reference_into(self, out: list[float]) -> None:
+        """The reference at the present segment time (its derivatives are not scaled by the
+        skew factor: within ±skew_bound the guard would see the factor's steps as jerk)."""
+        self._segment.evaluate_into(self._segment_t_s, out)
+
+    def _wish_state(self) -> list[float]:
+        """What this tick wished (reference plus blend), 9 floats."""
+        w = [0.0] * 12
+        self._reference_into(w)
+        if self._blend is not None:
+            self._add_blend(w)
+        return w[0:9]
+
+    def _plan_blend(self, wish: list[float]) -> None:
+        """Blend from state `wish` onto the reference at the present segment time."""
+        ref = [0.0] * 12
+        self._reference_into(ref)
+        offset = [wish[i] - ref[i] for i in range(9)]
+        self._blend = self._blender.offset_to_zero(offset)
+        self._blend_t_s = 0.0
+        if self._blend is not None:
+            self._catch_ups += 1
+
+    def _add_blend(self, ref: list[float]) -> None:
+        blend = self._blend
+        assert blend is not None
+        b = self._blend_out
+        blend.evaluate_into(self._blend_t_s, b)
+        for i in range(12):
+            ref[i] += b[i]
+        if self._blend_t_s >= blend.duration_s:
+            self._blend = None
+
+    def _advance_capped(self, delta_s: float) -> None:
+        """Move the playout `delta_s` ahead in simulation time along the buffered samples, but
+        never so far that the fill (buffered + rest of the segment) drops below target − 1."""
+        buffer = self._buffer
+        t = self._segment_t_s + delta_s
+        keep = self._target_fill - 1
+        while t >= self._segment.duration_s and len(buffer) > keep:
+            t -= self._segment.duration_s
+            sample = buffer.pop()
+            assert sample is not None
+            self._segment = self._segment_to(sample, self._end_state)
+            self._end_state = _state_of(sample)
+            self._skipped += 1
+        d = self._segment.duration_s
+        self._segment_t_s = max(0.0, min(t, d * (len(buffer) + 1 - keep)))
+
+    def _jump(self, delta_s: float) -> None:
+        """Skip `delta_s` of simulation time (oldest samples first) and blend onto it."""
+        wish = self._wish_state()
+        before = len(self._buffer) - self._segment_t_s / self._segment.duration_s
+        self._advance_capped(delta_s)
+        after = len(self._buffer) - self._segment_t_s / self._segment.duration_s
+        self._skew.filtered_fill -= before - after
+        self._plan_blend(wish)
+
+    def _watch_excess(self, fill: float, dt: float) -> None:
+        """Lowest fill per window; a persistent excess above target − 1 is skipped."""
+        if fill < self._window_min:
+            self._window_min = fill
+        self._window_t_s += dt
+        if self._window_t_s < max(self.config.skip_window_s, 5.0 * self._mean_duration_s):
+            return
+        excess = self._window_min - (self._target_fill - 1)
+        self._window_min, self._window_t_s = math.inf, 0.0
+        if excess >= self.config.skip_threshold:
+            self._jump(math.floor(excess) * self._mean_duration_s)
 
     def _resume(self) -> None:
         sample = self._buffer.pop()
         assert sample is not None
         self._state = _P
-        if self._catch_up:
-            self._plan_catch_up(self._current_state(), sample, -self._overdue_s)
+        if self._catch_up:  # on schedule (never below target − 1), blended from where it is
+            current = self._commanded_state()
+            self._segment = self._segment_to(sample, self._end_state)
+            self._end_state = _state_of(sample)
+            self._segment_t_s = 0.0
+            self._advance_capped(self._overdue_s)
+            self._window_min, self._window_t_s = math.inf, 0.0
+            self._plan_blend(current)
         else:  # thesis principle 2: as if the sample had come on time
             self._segment = self._segment_to(sample, self._end_state)
             self._end_state = _state_of(sample)
@@ -288,12 +394,10 @@ class Streamer:
             self._advance_segments()
 
     def _start_ramp(self) -> None:
-        current = (
-            self._current_state()
-            if self._state is not _W
-            else [*self._cmd_position, *self._guard.command[0:3], *self._guard.acceleration[0:3]]
-        )
+        g = self._guard
+        current = [*self._cmd_position, *g.command[0:3], *g.acceleration[0:3]]
         plan = self._planner.ramp_to_zero(current)
+        self._blend = None  # the ramp starts from the commanded state, blend included
         self._state = _R
         self._segment = plan if plan is not None else HoldSegment(current[0:3], (0, 0, 0), 0.0)
         self._segment_t_s = 0.0
@@ -324,4 +428,5 @@ class Streamer:
             planner_failures=self._planner.failures,
             sequence_gaps=self._gaps,
             ignored_after_stop=self._ignored,
+            skipped=self._skipped,
         )

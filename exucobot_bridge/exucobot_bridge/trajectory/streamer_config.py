@@ -44,7 +44,13 @@ class StreamerConfig:
     interpolation: 'quintic' (p, v, a continuous) or 'cubic' (p, v continuous; comparison).
     tick_s: robot command period. max_duration_s: longest admissible sample duration.
     limit_scale: fraction of the robot's limits the guard enforces (margin for rounding).
-    ruckig_fraction: fraction of the norm limits used by catch-up and stop ramps.
+    ruckig_fraction: fraction of the norm limits used by stop ramps.
+    blend_fraction: fraction of the norm limits a catch-up blend (start in motion, resume after
+        an underrun, skip ahead) may add on top of the reference; the guard keeps the sum safe.
+    skip_window_s: lag recovery: over each window (at least 5 sample periods) the lowest fill
+        is taken; a persistent excess of at least `skip_threshold` samples above the nominal
+        lowest fill (target − 1) is skipped (oldest first) with a blend onto the newer
+        reference. 0 = never skip (the skew regulation alone then recovers, at skew_bound).
     workspace_*: admissible sample positions, a box and a sphere (Panda reach ~0.855 m from
         the shoulder at z = 0.333 m). start_tolerance_m: first sample's distance to start.
     """
@@ -66,6 +72,9 @@ class StreamerConfig:
     max_duration_s: float = 0.25
     limit_scale: float = 0.95
     ruckig_fraction: float = 0.9
+    blend_fraction: float = 0.5
+    skip_window_s: float = 0.1
+    skip_threshold: float = 1.0
     workspace_box_min_base_m: Vector3 = (-0.9, -0.9, 0.0)
     workspace_box_max_base_m: Vector3 = (0.9, 0.9, 1.3)
     workspace_center_base_m: Vector3 = (0.0, 0.0, 0.333)
@@ -133,6 +142,14 @@ class StreamerConfig:
         )
         _check(0.0 < self.limit_scale <= 1.0, "limit_scale", self.limit_scale, "(0, 1]")
         _check(0.0 < self.ruckig_fraction <= 1.0, "ruckig_fraction", self.ruckig_fraction, "(0, 1]")
+        _check(0.0 < self.blend_fraction <= 1.0, "blend_fraction", self.blend_fraction, "(0, 1]")
+        _check(0.0 <= self.skip_window_s <= 10.0, "skip_window_s", self.skip_window_s, "[0, 10] s")
+        _check(
+            1.0 <= self.skip_threshold <= self.capacity,
+            "skip_threshold",
+            self.skip_threshold,
+            f"[1, capacity={self.capacity}] samples",
+        )
         for name in (
             "workspace_box_min_base_m",
             "workspace_box_max_base_m",
@@ -187,6 +204,7 @@ class StreamerStats:
     planner_failures: int
     sequence_gaps: int
     ignored_after_stop: int
+    skipped: int = 0
 
 
 @dataclass

@@ -15,7 +15,9 @@ from .conftest import CENTER_BASE_M, Sinusoid
 PERIOD = 1 / 30
 
 
-def _simulate(skew: float, minutes: float, skew_bound: float, tick_s: float = 0.01):
+def _simulate(
+    skew: float, minutes: float, skew_bound: float, tick_s: float = 0.01, skip_window_s=0.1
+):
     """Streamer fed by a simulation whose clock runs (1 + skew) times the robot's.
 
     The 1 kHz loop is simulated with a coarse `tick_s` (the regulator and buffer only see
@@ -24,7 +26,9 @@ def _simulate(skew: float, minutes: float, skew_bound: float, tick_s: float = 0.
     """
     rng = random.Random(1)
     wave = Sinusoid(0.05, 0.2)
-    config = StreamerConfig(tick_s=tick_s, skew_bound=skew_bound, capacity=16)
+    config = StreamerConfig(
+        tick_s=tick_s, skew_bound=skew_bound, capacity=16, skip_window_s=skip_window_s
+    )
     streamer = Streamer(config, PANDA, CENTER_BASE_M)
     n_ticks = int(minutes * 60 / tick_s)
     tick_ns = round(tick_s * 1e9)
@@ -51,9 +55,17 @@ def test_a_half_percent_clock_skew_over_30_minutes_keeps_the_fill_bounded(skew):
     assert stats.skew_factor == pytest.approx(1 + skew, abs=0.003)
 
 
-def test_without_skew_regulation_the_same_skew_overflows_within_five_minutes():
-    _, stats = _simulate(0.005, 5.0, skew_bound=0.0)
-    assert stats.dropped_overflow > 0
+def test_without_skew_regulation_nor_skipping_the_same_skew_fills_the_buffer_in_five_minutes():
+    fills, stats = _simulate(0.005, 5.0, skew_bound=0.0, skip_window_s=0.0)
+    assert fills.max() == 16  # at capacity: each further sample skips the oldest, with a blend
+    assert stats.skipped > 0 and stats.dropped_overflow == 0
+
+
+def test_without_skew_regulation_skipping_ahead_keeps_the_fill_bounded_instead():
+    fills, stats = _simulate(0.005, 5.0, skew_bound=0.0)
+    assert fills[1000:].max() <= 4 and stats.dropped_overflow == 0 and stats.underruns == 0
+    # 0.5 % of 5 min at 30 Hz is 45 samples too many: each skipped once, never more
+    assert 40 <= stats.skipped <= 50
 
 
 def test_the_regulator_factor_stays_within_its_bound():
