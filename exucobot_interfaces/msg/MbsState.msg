@@ -8,6 +8,9 @@ std_msgs/Header header
 float64 sim_time
 # integration step counter since the simulation started
 uint64 step
+# which model produced the state: the model module and its parameters, e.g.
+# "pendulum length_m=0.5"; a mirror refuses states of another model (exucobot_bridge.model.signature)
+string model
 # second-order coordinates [m, rad, model units]
 float64[] ode2
 # their time derivatives [m/s, rad/s]

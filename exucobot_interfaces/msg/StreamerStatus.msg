@@ -32,6 +32,10 @@ float64 loop_period_p99
 float64 loop_period_max
 # ticks in the window that took longer than 1.5 periods [1]
 uint64 loop_overruns
+# the window's loop periods as a histogram: bin i counts periods in
+# [i, i+1) * loop_period_histogram_bin_s; the last bin also counts everything longer
+float64 loop_period_histogram_bin_s
+uint32[] loop_period_histogram
 
 # robot mode as the backend reports it (e.g. "move", "idle", "reflex", "user_stopped")
 string robot_mode

@@ -56,8 +56,10 @@ def reference_from_msg(msg: ReferenceSampleMsg) -> ReferenceSample:
         jerk_base_m_s3=_xyz(msg.jerk))
 
 
-def mbs_state_to_msg(state: SystemStateArrays, step: int, stamp: int, frame_id: str) -> MbsState:
+def mbs_state_to_msg(state: SystemStateArrays, step: int, stamp: int, frame_id: str,
+                     model: str = "") -> MbsState:
     msg = MbsState()
+    msg.model = model
     msg.header.stamp = time_msg(stamp)
     msg.header.frame_id = frame_id
     msg.sim_time = float(state.sim_time_s)

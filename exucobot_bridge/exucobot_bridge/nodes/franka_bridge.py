@@ -33,6 +33,7 @@ from exucobot_interfaces.msg import StreamerStatus
 
 REFERENCE_QOS = QoSProfile(depth=10, reliability=ReliabilityPolicy.BEST_EFFORT)
 STATE_QOS = QoSProfile(depth=10)
+STATUS_HIST_BIN_S = 1e-4
 
 
 class FrankaBridge(Node):
@@ -188,6 +189,11 @@ class FrankaBridge(Node):
             msg.loop_period_p99 = float(centers[np.searchsorted(cumulative, 0.99 * n)])
             msg.loop_period_max = float(centers[np.nonzero(window)[0][-1]])
             msg.loop_overruns = int(window[int(1.5e-3 / L.HIST_BIN_S):].sum())
+        # the window's histogram at 0.1 ms bins (200 bins to 20 ms; the last collects the rest)
+        factor = round(STATUS_HIST_BIN_S / L.HIST_BIN_S)
+        msg.loop_period_histogram_bin_s = STATUS_HIST_BIN_S
+        msg.loop_period_histogram = window.reshape(-1, factor).sum(axis=1).astype(
+            np.uint32).tolist()
         msg.robot_mode = L.ROBOT_MODES[snap.int(L.S_MODE)]
         msg.command_success_rate = float(snap.record[L.S_SUCCESS])
         msg.last_error = text["last_error"]

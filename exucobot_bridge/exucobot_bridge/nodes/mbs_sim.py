@@ -21,6 +21,7 @@ from exucobot_bridge.effort import EffortFilter, EffortFilterConfig
 from exucobot_bridge.errors import ConfigError
 from exucobot_bridge.frames.mbs_base_mapping import MbsBaseMapping
 from exucobot_bridge.model import InteractiveModel, ModelConfig, RealtimePacer, SolverError
+from exucobot_bridge.model.signature import model_signature
 from exucobot_bridge.nodes import conversions as conv
 from exucobot_bridge.nodes.node_main import run_node
 from exucobot_bridge.nodes.params import declare_config, declare_str_list
@@ -92,6 +93,7 @@ class MbsSim(Node):
         effort_config = declare_config(self, "effort", EffortFilterConfig)
         try:
             self.model = InteractiveModel.load(model_name, model_params, model_config)
+            self.model_signature = model_signature(str(model_name), model_params)
         except Exception as exc:  # ModelLoadError / ModelBuildError name the model
             raise ConfigError(f"parameter model={model_name!r}: {exc}") from exc
         self.effort = EffortFilter(effort_config)
@@ -100,7 +102,7 @@ class MbsSim(Node):
         self._latest_pose: np.ndarray | None = None
         self._sequence = 0
         self._last_sample_sim_s = 0.0
-        self._last_state_pub_s = 0.0
+        self._next_state_pub_s = 0.0
         self._paused_reason: str | None = None
         self._robot_mode = ""
         self._started_ns = time.monotonic_ns()
@@ -247,11 +249,17 @@ class MbsSim(Node):
                                  motion.position_base_m, motion.velocity_base_m_s,
                                  motion.acceleration_base_m_s2)
         self._ref_pub.publish(conv.reference_to_msg(sample, self.base_frame))
-        if uip.sim_time_s - self._last_state_pub_s >= 1.0 / self.state_rate_hz - 1e-9:
-            self._last_state_pub_s = uip.sim_time_s
+        # states go out on sample ticks: due times advance by the state period, so the average
+        # rate is state_rate_hz even when it does not divide sample_rate_hz (60 of 200 Hz:
+        # intervals of 15 and 20 ms)
+        period_s = 1.0 / self.state_rate_hz
+        due = self._next_state_pub_s
+        if uip.sim_time_s >= due - 1e-9 or uip.sim_time_s < due - 2.0 * period_s:  # or restarted
+            self._next_state_pub_s = max(self._next_state_pub_s + period_s,
+                                         uip.sim_time_s + 0.5 * period_s)
             self._state_pub.publish(conv.mbs_state_to_msg(
                 self.model.system_state(), self.model.steps_taken, time.time_ns(),
-                self.mbs_frame))
+                self.mbs_frame, self.model_signature))
 
     def close(self) -> None:
         if self._compute_s > 0.0:

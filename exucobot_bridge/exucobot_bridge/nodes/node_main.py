@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import os
 import sys
 from collections.abc import Callable
 
@@ -16,10 +17,15 @@ from exucobot_bridge.errors import ExucobotBridgeError
 def run_node(make_node: Callable[[], Node], args: list[str] | None = None) -> int:
     """Create the node, spin it until shutdown; exit 0 on SIGINT/SIGTERM, 2 on invalid config.
 
+    DDS discovery is limited to this machine (ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST) unless
+    the environment sets it.
+
     A node whose constructor raises ValueError or an rclpy ParameterException (an invalid
     parameter or value type; the message names it) is reported on stderr and the process exits 2
     without a traceback.
     """
+    # discovery stays on this machine unless the user asks for more (two-PC setup: README)
+    os.environ.setdefault("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
     rclpy.init(args=args if args is not None else sys.argv)
     node: Node | None = None
     try:

@@ -18,7 +18,7 @@ UNITS = {"reference_samples": "1", "sample_rate_hz": "Hz", "tracked_axis": "0=x 
          "peak_force_n": "N", "sample_latency_p50_ms": "ms", "sample_latency_p99_ms": "ms",
          "underruns_while_playing": "1", "underruns_total": "1", "limit_clamps": "1",
          "rejected_samples": "1", "robot_errors": "1", "loop_period_p99_ms": "ms",
-         "loop_period_max_ms": "ms"}
+         "loop_period_max_ms": "ms", "loop_periods_over_19_9ms": "1"}
 
 
 def tracked_axis(data: SessionData) -> int:
@@ -70,9 +70,21 @@ def session_metrics(data: SessionData, axis: int | None = None) -> dict[str, flo
         "limit_clamps": float(s.fields["limit_clamps"][-1]) if len(under) else 0.0,
         "rejected_samples": float(s.fields["rejected_samples"][-1]) if len(under) else 0.0,
         "robot_errors": float(robot_errors(s.last_error)),
-        "loop_period_p99_ms": float(np.median(p99s) * 1e3) if len(p99s) else float("nan"),
+        "loop_period_p99_ms": _histogram_p99_ms(s.period_histogram, s.period_histogram_bin_s)
+        if len(s.period_histogram) else
+        float(np.median(p99s) * 1e3) if len(p99s) else float("nan"),
         "loop_period_max_ms": float(maxes.max() * 1e3) if len(maxes) else float("nan"),
+        "loop_periods_over_19_9ms": float(s.period_histogram[-1])
+        if len(s.period_histogram) else float("nan"),
     }
+
+
+def _histogram_p99_ms(hist: np.ndarray, bin_s: float) -> float:
+    """The 99th percentile of every loop period of the session (upper bin edge), ms."""
+    n = int(hist.sum())
+    if n == 0:
+        return float("nan")
+    return float((np.searchsorted(np.cumsum(hist), 0.99 * n) + 1) * bin_s * 1e3)
 
 
 def format_table(metrics: dict[str, float]) -> str:

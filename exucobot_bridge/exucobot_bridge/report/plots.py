@@ -100,14 +100,24 @@ def loop_period_figure(data: SessionData, out: Path) -> Path:
         for name in ("loop_period_mean", "loop_period_p99", "loop_period_max"):
             a1.plot(t, s.fields[name] * 1e3, label=name.removeprefix("loop_period_"))
         a1.legend(loc="upper right")
-        maxes = s.fields["loop_period_max"] * 1e3
-        a2.hist(maxes[maxes > 0], bins=40, color="tab:orange")
     a1.set_xlabel("time [s]")
     a1.set_ylabel("loop period [ms]")
     a1.set_title("Loop period per status window")
-    a2.set_xlabel("longest period of a window [ms]")
-    a2.set_ylabel("windows [1]")
-    a2.set_title("Histogram of window maxima")
+    hist, bin_s = s.period_histogram, s.period_histogram_bin_s
+    if len(hist) and hist.sum() > 0:
+        edges_ms = np.arange(len(hist)) * bin_s * 1e3
+        a2.bar(edges_ms, hist, width=bin_s * 1e3, align="edge", color="tab:orange")
+        a2.set_yscale("log")
+        a2.set_xlabel(f"loop period [ms] (last bin: ≥ {edges_ms[-1]:.1f} ms)")
+        a2.set_ylabel("periods [1]")
+        a2.set_title(f"Every loop period ({int(hist.sum())} ticks)")
+    else:
+        maxes = s.fields["loop_period_max"] * 1e3
+        if len(maxes):
+            a2.hist(maxes[maxes > 0], bins=40, color="tab:orange")
+        a2.set_xlabel("longest period of a window [ms]")
+        a2.set_ylabel("windows [1]")
+        a2.set_title("Histogram of window maxima (no per-tick histogram recorded)")
     fig.tight_layout()
     path = out / "loop_period.png"
     fig.savefig(path, dpi=90)

@@ -46,6 +46,9 @@ class StatusSeries:
     fields: dict[str, np.ndarray]
     state: tuple[str, ...]
     last_error: tuple[str, ...]
+    period_histogram: np.ndarray = field(default_factory=lambda: np.zeros(0))
+    """every loop period of the session, binned: the windows' histograms summed [1]"""
+    period_histogram_bin_s: float = 0.0
 
     @staticmethod
     def empty() -> StatusSeries:
@@ -152,6 +155,17 @@ def load_session(path: Path | str, allow_truncated: bool = False,
     return from_messages(rows, str(path), tuple(notes))
 
 
+def _summed_histogram(status: list[Any]) -> tuple[np.ndarray, float]:
+    """The sum of the status windows' loop-period histograms (recordings made before the field
+    existed have none: empty)."""
+    windows = [np.asarray(getattr(m, "loop_period_histogram", []), dtype=np.int64)
+               for m in status]
+    windows = [w for w in windows if len(w)]
+    if not windows or len({len(w) for w in windows}) != 1:
+        return np.zeros(0), 0.0
+    return np.sum(windows, axis=0), float(status[-1].loop_period_histogram_bin_s)
+
+
 def from_messages(rows: dict[str, list[tuple[int, Any]]], source: str = "",
                   notes: tuple[str, ...] = ()) -> SessionData:
     """SessionData from (receipt time ns, decoded message) lists keyed by topic; any message
@@ -163,7 +177,8 @@ def from_messages(rows: dict[str, list[tuple[int, Any]]], source: str = "",
     status = StatusSeries.empty() if not st else StatusSeries(
         np.array([header_s(m) for _, m in st]),
         {f: np.array([float(getattr(m, f)) for _, m in st]) for f in STATUS_FIELDS},
-        tuple(str(m.state) for _, m in st), tuple(str(m.last_error) for _, m in st))
+        tuple(str(m.state) for _, m in st), tuple(str(m.last_error) for _, m in st),
+        *_summed_histogram([m for _, m in st]))
     return SessionData(
         reference_t_s=np.array([header_s(m) for _, m in ref]),
         reference_position_m=np.array([_vec(m.position) for _, m in ref]).reshape(-1, 3),

@@ -59,7 +59,13 @@ def synthetic_session(path: Path, topics: dict[str, str] = TOPICS, seconds: floa
         t_ns = T0_NS + i * 100_000_000
         s = StreamerStatus(state="PLAYING", buffer_fill=4, buffer_target=4,
                            underruns=0 if i < 20 else 2, loop_period_p99=0.0012,
-                           loop_period_max=0.002, loop_period_mean=0.001)
+                           loop_period_max=0.002, loop_period_mean=0.001,
+                           loop_period_histogram_bin_s=1e-4)
+        hist = [0] * 200
+        hist[9] = 200  # 200 periods of 0.9-1.0 ms per window, 1 of 2.5 ms: p99 1.0 ms
+        hist[25] = 1
+        hist[199] = 1 if i == 7 else 0  # one stall in the whole session
+        s.loop_period_histogram = hist
         stamp(s, t_ns)
         events.append(("/franka/status", t_ns, t_ns, s))
     for topic, log_ns, pub_ns, msg in sorted(events, key=lambda e: e[1]):
@@ -89,6 +95,8 @@ def test_metrics_recover_the_known_delay_latency_force_and_underruns(tmp_path, c
     assert metric(out, "peak_force_n") == pytest.approx(5.0)
     assert metric(out, "underruns_while_playing") == 2.0
     assert metric(out, "sample_rate_hz") == pytest.approx(200.0, rel=1e-3)
+    assert metric(out, "loop_period_p99_ms") == pytest.approx(1.0)  # from every period
+    assert metric(out, "loop_periods_over_19_9ms") == 1.0
     for name in ("tracking", "buffer", "latency", "loop_period"):
         assert (tmp_path / "r" / f"{name}.png").stat().st_size > 10_000
     assert "index.html" in out

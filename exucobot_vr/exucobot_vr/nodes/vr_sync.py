@@ -23,6 +23,7 @@ from rclpy.qos import QoSProfile
 from sensor_msgs.msg import JointState
 
 from exucobot_bridge.errors import ExucobotBridgeError
+from exucobot_bridge.model.signature import model_signature
 from exucobot_bridge.nodes.mbs_sim import parse_model_params
 from exucobot_bridge.nodes.node_main import run_node
 from exucobot_bridge.nodes.params import declare_config, declare_str_list
@@ -54,6 +55,7 @@ class VrSync(Node):
         super().__init__("vr_sync")
         self.model = str(self.declare_parameter("model", "pendulum").value)
         self.model_params = parse_model_params(declare_str_list(self, "model_params", []))
+        self.model_signature = model_signature(self.model, self.model_params)
         self.sim_node = str(self.declare_parameter("sim_node", "/mbs_sim").value)
         state_topic = str(self.declare_parameter("state_topic", "/exucobot/mbs_state").value)
         state_rate_hz = float(self.declare_parameter("state_rate_hz", 60.0).value)
@@ -219,6 +221,16 @@ class VrSync(Node):
         except StateMismatchError as exc:
             self._counts["mismatched"] += 1
             self._report_mismatch(exc)
+            return
+        if msg.model and msg.model != self.model_signature:
+            self._counts["mismatched"] += 1
+            now = time.monotonic()
+            if now - self._last_mismatch_log >= MISMATCH_LOG_PERIOD_S:
+                self._last_mismatch_log = now
+                self.get_logger().error(
+                    f"model mismatch: the simulation's states come from '{msg.model}', vr_sync "
+                    f"loaded '{self.model_signature}'; state refused "
+                    f"({self._counts['mismatched']} refused)")
             return
         if not self.gate.offer(int(msg.step), now_ns):
             return

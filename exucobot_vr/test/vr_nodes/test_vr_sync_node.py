@@ -37,6 +37,7 @@ class Session:
     bad: NodeProcess
     dirs: dict[str, Path]
     sim_restarted: bool
+    params: NodeProcess | None = None
 
 
 def _start_vr(name: str, log_dir: Path, *args: str, display: str | None = None,
@@ -63,7 +64,7 @@ def session() -> Iterator[Session]:
 
 
 def _session(root: Path) -> Iterator[Session]:
-    dirs = {k: root / k for k in ("robot", "sim1", "sim2", "main", "fk", "bad")}
+    dirs = {k: root / k for k in ("robot", "sim1", "sim2", "main", "fk", "bad", "params")}
     for d in dirs.values():
         d.mkdir()
     previous = os.environ.get("ROS_DOMAIN_ID")
@@ -87,14 +88,18 @@ def _session(root: Path) -> Iterator[Session]:
                            "-p", "devices.hand_tracker_serial:=LHR-HAND")
             bad = _start_vr("vr_sync_bad", dirs["bad"], "-p", "model:=mass_spring_damper",
                             "-p", "render:=false")
-            procs += [main, fk, bad]
-            for p in (main, fk, bad):
+            # the same model with other parameters: the same sizes, only the signature differs
+            params = _start_vr("vr_sync_params", dirs["params"],
+                               "-p", "model_params:=[length_m=0.7]", "-p", "render:=false")
+            procs += [main, fk, bad, params]
+            for p in (main, fk, bad, params):
                 wait_for_log(p, "mirroring model", 60.0)
             sim = start_node("mbs_sim", dirs["sim1"])
             procs.append(sim)
             wait_for_log(main, "placed the model", 90.0)
             wait_for_log(fk, "placed the model", 30.0)
             wait_for_log(bad, "model mismatch: mbs_sim", 30.0)
+            wait_for_log(params, "model mismatch: the simulation's states come from", 30.0)
             time.sleep(2.0)  # mirror for a while
             # the simulation dies (no clean shutdown): lease expiry and the stale view
             sim.popen.send_signal(signal.SIGKILL)
@@ -109,9 +114,9 @@ def _session(root: Path) -> Iterator[Session]:
                 raise AssertionError(f"{exc}\nmbs_sim after the restart:\n"
                                      f"{sim2.log()[-3000:]}") from exc
             time.sleep(2.0)  # some frames after the recovery
-            for p in (main, fk, bad):
+            for p in (main, fk, bad, params):
                 assert p.stop() == 0, p.log()[-3000:]
-            yield Session(main, fk, bad, dirs, sim_restarted=True)
+            yield Session(main, fk, bad, dirs, sim_restarted=True, params=params)
     finally:
         for p in reversed(procs):
             p.stop()
@@ -153,6 +158,15 @@ def test_states_of_another_model_are_refused_naming_sizes_and_both_models(
     assert "mbs_sim (/mbs_sim) loaded model 'pendulum'" in log
     _, payload = read_frames(session.dirs["bad"] / "frames.json")
     assert payload["counters"]["applied"] == 0 and payload["counters"]["mismatched"] > 10
+
+
+def test_states_of_the_same_model_with_other_parameters_are_refused_naming_both(
+        session: Session) -> None:
+    assert session.params is not None
+    log = session.params.log()
+    assert ("model mismatch: the simulation's states come from 'pendulum', vr_sync loaded "
+            "'pendulum length_m=0.7'; state refused") in log, log[-3000:]
+    assert "placed the model" not in log  # nothing of the other model was shown
 
 
 def test_dead_simulation_is_noticed_shown_stale_and_the_mirror_recovers(
