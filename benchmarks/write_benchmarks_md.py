@@ -102,9 +102,23 @@ def main() -> int:
                          "own step p99.9 / max",
                          f"{r['missed_robot_ticks']}; {fmt(sim.get('p999_ms'), 1)} / "
                          f"{fmt(sim.get('max_ms'), 1)} ms", "", date))
+    if d := load("vr_sync"):
+        machines.add(machine_of(d))
+        date = d["date"][:10]
+        for r in d["results"]:
+            lat = r["state_to_render_ms"]
+            cpu = r.get("vr_sync_cpu_percent_of_one_core", float("nan"))
+            what = (f"vr_sync {r['link']}, {r['model']}, {fmt(r['state_rate_hz'], 0)} Hz states,"
+                    f" {'render' if r['render'] else 'no render'}, apply {r['apply']}: "
+                    "state → render p50 / p99; message; CPU")
+            rows.append(("vr_sync", what, f"{fmt(lat['p50'], 2)} / {fmt(lat['p99'], 2)} ms; "
+                         f"{r['message_bytes']} B; {fmt(cpu, 0)} % of a core",
+                         "p99 < 11.1 ms (one frame at 90 Hz) on loopback"
+                         if r["link"] == "loopback" and r["state_rate_hz"] == 90.0 else "",
+                         date))
     # any other result that carries its own summary rows: "table": [[figure, value, goal], ...]
     handled = {"trajectory_tick", "control_loop_tick", "mbs_realtime", "haptic_loop", "setup",
-               "hardware_loop"}
+               "hardware_loop", "vr_sync"}
     for path in sorted(RESULTS.glob("*.json")):
         if path.stem in handled:
             continue
