@@ -4,13 +4,18 @@
 pendulum (mbs_sim) + mock Panda (franka_bridge) + recorder + effort_replay of the bundled user
 push (exucobot_bridge/data/user_push.mcap), each its own process over Fast DDS, for about 10 s;
 then the report of the recording. Prints the metrics table and the paths of
-runs/<timestamp>/session.mcap and the report.
+runs/<timestamp>/session.mcap and the report. Options: --robot fr3 (the fr3 backend against
+franky-sim), --vr (also the VR mirror, vr_sync, rendering under Xvfb).
 """
 
 from __future__ import annotations
 
 import argparse
+import contextlib
+import json
 import os
+import shutil
+import subprocess
 import sys
 import time
 from dataclasses import replace
@@ -20,15 +25,55 @@ from exucobot_bridge.recording.errors import RecordingError
 from exucobot_bridge.report.cli import write_report
 from exucobot_bridge.report.metrics import format_table
 from exucobot_bridge.robot.franky_sim_server import FrankySim, loopback_address
-from exucobot_bridge.runtime.session import SessionSpec, run_session
+from exucobot_bridge.runtime.session import SessionResult, SessionSpec, run_session
 
 ROOT = Path(__file__).resolve().parent.parent
 
 
-def bundled_push() -> Path:
-    installed = Path(sys.prefix) / "share" / "exucobot_bridge" / "data" / "user_push.mcap"
-    source = ROOT / "exucobot_bridge" / "data" / "user_push.mcap"
-    return installed if installed.is_file() else source
+def installed_or_source(share: str, source: str) -> Path:
+    installed = Path(sys.prefix) / "share" / share
+    return installed if installed.is_file() else ROOT / source
+
+
+def private_display(stack: contextlib.ExitStack) -> None:
+    """Start Xvfb on a free display number (stopped with `stack`) and set DISPLAY."""
+    xvfb = shutil.which("Xvfb")
+    if xvfb is None:
+        raise SystemExit("demo --vr: no DISPLAY and no Xvfb (Debian package xvfb)")
+    number = next(n for n in range(150, 250) if not Path(f"/tmp/.X{n}-lock").exists())
+    proc = subprocess.Popen([xvfb, f":{number}", "-screen", "0", "1280x1024x24",
+                             "-nolisten", "tcp"], stderr=subprocess.DEVNULL)
+    stack.callback(proc.wait, 10)
+    stack.callback(proc.terminate)
+    for _ in range(200):
+        if Path(f"/tmp/.X11-unix/X{number}").exists():
+            break
+        time.sleep(0.05)
+    os.environ["DISPLAY"] = f":{number}"
+
+
+def vr_node(run_dir: Path) -> tuple[str, tuple[str, ...]]:
+    config = installed_or_source("exucobot_vr/config/thesis_lab.yaml",
+                                 "exucobot_vr/config/thesis_lab.yaml")
+    return ("vr_sync", ("--params-file", str(config),
+                        # the walls of the room hide the model from the desktop camera
+                        "-p", "room.show:=false",
+                        "-p", f"snapshot:={run_dir / 'vr_last_frame.png'}",
+                        "-p", f"frame_log:={run_dir / 'vr_frames.json'}"))
+
+
+def run(robot: str, spec: SessionSpec, run_dir: Path) -> SessionResult:
+    if robot == "mock":
+        return run_session(spec, run_dir)
+    run_dir.mkdir(parents=True, exist_ok=True)
+    with FrankySim(loopback_address(os.getpid()), run_dir / "franky-sim.log") as sim:
+        # franky-sim estimates no external wrench: the bridge subtracts the replayed user wrench
+        # from O_F_ext_hat_K (franka.simulated_user_wrench); franky-sim's velocity control
+        # drifts, so the playout follows the measured pose (drift_policy measured)
+        return run_session(replace(spec, bridge_executable="franka_bridge", bridge_args=(
+            "-p", "backend:=fr3", "-p", f"franka.robot_ip:={sim.address}",
+            "-p", "franka.realtime_config:=ignore", "-p", "franka.simulated_user_wrench:=true",
+            "-p", "streamer.drift_policy:=measured")), run_dir)
 
 
 def main() -> int:
@@ -39,31 +84,28 @@ def main() -> int:
     parser.add_argument("--robot", choices=("mock", "fr3"), default="mock",
                         help="mock: the mock Panda; fr3: franka_bridge's fr3 backend (pylibfranka)"
                              " against franky-sim, a libfranka-protocol FR3 simulator")
+    parser.add_argument("--vr", action="store_true",
+                        help="also run vr_sync with the thesis lab's config, rendering under a "
+                             "private Xvfb unless DISPLAY is set; saves its last frame")
     args = parser.parse_args()
     os.environ.setdefault("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
     run_dir = ROOT / "runs" / time.strftime("%Y%m%d-%H%M%S")
-    push = (args.replay or bundled_push()).resolve()
+    push = (args.replay or installed_or_source("exucobot_bridge/data/user_push.mcap",
+                                               "exucobot_bridge/data/user_push.mcap")).resolve()
     session = run_dir / "session.mcap"
     robot = "mock Panda" if args.robot == "mock" else "fr3 backend on franky-sim"
-    print(f"demo: pendulum + {robot} + recorder for {args.duration:.0f} s; replaying the "
-          f"push of {push} 1 s after the simulation starts (logs in {run_dir})", flush=True)
+    print(f"demo: pendulum + {robot} + recorder{' + vr_sync' if args.vr else ''} for "
+          f"{args.duration:.0f} s; replaying the push of {push} 1 s after the simulation starts "
+          f"(logs in {run_dir})", flush=True)
     spec = SessionSpec(duration_s=args.duration, push_duration_s=0.0, record_to=session,
                        replay_file=push, replay_delay_s=1.0)
-    if args.robot == "fr3":
-        run_dir.mkdir(parents=True, exist_ok=True)
-        with FrankySim(loopback_address(os.getpid()), run_dir / "franky-sim.log") as sim:
-            # franky-sim estimates no external wrench: the bridge subtracts the replayed user
-            # wrench from O_F_ext_hat_K (franka.simulated_user_wrench); franky-sim's velocity
-            # control drifts, so the playout follows the measured pose (drift_policy measured)
-            spec = replace(spec, bridge_executable="franka_bridge", bridge_args=(
-                "-p", "backend:=fr3", "-p", f"franka.robot_ip:={sim.address}",
-                "-p", "franka.realtime_config:=ignore",
-                "-p", "franka.simulated_user_wrench:=true",
-                "-p", "streamer.drift_policy:=measured"))
-            result = run_session(spec, run_dir)
-    else:
-        result = run_session(spec, run_dir)
-    for proc in (result.bridge, result.sim, result.recorder, result.replay):
+    with contextlib.ExitStack() as stack:
+        if args.vr:
+            if not os.environ.get("DISPLAY"):
+                private_display(stack)
+            spec = replace(spec, extra_nodes=(vr_node(run_dir),))
+        result = run(args.robot, spec, run_dir)
+    for proc in (result.bridge, result.sim, result.recorder, result.replay, *result.extra):
         if proc is not None and proc.popen.returncode != 0:
             print(f"demo: {proc.name} exited with {proc.popen.returncode}; its log:\n{proc.log()}")
             return 1
@@ -76,6 +118,12 @@ def main() -> int:
     print(format_table(metrics))
     print(f"demo: recording {session}")
     print(f"demo: report    {page}")
+    frames = run_dir / "vr_frames.json"
+    if args.vr and frames.is_file():
+        counters = json.loads(frames.read_text()).get("counters", {})
+        print(f"demo: vr_sync applied {counters.get('applied')} states, refused "
+              f"{counters.get('mismatched')}, {counters.get('stale_episodes')} stale episodes; "
+              f"last frame {run_dir / 'vr_last_frame.png'}")
     print(f"demo: node logs in {run_dir}")
     return 0
 

@@ -49,6 +49,9 @@ class SessionSpec:
     """Where the bridge listens; a relay may sit between mbs_sim and it."""
     bridge_executable: str = "mock_panda"
     """`mock_panda`, or `franka_bridge` with `-p backend:=fr3 ...` in bridge_args."""
+    extra_nodes: tuple[tuple[str, tuple[str, ...]], ...] = ()
+    """(executable, ros args) started after the bridge and before mbs_sim, stopped after it
+    (e.g. vr_sync); no params file."""
     record_to: Path | None = None
     """If set, a `recorder` records every topic into this MCAP (started first, stopped last)."""
     recorder_args: tuple[str, ...] = ()
@@ -169,8 +172,13 @@ def _observe(spec: SessionSpec, log_dir: Path, relay: list[str] | None,
         if relay:
             observer.wait_for(lambda: observer.node.count_publishers(spec.reference_topic) > 0,
                               30.0, f"DDS discovery of {relay[0]}")
+        for executable, args in spec.extra_nodes:
+            node = start_node(executable, log_dir, *args, params_file=None)
+            procs.insert(0, node)  # stopped first, while the simulation still streams
+            extra.append(node)
         sim = start_node("mbs_sim", log_dir, *spec.sim_args)
-        procs.insert(0, sim)  # stopped first: the bridge then ramps down on the reference stall
+        # stopped after the extra nodes, before the bridge, which then ramps down on the stall
+        procs.insert(len(spec.extra_nodes), sim)
         replay = None
         if spec.replay_file is not None:
             replay = start_node("effort_replay", log_dir, "-p", f"input:={spec.replay_file}",
@@ -178,7 +186,7 @@ def _observe(spec: SessionSpec, log_dir: Path, relay: list[str] | None,
                                 "-p", f"delay_s:={spec.replay_delay_s}",
                                 "-p", "exit_when_done:=false", *spec.replay_args,
                                 params_file=None)
-            procs.insert(1, replay)
+            procs.insert(len(spec.extra_nodes) + 1, replay)
         result = SessionResult(observer, bridge, sim, extra, recorder, replay)
         observer.wait_for(lambda: len(observer.get("/exucobot/reference")) > 0, 60.0,
                           "the first reference sample from mbs_sim")

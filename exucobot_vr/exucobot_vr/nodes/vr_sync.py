@@ -69,6 +69,8 @@ class VrSync(Node):
         ee_offset_m = float(self.declare_parameter("ee_offset_m", 0.060).value)
         self.render = bool(self.declare_parameter("render", True).value)
         self.apply_on_arrival = bool(self.declare_parameter("apply_on_arrival", True).value)
+        snapshot = str(self.declare_parameter("snapshot", "").value)
+        self._snapshot_path = Path(snapshot) if snapshot else None
         frame_log = str(self.declare_parameter("frame_log", "").value)
         self._frame_log_path = Path(frame_log) if frame_log else None
         if self.ee_source not in EE_SOURCES:
@@ -317,6 +319,12 @@ class VrSync(Node):
         if self._frame_log_path is not None:
             self.log.write(self._frame_log_path, self.counters())
         if self.renderer is not None:
+            if self._snapshot_path is not None:
+                try:
+                    written = self.renderer.save_image(self._snapshot_path)
+                    print(f"[vr_sync] snapshot of the last frame: {written}", flush=True)
+                except Exception as exc:  # a failed snapshot must not hide the shutdown
+                    print(f"[vr_sync] no snapshot: {exc}", flush=True)
             self.renderer.stop()
         self.source.close()
 
