@@ -26,7 +26,7 @@ import math
 from collections.abc import Sequence
 
 import numpy as np
-from ruckig import ControlInterface, InputParameter, Result, Ruckig, Trajectory
+from ruckig import ControlInterface, InputParameter, Result, Ruckig, Synchronization, Trajectory
 
 from exucobot_bridge.trajectory.limit_profiles import LimitProfile
 
@@ -142,14 +142,13 @@ class RuckigPlanner:
         inp.target_velocity = [0.0, 0.0, 0.0]
         inp.target_acceleration = [0.0, 0.0, 0.0]
         inp.minimum_duration = None
-        # Ruckig clips an acceleration beyond the limit at once (a jerk spike): allow the
-        # offset's own acceleration (reference and robot both inside the envelope) instead.
-        amax = self.max_acceleration
-        inp.max_acceleration = [max(amax, 1.001 * abs(x)) for x in offset[6:9]]
+        # An offset acceleration beyond the limit is clipped at once (Ruckig): a step the
+        # guard's jerk limit smooths over a few ticks.
+        inp.synchronization = Synchronization.No  # each axis converges as fast as it can
         try:
             return self._calculate(inp)
         finally:
-            inp.max_acceleration = [amax] * 3
+            inp.synchronization = Synchronization.Time
 
     def ramp_to_zero(self, current: Sequence[float]) -> RuckigSegment | None:
         """Velocity-interface plan from state `current` to rest (zero velocity, acceleration)."""

@@ -69,10 +69,6 @@ class JitterBuffer:
             return InsertResult.ACCEPTED_DROPPED_OLDEST
         return InsertResult.ACCEPTED
 
-    def last_sequence(self) -> int:
-        """Newest buffered sequence (-1 if empty)."""
-        return self._sequences[-1] if self._sequences else -1
-
     def peek(self) -> ReferenceSample | None:
         """Oldest buffered sample without removing it."""
         return self._samples[0] if self._samples else None

@@ -80,7 +80,11 @@ class Streamer:
         self.profile = profile
         c = config
         start = tuple(float(x) for x in start_position_base_m)
-        self._buffer = JitterBuffer(c.capacity)
+        self._catch_up = ResumePolicy(c.resume_policy) is ResumePolicy.CATCH_UP
+        # catch_up: the tick enforces `capacity` after the playout has advanced to its time, by
+        # skipping with a blend (the samples of a loop stall arrive before the tick that plays
+        # them); the buffer itself drops the oldest only beyond twice that.
+        self._buffer = JitterBuffer(2 * c.capacity if self._catch_up else c.capacity)
         self._validator = SampleValidator(
             profile,
             Workspace(
@@ -105,7 +109,6 @@ class Streamer:
         self._skew = SkewRegulator(c.skew_bound, c.skew_gain_per_s)
         self._jitter = ArrivalJitter()
         self._make = quintic_segment if c.interpolation == "quintic" else cubic_segment
-        self._catch_up = ResumePolicy(c.resume_policy) is ResumePolicy.CATCH_UP
         self._measured_drift = DriftPolicy(c.drift_policy) is DriftPolicy.MEASURED
         self._out = TickOutput()
         self._ref = [0.0] * 12  # reference p, v, a, j of this tick
@@ -139,13 +142,6 @@ class Streamer:
             self._last_reason = f"sequence {sample.sequence}: {reason.value}"
             self._by_reason[reason.name] = self._by_reason.get(reason.name, 0) + 1
             return
-        if (
-            self._catch_up
-            and self._state is _P
-            and len(self._buffer) >= self._buffer.capacity
-            and sample.sequence > self._buffer.last_sequence()
-        ):  # a burst would overflow: skip the oldest sample on purpose, with a blend
-            self._jump(self._mean_duration_s or sample.duration_s)
         if self._buffer.insert(sample) in (InsertResult.DUPLICATE, InsertResult.LATE):
             return
         self._jitter.observe(now_ns, sample.duration_s)
@@ -178,10 +174,23 @@ class Streamer:
         state = self._state
         ref = self._ref
         factor = self._skew.factor
+        missed = dt > 1.5 * c.tick_s  # the loop was late: the robot held the last command
+        if missed:
+            held_s = dt - c.tick_s
+            cmd, p = self._guard.command, self._cmd_position
+            p[0] += cmd[0] * held_s
+            p[1] += cmd[1] * held_s
+            p[2] += cmd[2] * held_s
         if state is _P:
             self._segment_t_s += dt * factor
             self._blend_t_s += dt
             self._advance_segments()
+            if self._catch_up and self._state is _P:
+                excess = len(self._buffer) - c.capacity
+                if excess > 0:  # a burst beyond the capacity: skip the oldest, blended
+                    self._jump(excess * self._mean_duration_s, missed)
+                elif missed:
+                    self._plan_blend(self._commanded_state())  # from where the robot went
         elif state is _H or state is _R:
             self._overdue_s += dt
             self._segment_t_s += dt
@@ -354,13 +363,12 @@ class Streamer:
         d = self._segment.duration_s
         self._segment_t_s = max(0.0, min(t, d * (len(buffer) + 1 - keep)))
 
-    def _jump(self, delta_s: float) -> None:
-        """Skip `delta_s` of simulation time (oldest samples first) and blend onto it."""
-        wish = self._wish_state()
-        before = len(self._buffer) - self._segment_t_s / self._segment.duration_s
+    def _jump(self, delta_s: float, from_command: bool = False) -> None:
+        """Skip `delta_s` of simulation time (oldest samples first) and blend onto it, from
+        what the reference and blend wished, or (`from_command`) from the commanded state."""
+        wish = self._commanded_state() if from_command else self._wish_state()
         self._advance_capped(delta_s)
-        after = len(self._buffer) - self._segment_t_s / self._segment.duration_s
-        self._skew.filtered_fill -= before - after
+        self._skew.reset(self._target_fill - 0.5)  # the filter still remembers the excess
         self._plan_blend(wish)
 
     def _watch_excess(self, fill: float, dt: float) -> None:
@@ -373,7 +381,7 @@ class Streamer:
         excess = self._window_min - (self._target_fill - 1)
         self._window_min, self._window_t_s = math.inf, 0.0
         if excess >= self.config.skip_threshold:
-            self._jump(math.floor(excess) * self._mean_duration_s)
+            self._jump(excess * self._mean_duration_s)
 
     def _resume(self) -> None:
         sample = self._buffer.pop()
@@ -385,6 +393,7 @@ class Streamer:
             self._end_state = _state_of(sample)
             self._segment_t_s = 0.0
             self._advance_capped(self._overdue_s)
+            self._skew.reset(self._target_fill - 0.5)
             self._window_min, self._window_t_s = math.inf, 0.0
             self._plan_blend(current)
         else:  # thesis principle 2: as if the sample had come on time
