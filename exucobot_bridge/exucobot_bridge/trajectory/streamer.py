@@ -105,6 +105,8 @@ class Streamer:
         self._blend_out = [0.0] * 12
         self._window_min = math.inf
         self._window_t_s = 0.0
+        self._window_s = c.skip_window_s
+        self._skips = c.skip_window_s > 0.0 and self._catch_up
         self._skipped = 0
         self._skew = SkewRegulator(c.skew_bound, c.skew_gain_per_s)
         self._jitter = ArrivalJitter()
@@ -149,6 +151,7 @@ class Streamer:
         self._mean_duration_s = (
             sample.duration_s if m == 0.0 else m + 0.05 * (sample.duration_s - m)
         )
+        self._window_s = max(self.config.skip_window_s, 5.0 * self._mean_duration_s)
         if self.config.adapt_target_fill:
             c = self.config
             self._target_fill = self._jitter.target_fill(
@@ -229,8 +232,12 @@ class Streamer:
             d = self._segment.duration_s
             fill = len(self._buffer) + (max(0.0, 1.0 - self._segment_t_s / d) if d > 0.0 else 0.0)
             self._skew.update(fill, self._target_fill - 0.5, self._mean_duration_s, dt)
-            if c.skip_window_s > 0.0 and self._catch_up:
-                self._watch_excess(fill, dt)
+            if self._skips:  # lowest fill per window (inline: this runs every tick)
+                if fill < self._window_min:
+                    self._window_min = fill
+                self._window_t_s += dt
+                if self._window_t_s >= self._window_s:
+                    self._skip_excess()
         out = self._out
         out.twist_base[:] = cmd
         out.position_base_m[:] = ref[0:3]
@@ -371,13 +378,8 @@ class Streamer:
         self._skew.reset(self._target_fill - 0.5)  # the filter still remembers the excess
         self._plan_blend(wish)
 
-    def _watch_excess(self, fill: float, dt: float) -> None:
-        """Lowest fill per window; a persistent excess above target − 1 is skipped."""
-        if fill < self._window_min:
-            self._window_min = fill
-        self._window_t_s += dt
-        if self._window_t_s < max(self.config.skip_window_s, 5.0 * self._mean_duration_s):
-            return
+    def _skip_excess(self) -> None:
+        """End of a window: a persistent excess above target − 1 is skipped."""
         excess = self._window_min - (self._target_fill - 1)
         self._window_min, self._window_t_s = math.inf, 0.0
         if excess >= self.config.skip_threshold:
