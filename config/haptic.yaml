@@ -17,6 +17,9 @@ franka_bridge:
       resume_policy: catch_up
       drift_policy: reference
       interpolation: quintic
+      blend_fraction: 0.5     # share of the envelope a catch-up blend may add (start, resume, skip)
+      skip_window_s: 0.1      # lag recovery: skip a fill excess persisting this long (0 = never)
+      skip_threshold: 1.0     # samples of persistent excess above target - 1 before skipping
     franka:                  # the panda and fr3 backends
       robot_ip: ""           # the robot's FCI address (or the one franky-sim prints)
       realtime_config: enforce   # ignore: standard kernel (franky-sim; a robot at your own risk)
@@ -26,6 +29,7 @@ franka_bridge:
     mock:
       collision_force_threshold_n: 40.0
       collision_torque_threshold_nm: 50.0
+      max_consecutive_misses: 0  # missed periods in a row that abort (0 = off; a robot: ~20)
       seed: 0
 
 mbs_sim:
