@@ -1,8 +1,9 @@
 #!/usr/bin/env python3
 """Per-tick cost of the whole 1 kHz control loop in-process (no pacing): ring → Streamer →
 mock Panda step → inertia compensation → state slot, with 200 Hz reference samples of a
-sinusoid; and the mock Panda's step alone (the part a real robot does not spend in Python).
-Writes benchmarks/results/control_loop_tick.json.
+sinusoid; the mock Panda's step alone (the part a real robot does not spend in Python); and
+what a stall costs the mock to catch up (`miss_periods`: the missed periods simulated with the
+last command held, robot time = elapsed time). Writes benchmarks/results/control_loop_tick.json.
 """
 
 from __future__ import annotations
@@ -62,6 +63,13 @@ def main() -> int:
         loop.tick()
         tick_s.append(time.perf_counter() - t0)
     skip = 1000
+    missed = []  # a 100 ms stall, caught up: 100 periods with the last command held
+    for _ in range(20):
+        t0 = time.perf_counter()
+        backend.miss_periods(100)
+        missed.append((time.perf_counter() - t0) / 100)
+        for _ in range(50):
+            loop.tick()
     total = stats_us(tick_s[skip:])
     mock = stats_us(step_s[skip:])
     own = stats_us([a - b for a, b in zip(tick_s[skip:], step_s[skip:], strict=True)])
@@ -74,6 +82,11 @@ def main() -> int:
                           "loop": "LoopConfig(realtime=False) defaults, mock Panda"},
         "machine": machine_info(),
         "results": {"tick_total": total, "mock_step": mock, "tick_without_mock_step": own,
+                    "mock_missed_period": {
+                        **stats_us(missed),
+                        "how": "MockPanda.miss_periods(100) x 20 (between 50 loop ticks), "
+                               "time per missed period"},
+                    "success_rate_after": loop.state.control_command_success_rate,
                     "robot_error": loop.state.error or ""}})
     return 0
 

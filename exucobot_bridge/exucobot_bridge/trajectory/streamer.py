@@ -232,12 +232,15 @@ class Streamer:
             d = self._segment.duration_s
             fill = len(self._buffer) + (max(0.0, 1.0 - self._segment_t_s / d) if d > 0.0 else 0.0)
             self._skew.update(fill, self._target_fill - 0.5, self._mean_duration_s, dt)
-            if self._skips:  # lowest fill per window (inline: this runs every tick)
-                if fill < self._window_min:
-                    self._window_min = fill
-                self._window_t_s += dt
-                if self._window_t_s >= self._window_s:
-                    self._skip_excess()
+            if self._skips:  # inline: this runs every tick
+                if fill < self._target_fill - 1 + c.skip_threshold:  # no excess: start over
+                    self._window_min, self._window_t_s = math.inf, 0.0
+                else:  # an excess: how long, and its lowest value
+                    if fill < self._window_min:
+                        self._window_min = fill
+                    self._window_t_s += dt
+                    if self._window_t_s >= self._window_s:
+                        self._skip_excess()
         out = self._out
         out.twist_base[:] = cmd
         out.position_base_m[:] = ref[0:3]
@@ -379,7 +382,8 @@ class Streamer:
         self._plan_blend(wish)
 
     def _skip_excess(self) -> None:
-        """End of a window: a persistent excess above target − 1 is skipped."""
+        """The fill stayed `skip_threshold` above target − 1 for a whole window: skip its
+        lowest excess (oldest samples first)."""
         excess = self._window_min - (self._target_fill - 1)
         self._window_min, self._window_t_s = math.inf, 0.0
         if excess >= self.config.skip_threshold:

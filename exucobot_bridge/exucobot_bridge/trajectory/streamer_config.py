@@ -47,10 +47,11 @@ class StreamerConfig:
     ruckig_fraction: fraction of the norm limits used by stop ramps.
     blend_fraction: fraction of the norm limits a catch-up blend (start in motion, resume after
         an underrun, skip ahead) may add on top of the reference; the guard keeps the sum safe.
-    skip_window_s: lag recovery: over each window (at least 5 sample periods) the lowest fill
-        is taken; a persistent excess of at least `skip_threshold` samples above the nominal
-        lowest fill (target − 1) is skipped (oldest first) with a blend onto the newer
-        reference. 0 = never skip (the skew regulation alone then recovers, at skew_bound).
+    skip_window_s: lag recovery: when the fill (buffered samples plus the rest of the current
+        segment) has stayed at least `skip_threshold` samples above its nominal lowest value
+        (target − 1) for this long (and at least 5 sample periods), its lowest excess over that
+        time is skipped (oldest first) with a blend onto the newer reference. 0 = never skip
+        (the skew regulation alone then recovers, at skew_bound).
     workspace_*: admissible sample positions, a box and a sphere (Panda reach ~0.855 m from
         the shoulder at z = 0.333 m). start_tolerance_m: first sample's distance to start.
     """
@@ -73,7 +74,7 @@ class StreamerConfig:
     limit_scale: float = 0.95
     ruckig_fraction: float = 0.9
     blend_fraction: float = 0.5
-    skip_window_s: float = 0.1
+    skip_window_s: float = 0.05
     skip_threshold: float = 1.0
     workspace_box_min_base_m: Vector3 = (-0.9, -0.9, 0.0)
     workspace_box_max_base_m: Vector3 = (0.9, 0.9, 1.3)
