@@ -63,6 +63,10 @@ def main() -> int:
         loop.tick()
         tick_s.append(time.perf_counter() - t0)
     skip = 1000
+    total = stats_us(tick_s[skip:])
+    mock = stats_us(step_s[skip:])
+    own = stats_us([a - b for a, b in zip(tick_s[skip:], step_s[skip:], strict=True)])
+    backend.step = original_step  # type: ignore[method-assign]
     missed = []  # a 100 ms stall, caught up: 100 periods with the last command held
     for _ in range(20):
         t0 = time.perf_counter()
@@ -70,9 +74,6 @@ def main() -> int:
         missed.append((time.perf_counter() - t0) / 100)
         for _ in range(50):
             loop.tick()
-    total = stats_us(tick_s[skip:])
-    mock = stats_us(step_s[skip:])
-    own = stats_us([a - b for a, b in zip(tick_s[skip:], step_s[skip:], strict=True)])
     print(f"control loop tick: median {total['median_us']:.1f} us, p99 {total['p99_us']:.1f} us;"
           f" without the mock's step: median {own['median_us']:.1f} us, p99 "
           f"{own['p99_us']:.1f} us; errors {loop.state.error}")
