@@ -1,6 +1,6 @@
 """The façade the 1 kHz loop calls: samples in (`offer`), one feasible twist out (`tick`).
 
-Data flow per tick: jitter buffer → segment (quintic/cubic, or a Ruckig catch-up/stop plan) →
+Data flow per tick: jitter buffer → segment (quintic/cubic, or a Ruckig stop plan) + blend →
 optional drift correction → limit guard → command. States:
 
     WAITING_FOR_FILL --fill reaches target--> PLAYING --segment ends, buffer empty--> HOLDING
@@ -14,10 +14,12 @@ robot does. Nothing here raises on bad samples: they are counted with their reas
 
 Lag recovery (resume_policy 'catch_up'): the playout never lets the delay grow. It starts on a
 reference that may already move, resumes after an underrun on schedule, and skips a persistent
-excess fill (or a burst that would overflow the buffer) by jumping ahead in simulation time —
-each time with a blend: a Ruckig plan of the offset (commanded state − new reference state) to
-zero within `blend_fraction` of the limits, added to the reference until it ends. The playout
-delay is so held at about target_fill sample periods after any stall, underrun or burst.
+excess fill (or a burst beyond the capacity) by jumping ahead in simulation time — each time
+with a blend: a Ruckig plan of the offset (commanded or wished state − new reference state) to
+zero within `blend_fraction` of the limits, added to the reference until it ends. A late tick
+(`now_ns` jumped: the robot held the last command meanwhile) advances the playout by the
+elapsed time, integrates the held command and blends from there. The playout delay is so held
+at about target_fill sample periods after any stall, underrun or burst (docs/stability.md).
 """
 
 from __future__ import annotations

@@ -35,7 +35,8 @@ class StreamerConfig:
     target_fill: samples buffered before playout starts and kept buffered (thesis: 3).
     capacity: jitter-buffer capacity; overflow drops the oldest sample.
     hold_timeout_s: how long an underrun holds the last velocity before ramping to zero.
-    resume_policy: 'full_duration' (thesis principle 2) or 'catch_up' (Ruckig, within limits).
+    resume_policy: 'full_duration' (thesis principle 2) or 'catch_up' (start and resume on
+        schedule with a Ruckig blend within `blend_fraction` of the limits; skips excess fill).
     drift_policy: 'reference' (segments chain at reference ends) or 'measured' (bounded
         correction towards the measured position, or the commanded one if none is given).
     max_drift_correction_m_s, drift_gain_per_s: bound and gain of that correction.

@@ -60,13 +60,16 @@ def test_playout_waits_for_the_target_fill_then_follows_the_reference_three_peri
     assert streamer.stats.clamps == 0
 
 
-def test_a_start_in_motion_makes_catch_up_lag_then_recover_while_full_duration_drifts():
+def test_a_start_in_motion_blends_onto_the_moving_reference_while_full_duration_drifts():
     wave = Sinusoid(0.1, 1.0)  # already at 0.63 m/s when the robot starts from rest
     catch_up, s1, _ = _lag_error("catch_up", "reference", wave)
     full, s2, _ = _lag_error("full_duration", "reference", wave)
     corrected, _, _ = _lag_error("full_duration", "measured", wave)
-    assert s1.stats.clamps == 0 and s1.stats.catch_ups >= 1
-    assert catch_up[3500] < 0.5 * np.max(catch_up[500:1000])  # skew regulation recovers time
+    assert s1.stats.clamps == 0 and s1.stats.catch_ups == 1
+    assert catch_up[200] > 0.02  # from rest, the robot first falls behind the moving reference
+    # the blend (0.4 s at half the limits) ends on the reference, played on schedule: no time
+    # to give back (before: a Ruckig catch-up to the first sample, then the skew regulation)
+    assert np.max(catch_up[500:3900]) < 0.003
     assert s2.stats.clamps > 0  # the velocity step of principle 2 is absorbed by the guard
     assert np.min(full[1000:3900]) > 0.01  # and leaves a drift that stays (thesis)
     assert np.max(corrected[2500:3900]) < 0.002  # the bounded correction removes it
