@@ -344,6 +344,8 @@ class Streamer:
         ref = [0.0] * 12
         self._reference_into(ref)
         offset = [wish[i] - ref[i] for i in range(9)]
+        if self._measured_drift:  # the bounded correction towards the measured position owns
+            offset[0:3] = [0.0, 0.0, 0.0]  # the position (the commands' integral includes it)
         self._blend = self._blender.offset_to_zero(offset)
         self._blend_t_s = 0.0
         if self._blend is not None:
