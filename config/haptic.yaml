@@ -18,7 +18,7 @@ franka_bridge:
       drift_policy: reference
       interpolation: quintic
       blend_fraction: 0.5     # share of the envelope a catch-up blend may add (start, resume, skip)
-      skip_window_s: 0.1      # lag recovery: skip a fill excess persisting this long (0 = never)
+      skip_window_s: 0.15     # lag recovery: skip a fill excess persisting this long (0 = never)
       skip_threshold: 1.0     # samples of persistent excess above target - 1 before skipping
     franka:                  # the panda and fr3 backends
       robot_ip: ""           # the robot's FCI address (or the one franky-sim prints)

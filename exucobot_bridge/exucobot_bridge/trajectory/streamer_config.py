@@ -75,7 +75,7 @@ class StreamerConfig:
     limit_scale: float = 0.95
     ruckig_fraction: float = 0.9
     blend_fraction: float = 0.5
-    skip_window_s: float = 0.05
+    skip_window_s: float = 0.15
     skip_threshold: float = 1.0
     workspace_box_min_base_m: Vector3 = (-0.9, -0.9, 0.0)
     workspace_box_max_base_m: Vector3 = (0.9, 0.9, 1.3)

@@ -146,15 +146,15 @@ def test_a_100_ms_producer_stall_resumes_on_schedule_at_the_nominal_delay():
     assert_inside_the_envelope(run)
 
 
-def test_a_burst_of_early_samples_is_skipped_back_to_the_nominal_delay_within_0_1_s():
+def test_a_burst_of_early_samples_is_skipped_back_to_the_nominal_delay_within_0_2_s():
     # from 2.0 s on the producer runs 60 ms ahead: 12 samples arrive at once, then on time
     arrivals = [(max(at - 60 * MS, 1995 * MS) if s.sequence >= 400 else at, s)
                 for at, s in regular(900)]  # fmt: skip
     run = play(arrivals, every_ms(0, 4000))
     stats = run.streamer.stats
     assert run.fills.max() >= TARGET + 10  # the excess arrived
-    assert recovery_s(run, 1.995) < 0.1  # skipped after one 50 ms window of excess
-    assert np.all(run.fills[run.t_s > 2.1] <= TARGET)
+    assert recovery_s(run, 1.995) < 0.2  # skipped after one 150 ms window of excess
+    assert np.all(run.fills[run.t_s > 2.2] <= TARGET)
     assert 10 <= stats.skipped <= 13 and stats.underruns == 0 and stats.dropped_overflow == 0
     assert rejoin_s(run, 1.995) < 0.5
     assert_inside_the_envelope(run)
@@ -167,8 +167,8 @@ def test_a_burst_beyond_the_capacity_is_skipped_not_replayed():
                 for at, s in regular(900)]  # fmt: skip
     run = play(arrivals, every_ms(0, 4000))
     assert np.all(run.fills[run.t_s > 2.0] <= 16)  # the capacity holds from the next tick
-    assert recovery_s(run, 1.995) < 0.1
-    assert np.all(run.fills[run.t_s > 2.1] <= TARGET)
+    assert recovery_s(run, 1.995) < 0.2
+    assert np.all(run.fills[run.t_s > 2.2] <= TARGET)
     assert run.streamer.stats.underruns == 0
     assert_inside_the_envelope(run)
 
