@@ -53,6 +53,7 @@ def main() -> int:
     parser.add_argument("--duration", type=float, default=30.0)
     args = parser.parse_args()
     os.environ.setdefault("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
+    load_before = os.getloadavg()
     with tempfile.TemporaryDirectory() as tmp:
         run_dir = Path(tmp)
         session = run_dir / "session.mcap"
@@ -120,6 +121,7 @@ def main() -> int:
     write_result("recording", {
         "table": table,
         "machine": machine_info(),
+        "load_average_1_5_15_before_after": [list(load_before), list(os.getloadavg())],
         "configuration": {"duration_s": args.duration, "bridge_pose_rate_hz": 1000.0,
                           "recorder": "every topic, zstd, 256 KiB chunks, flush 0.5 s",
                           "replay": "bundled user_push.mcap, looped, into /franka/user_wrench"},
