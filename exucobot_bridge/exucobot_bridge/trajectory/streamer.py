@@ -118,7 +118,6 @@ class Streamer:
         self._ref = [0.0] * 12  # reference p, v, a, j of this tick
         self._ref[0:3] = start
         self._cmd_position = list(start)
-        self._measured: Sequence[float] | np.ndarray | None = None  # drift_policy measured
         self._state = _W
         self._segment: Segment = HoldSegment(start, (0.0, 0.0, 0.0), math.inf)
         self._segment_t_s = 0.0
@@ -177,8 +176,6 @@ class Streamer:
         last = self._last_now_ns
         dt = c.tick_s if last is None else min(max((now_ns - last) * 1e-9, 0.0), 1.0)
         self._last_now_ns = now_ns
-        if self._measured_drift and measured_position_base_m is not None:
-            self._measured = measured_position_base_m
         state = self._state
         ref = self._ref
         factor = self._skew.factor
@@ -320,14 +317,13 @@ class Streamer:
         self._segment = self._make(back, end, d)
         self._end_state = end
         self._segment_t_s = 0.0
-        self._plan_blend(self._commanded_state(), from_rest=True)
+        self._plan_blend(self._commanded_state())
 
     def _commanded_state(self) -> list[float]:
         """The command continued to this tick: position (integral of the commands, already at
         this tick), the last velocity advanced by its acceleration, that acceleration."""
         v, a, dt = self._guard.command, self._guard.acceleration, self.config.tick_s
-        p = self._cmd_position
-        return [p[0], p[1], p[2], v[0] + a[0] * dt, v[1] + a[1] * dt, v[2] + a[2] * dt,
+        return [*self._cmd_position, v[0] + a[0] * dt, v[1] + a[1] * dt, v[2] + a[2] * dt,
                 a[0], a[1], a[2]]  # fmt: skip
 
     def _reference_into(self, out: list[float]) -> None:
@@ -343,20 +339,13 @@ class Streamer:
             self._add_blend(w)
         return w[0:9]
 
-    def _plan_blend(self, wish: list[float], from_rest: bool = False) -> None:
+    def _plan_blend(self, wish: list[float]) -> None:
         """Blend from state `wish` onto the reference at the present segment time."""
         ref = [0.0] * 12
         self._reference_into(ref)
         offset = [wish[i] - ref[i] for i in range(9)]
-        if self._measured_drift:
-            # the commands' integral includes the corrections towards the measured position:
-            # at rest (start) the robot is where it is measured; in motion the bounded
-            # correction owns the position (blending the integral back, or blending from the
-            # lagging measurement, pulled franky-sim 3-10 mm off the path)
-            m = self._measured
-            at_rest = self._state is _P and from_rest and m is not None
-            for i in range(3):
-                offset[i] = m[i] - ref[i] if at_rest and m is not None else 0.0
+        if self._measured_drift:  # the bounded correction towards the measured position owns
+            offset[0:3] = [0.0, 0.0, 0.0]  # the position (the commands' integral includes it)
         self._blend = self._blender.offset_to_zero(offset)
         self._blend_t_s = 0.0
         if self._blend is not None:
