@@ -46,15 +46,24 @@ def write_command(channels: LoopChannels, index: int) -> None:
 
 
 def feeder(loop: ControlLoop, channels: LoopChannels, reference, stop_at_tick: int):
-    """before_tick hook: a 200 Hz reference stream reference(t_s) -> position, then a stop."""
+    """before_tick hook: a 200 Hz reference stream reference(t_s) -> position, with its
+    velocity and acceleration (central differences, as mbs_sim sends the model's), then a
+    stop. A jump (the step test) has zero derivatives away from the step."""
     p0 = loop.state.position_base_m.copy()
     sequence = [0]
 
     def hook(robot: Robot, tick: int) -> None:
         if tick % SAMPLE_PERIOD_TICKS == 0 and tick < stop_at_tick - 300:
             t = (tick + SAMPLE_PERIOD_TICKS) * 1e-3
+            h = 1e-4
+            before, here, after = reference(t - h), reference(t), reference(t + h)
+            velocity = (after - before) / (2 * h)
+            acceleration = (after - 2 * here + before) / h**2
+            if np.abs(velocity).max() > 10.0:  # across a jump: no derivative to send
+                velocity = acceleration = np.zeros(3)
             channels.ring.push(ReferenceSample.from_arrays(
-                sequence[0], t, SAMPLE_PERIOD_TICKS * 1e-3, 0, p0 + reference(t)))
+                sequence[0], t, SAMPLE_PERIOD_TICKS * 1e-3, 0, p0 + here, velocity,
+                acceleration))
             sequence[0] += 1
         if tick == stop_at_tick:
             write_command(channels, L.C_STOP)
