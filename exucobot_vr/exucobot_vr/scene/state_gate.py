@@ -45,7 +45,9 @@ class StateGate:
         """True if a state with integration step ``step`` received at ``now_ns`` is shown."""
         last = self._last_step
         if last is not None and step <= last:
-            if last - step < RESTART_STEPS:
+            # an older step is a late state of the same run, unless it is far older or the
+            # writer's lease expired since (a simulation restarted after a short first run)
+            if last - step < RESTART_STEPS and not self._liveliness_lost:
                 self._counters["out_of_order"] += 1
                 return False
             self._counters["restarts"] += 1

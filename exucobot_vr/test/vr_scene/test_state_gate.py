@@ -54,3 +54,13 @@ def test_liveliness_lost_is_stale_at_once() -> None:
 def test_a_non_positive_stale_time_is_refused() -> None:
     with pytest.raises(VrConfigError, match="stale_after_s"):
         StateGate(stale_after_s=0.0)
+
+
+def test_after_the_writer_died_a_short_first_run_restarting_is_followed() -> None:
+    gate = StateGate(stale_after_s=1.0)
+    assert gate.offer(500, 0)  # the first simulation ran only 500 steps
+    assert not gate.offer(400, 1)  # a late state of that run: never shown
+    gate.liveliness_lost()  # its lease expired: the writer is gone
+    assert gate.offer(3, 2)  # the restarted simulation's first state
+    assert gate.counters.restarts == 1
+    assert not gate.offer(2, 3)  # and within the new run, order holds again
