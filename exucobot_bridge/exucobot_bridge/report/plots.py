@@ -9,10 +9,18 @@ import matplotlib
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt
 import numpy as np
+from matplotlib.figure import Figure
 
 from exucobot_bridge.report.session_data import SessionData
 
 AXES = "xyz"
+
+
+def _save(fig: Figure, path: Path) -> Path:
+    fig.tight_layout()
+    fig.savefig(path, dpi=90)
+    plt.close(fig)
+    return path
 
 
 def _t0(data: SessionData) -> float:
@@ -40,11 +48,7 @@ def tracking_figure(data: SessionData, out: Path) -> Path:
     axes[3].legend(loc="upper right")
     axes[3].grid(alpha=0.3)
     fig.suptitle("Reference vs measured end-effector position (base frame) and applied force")
-    fig.tight_layout()
-    path = out / "tracking.png"
-    fig.savefig(path, dpi=90)
-    plt.close(fig)
-    return path
+    return _save(fig, out / "tracking.png")
 
 
 def buffer_figure(data: SessionData, out: Path) -> Path:
@@ -66,11 +70,7 @@ def buffer_figure(data: SessionData, out: Path) -> Path:
     ax.set_ylabel("samples [1]")
     ax.set_title("Buffer fill (StreamerStatus)")
     ax.grid(alpha=0.3)
-    fig.tight_layout()
-    path = out / "buffer.png"
-    fig.savefig(path, dpi=90)
-    plt.close(fig)
-    return path
+    return _save(fig, out / "buffer.png")
 
 
 def latency_figure(data: SessionData, out: Path) -> Path:
@@ -84,11 +84,7 @@ def latency_figure(data: SessionData, out: Path) -> Path:
     ax.set_xlabel("latency, publish → receipt [ms]")
     ax.set_ylabel("samples [1]")
     ax.set_title("Reference sample latency")
-    fig.tight_layout()
-    path = out / "latency.png"
-    fig.savefig(path, dpi=90)
-    plt.close(fig)
-    return path
+    return _save(fig, out / "latency.png")
 
 
 def loop_period_figure(data: SessionData, out: Path) -> Path:
@@ -118,11 +114,7 @@ def loop_period_figure(data: SessionData, out: Path) -> Path:
         a2.set_xlabel("longest period of a window [ms]")
         a2.set_ylabel("windows [1]")
         a2.set_title("Histogram of window maxima (no per-tick histogram recorded)")
-    fig.tight_layout()
-    path = out / "loop_period.png"
-    fig.savefig(path, dpi=90)
-    plt.close(fig)
-    return path
+    return _save(fig, out / "loop_period.png")
 
 
 def all_figures(data: SessionData, out: Path) -> list[Path]:
