@@ -23,6 +23,7 @@ from exucobot_bridge.frames.mbs_base_mapping import MbsBaseMapping
 from exucobot_bridge.model import InteractiveModel, ModelConfig, RealtimePacer, SolverError
 from exucobot_bridge.model.signature import model_signature
 from exucobot_bridge.nodes import conversions as conv
+from exucobot_bridge.nodes.node_main import interrupted as _interrupted
 from exucobot_bridge.nodes.node_main import run_node
 from exucobot_bridge.nodes.params import declare_config, declare_str_list
 from exucobot_bridge.trajectory.reference_sample import ReferenceSample
@@ -44,16 +45,6 @@ def mbs_state_qos(state_rate_hz: float) -> QoSProfile:
                       liveliness=LivelinessPolicy.AUTOMATIC,
                       liveliness_lease_duration=Duration(nanoseconds=int(MBS_STATE_LEASE_S * 1e9)),
                       lifespan=Duration(nanoseconds=int(MBS_STATE_LIFESPAN_S * 1e9)))
-
-
-def _interrupted(exc: BaseException) -> bool:
-    """True if a KeyboardInterrupt is anywhere in the exception's cause/context chain."""
-    seen: BaseException | None = exc
-    while seen is not None:
-        if isinstance(seen, KeyboardInterrupt):
-            return True
-        seen = seen.__cause__ or seen.__context__
-    return False
 
 
 def parse_model_params(items: list[str]) -> dict[str, float]:

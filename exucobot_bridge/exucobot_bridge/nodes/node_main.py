@@ -14,6 +14,16 @@ from rclpy.node import Node
 from exucobot_bridge.errors import ExucobotBridgeError
 
 
+def interrupted(exc: BaseException) -> bool:
+    """True if a KeyboardInterrupt is anywhere in the exception's cause/context chain."""
+    seen: BaseException | None = exc
+    while seen is not None:
+        if isinstance(seen, KeyboardInterrupt):
+            return True
+        seen = seen.__cause__ or seen.__context__
+    return False
+
+
 def run_node(make_node: Callable[[], Node], args: list[str] | None = None) -> int:
     """Create the node, spin it until shutdown; exit 0 on SIGINT/SIGTERM, 2 on invalid config.
 
@@ -39,11 +49,11 @@ def run_node(make_node: Callable[[], Node], args: list[str] | None = None) -> in
             return 0  # see below
         print(f"refusing to start: {exc}", file=sys.stderr)
         return 2
-    except Exception:
+    except Exception as exc:
         # SIGINT/SIGTERM shut the context down and raise KeyboardInterrupt wherever Python is;
         # inside a pybind11 call (a message conversion, an Exudyn step) it surfaces as another
-        # error. After a shutdown that is a clean stop, not a failure.
-        if node is not None and not rclpy.ok():
+        # error, sometimes before the context is down. That is a clean stop, not a failure.
+        if node is not None and (not rclpy.ok() or interrupted(exc)):
             return 0
         raise
     finally:
