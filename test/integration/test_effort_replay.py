@@ -66,10 +66,14 @@ def test_loop_starts_over_until_stopped(tmp_path):
         assert replay.stop() == 0, replay.log()
     finally:
         observer.close()
-    fx = np.array([r.msg.wrench.force.x for r in observer.get("/replayed")])
-    pushes = np.flatnonzero(np.diff((fx > 2.5).astype(int)) == 1)
+    got = observer.get("/replayed")
+    fx = np.array([r.msg.wrench.force.x for r in got])
+    sent = np.array([header_s(r.msg) for r in got])  # stamped when sent
+    pushes = np.flatnonzero(np.diff((fx > 2.5).astype(int)) == 1) + 1
     assert len(pushes) >= 2, "the push did not come again"
-    assert np.diff(pushes)[0] == 695  # one pass, message for message
+    # one pass later, by the send stamps (this observer may miss a few of 1000 messages/s)
+    one_pass_s = (recorded_times_s()[-1] - recorded_times_s()[0] + 0.004) / 4.0
+    assert sent[pushes[1]] - sent[pushes[0]] == pytest.approx(one_pass_s, abs=0.02)
 
 
 def test_replayed_wrench_is_the_users_force_without_the_sensor_offset(tmp_path):
