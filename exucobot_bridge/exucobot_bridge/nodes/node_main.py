@@ -3,13 +3,17 @@
 from __future__ import annotations
 
 import os
+import signal
 import sys
+import threading
 from collections.abc import Callable
+from types import FrameType
 
 import rclpy
 from rclpy.exceptions import ParameterException
-from rclpy.executors import ExternalShutdownException
+from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
 from rclpy.node import Node
+from rclpy.signals import SignalHandlerOptions
 
 from exucobot_bridge.errors import ExucobotBridgeError
 
@@ -24,6 +28,35 @@ def interrupted(exc: BaseException) -> bool:
     return False
 
 
+# how often the spin loop looks at the stop request (the longest a SIGINT waits to be seen)
+STOP_POLL_S = 0.05
+
+
+class StopRequest:
+    """SIGINT/SIGTERM handlers that only record the request; a second signal raises.
+
+    rclpy's own handlers make Python raise KeyboardInterrupt wherever the main thread is. Inside a
+    pybind11 call (rclpy's message take, an Exudyn step) pybind11 swallows that exception and
+    raises "Unable to convert call argument" instead, with the interrupt lost from the chain, so
+    a clean stop looked like a crash (CI, 2026-12-13). These handlers raise nothing on the first
+    signal: the spin loop sees the request between callbacks and returns.
+    """
+
+    def __init__(self) -> None:
+        self.event = threading.Event()
+        self.signal_name = ""
+
+    def install(self) -> None:
+        signal.signal(signal.SIGINT, self._on_signal)
+        signal.signal(signal.SIGTERM, self._on_signal)
+
+    def _on_signal(self, signum: int, _frame: FrameType | None) -> None:
+        if self.event.is_set():
+            raise KeyboardInterrupt  # a second Ctrl-C: the user insists
+        self.signal_name = signal.Signals(signum).name
+        self.event.set()
+
+
 def run_node(make_node: Callable[[], Node], args: list[str] | None = None) -> int:
     """Create the node, spin it until shutdown; exit 0 on SIGINT/SIGTERM, 2 on invalid config.
 
@@ -36,27 +69,35 @@ def run_node(make_node: Callable[[], Node], args: list[str] | None = None) -> in
     """
     # discovery stays on this machine unless the user asks for more (two-PC setup: README)
     os.environ.setdefault("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
-    rclpy.init(args=args if args is not None else sys.argv)
+    stop = StopRequest()
+    stop.install()
+    rclpy.init(args=args if args is not None else sys.argv,
+               signal_handler_options=SignalHandlerOptions.NO)
     node: Node | None = None
+    executor: SingleThreadedExecutor | None = None
     try:
         node = make_node()
-        rclpy.spin(node)
+        executor = SingleThreadedExecutor()
+        executor.add_node(node)
+        while rclpy.ok() and not stop.event.is_set():
+            executor.spin_once(timeout_sec=STOP_POLL_S)
         return 0
     except (KeyboardInterrupt, ExternalShutdownException):
-        return 0
+        return 0  # a second signal, or the context shut down under the executor
     except (ValueError, ParameterException, ExucobotBridgeError) as exc:
-        if node is not None and not rclpy.ok():
+        if node is not None and (stop.event.is_set() or not rclpy.ok()):
             return 0  # see below
         print(f"refusing to start: {exc}", file=sys.stderr)
         return 2
     except Exception as exc:
-        # SIGINT/SIGTERM shut the context down and raise KeyboardInterrupt wherever Python is;
-        # inside a pybind11 call (a message conversion, an Exudyn step) it surfaces as another
-        # error, sometimes before the context is down. That is a clean stop, not a failure.
-        if node is not None and (not rclpy.ok() or interrupted(exc)):
+        # a second signal's KeyboardInterrupt inside a pybind11 call surfaces as another error,
+        # and an error raised while the context goes down is part of the stop, not a failure
+        if node is not None and (stop.event.is_set() or not rclpy.ok() or interrupted(exc)):
             return 0
         raise
     finally:
+        if executor is not None:
+            executor.shutdown(timeout_sec=1.0)
         if node is not None:
             close = getattr(node, "close", None)
             if callable(close):
