@@ -15,6 +15,9 @@ uint64 late_samples
 uint64 duplicate_samples
 # samples dropped because the buffer was full (oldest first) [1]
 uint64 dropped_samples
+# samples skipped by lag recovery: the fill stayed above target (the robot's clock fell behind
+# the sender's, or a burst arrived), so the oldest excess was skipped with a blend [1]
+uint64 skipped_samples
 # samples rejected by validation (NaN, bad duration, outside workspace, infeasible jump) [1]
 uint64 rejected_samples
 # reason of the last rejection, empty if none

@@ -8,6 +8,7 @@ detects no collisions, so limit compliance is checked on the commands the bridge
 
 from __future__ import annotations
 
+import contextlib
 import signal
 import time
 
@@ -59,8 +60,15 @@ def start_bridge(tmp_path, sim, *args: str):
     meets the reference; with 'reference' the test would measure the simulator, not the bridge.
     No inertia compensation: franky-sim's O_F_ext_hat_K is zero (no knob mass in it to remove),
     and m·â of its jittery measured acceleration would inject forces the user never applied.
+    A 50 ms jitter buffer (target_fill 10) and lag recovery only from 4 samples of excess: the
+    stream comes from the test process, franky-sim's clock wanders by a few ms under the
+    suite's load, and with the default 20 ms buffer both underran and skipped in every run
+    (11–130 samples skipped, up to 18 underruns in 7 s, measured 2026-12-13), which judges the
+    machine's load, not the path the bridge plays. These tests judge the path, not the delay.
     """
     return start_node("franka_bridge", tmp_path, "-p", "backend:=fr3",
+                      "-p", "streamer.target_fill:=20", "-p", "streamer.skew_bound:=0.1",
+                      "-p", "streamer.skip_window_s:=0.0", "-p", "streamer.capacity:=64",
                       "-p", f"franka.robot_ip:={sim.address}",
                       "-p", "franka.realtime_config:=ignore",
                       "-p", "inertia_compensation.mass_matrix_kg:=[" + ", ".join(["0.0"] * 9)
@@ -68,17 +76,40 @@ def start_bridge(tmp_path, sim, *args: str):
                       "-p", "streamer.drift_policy:=measured", *args)
 
 
-@pytest.fixture
-def bridge_session(tmp_path, franky_sim):
+@contextlib.contextmanager
+def bridge_on(log_dir, sim):
+    """franka_bridge on `sim` and an observer of its topics, both closed after."""
+    log_dir.mkdir(parents=True, exist_ok=True)
     observer = Observer(TOPICS, best_effort=("/exucobot/reference",))
-    bridge = start_bridge(tmp_path, franky_sim)
+    bridge = start_bridge(log_dir, sim)
     try:
         observer.wait_for(lambda: len(observer.get("/franka/joint_states")) > 5, 60.0,
                           f"the bridge's joint states\n{bridge.log()}")
-        yield observer, bridge, franky_sim
+        yield observer, bridge, sim
     finally:
         bridge.stop()
         observer.close()
+
+
+@pytest.fixture
+def bridge_session(tmp_path, franky_sim):
+    with bridge_on(tmp_path, franky_sim) as session:
+        yield session
+
+
+# A run in which the streamer skipped samples while playing judges the simulator's clock, not
+# the tracking: a skip blends onto a newer reference and cuts corners (7.1 mm off the path, a
+# waypoint missed by 2.06 mm in fresh-clone runs with the default buffer). With the playout-rate
+# regulation of start_bridge a skip needs a capacity overflow; such a run is run again.
+ATTEMPTS = 3
+
+
+def skipped_samples(observer: Observer) -> int:
+    """Samples skipped while playing (those dropped at the start, before the robot moves, keep
+    the newest of a burst that arrived while the loop was starting)."""
+    st = statuses(observer)
+    playing = [s for s in st if s.state == "PLAYING"]
+    return st[-1].skipped_samples - playing[0].skipped_samples if playing else 0
 
 
 def measured_ee(observer: Observer, fk: Fk) -> tuple[np.ndarray, np.ndarray]:
@@ -133,19 +164,31 @@ def distance_to_polyline(points: np.ndarray, polyline: np.ndarray) -> np.ndarray
 
 
 def test_simulated_end_effector_follows_the_reference_path_and_reaches_each_waypoint(
-        bridge_session):
+        tmp_path, franky_sim):
     """Judged without the wall clock (the machine is shared; franky-sim's clock slows under
     load): the FK path stays in a tube around the reference path and meets every waypoint."""
-    observer, _bridge, _ = bridge_session
     fk = Fk()
-    p0 = start_position(observer, fk)
     # a horizontal triangle
     steps = [np.array([0.0, 0.03, 0.0]), np.array([-0.03, 0.0, 0.0]),
              np.array([0.03, -0.03, 0.0])]
-    stream = ReferenceStream(observer.node, p0, smooth_steps(steps, 1.2, 0.8))
-    observer.wait_for(lambda: stream.done, 60.0, "the reference stream")
-    observer.wait_for(lambda: np.all(twists(observer)[1][-3:] == 0.0), 30.0, "rest")
-    time.sleep(0.5)
+    for attempt in range(ATTEMPTS):
+        with bridge_on(tmp_path / f"attempt{attempt}", franky_sim) as (observer, _bridge, _):
+            p0 = start_position(observer, fk)
+            stream = ReferenceStream(observer.node, p0, smooth_steps(steps, 1.2, 0.8))
+            observer.wait_for(lambda s=stream: s.done, 60.0, "the reference stream")
+            observer.wait_for(lambda o=observer: np.all(twists(o)[1][-3:] == 0.0), 30.0, "rest")
+            time.sleep(0.5)
+        skipped = skipped_samples(observer)
+        if skipped == 0:
+            break
+        print(f"attempt {attempt}: lag recovery skipped {skipped} samples (franky-sim's clock "
+              "fell behind); running again")
+    assert skipped == 0, f"franky-sim's clock fell behind in all {ATTEMPTS} attempts"
+    judge_waypoint_run(observer, fk, stream, steps, p0)
+
+
+def judge_waypoint_run(observer: Observer, fk: Fk, stream: ReferenceStream,
+                       steps: list[np.ndarray], p0: np.ndarray) -> None:
     ref = np.array([s[2] for s in stream.sent])
     t_meas, meas = measured_ee(observer, fk)
     moving = meas[t_meas >= stream.sent[0][1]]
@@ -262,16 +305,27 @@ def _pushed_session(log_dir, franky_sim):
     """bridge (scripted 5 N push along +x for 0.3 s) + mbs_sim for 7 s of references, observed."""
     log_dir.mkdir(parents=True, exist_ok=True)
     observer = Observer(TOPICS, best_effort=("/exucobot/reference",))
-    bridge = start_bridge(log_dir, franky_sim, "-p", "franka.simulated_user_wrench:=true",
-                          "-p", "mock.push_force_n:=[5.0, 0.0, 0.0]",
-                          "-p", "mock.push_start_s:=1.0", "-p", "mock.push_duration_s:=0.3")
+    # mbs_sim first: it streams once it has the robot's pose, so the observer can match its
+    # reference publisher before the stream begins (matched after it, DDS discovery under the
+    # suite's load cost the first 332-417 samples, three sessions in a row once)
     sim = start_node("mbs_sim", log_dir)
+    bridge = None
     try:
+        deadline = time.monotonic() + 60.0
+        while observer.node.count_publishers("/exucobot/reference") == 0:
+            assert time.monotonic() < deadline, f"no reference publisher in 60 s\n{sim.log()}"
+            assert sim.popen.poll() is None, sim.log()
+            time.sleep(0.05)
+        time.sleep(0.5)  # the writer side of the match too
+        bridge = start_bridge(log_dir, franky_sim, "-p", "franka.simulated_user_wrench:=true",
+                              "-p", "mock.push_force_n:=[5.0, 0.0, 0.0]",
+                              "-p", "mock.push_start_s:=1.0", "-p", "mock.push_duration_s:=0.3")
         observer.wait_for(lambda: len(observer.get("/exucobot/reference")) > 1400, 90.0,
                           f"7 s of mbs_sim references\n{sim.log()[-3000:]}")
     finally:
         sim.stop()
-        bridge.stop()
+        if bridge is not None:
+            bridge.stop()
         observer.close()
     return observer, bridge, sim
 
@@ -281,13 +335,16 @@ def test_mbs_sim_push_swings_the_pendulum_and_the_simulated_robot_follows(tmp_pa
     bridge subtracts a scripted 5 N push along +x (franka.simulated_user_wrench) from
     O_F_ext_hat_K; mbs_sim calibrates, feels the push, swings the pendulum and streams the
     tip; the simulated FR3 follows it."""
-    for attempt in range(3):
+    for attempt in range(ATTEMPTS):
         observer, bridge, sim = _pushed_session(tmp_path / f"attempt{attempt}", franky_sim)
         first = observer.get("/exucobot/reference")[0].msg.sequence
-        if first == 1:
+        skipped = skipped_samples(observer)
+        if first == 1 and skipped == 0:
             break
         print(f"attempt {attempt}: the observer missed the first {first - 1} reference samples "
-              "(late DDS matching); running the session again")
+              f"(late DDS matching), lag recovery skipped {skipped} samples (franky-sim's clock "
+              "fell behind); running the session again")
+    assert skipped == 0, f"franky-sim's clock fell behind in all {ATTEMPTS} attempts"
     assert sim.popen.returncode == 0, sim.log()
     assert bridge.popen.returncode == 0, bridge.log()
     fk = Fk()
@@ -303,9 +360,6 @@ def test_mbs_sim_push_swings_the_pendulum_and_the_simulated_robot_follows(tmp_pa
     tube = distance_to_polyline(after_start, ref)
     assert tube.max() < PATH_TUBE_M, f"left the reference path by {tube.max() * 1e3:.2f} mm"
     moved = after_start[:, 0] - start[0]
-    # the robot reaches most of the swing's peak: when franky-sim's clock falls behind wall
-    # time under load, the jitter buffer fills and the streamer skips the excess, which cuts up
-    # to ~12 mm off a 44 mm peak (docs/stability.md, "what is left"); a real robot's clock
-    # does not fall behind
-    assert moved.max() > 0.6 * swing.max(), (moved.max(), swing.max())
+    # the robot reaches the swing's peak (no samples were skipped in this run)
+    assert moved.max() > swing.max() - PATH_TUBE_M, (moved.max(), swing.max())
     assert all(s.last_error == "" for s in statuses(observer))

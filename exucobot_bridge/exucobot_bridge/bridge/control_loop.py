@@ -380,6 +380,7 @@ class ControlLoop:
         ints[L.S_UNDERRUNS], ints[L.S_LATE] = stats.underruns, stats.late
         ints[L.S_DUPLICATES], ints[L.S_DROPPED] = stats.duplicates, stats.dropped_overflow
         ints[L.S_REJECTED], ints[L.S_CLAMPS] = stats.rejected, stats.clamps
+        ints[L.S_SKIPPED] = stats.skipped
         rec[L.S_DRIFT], rec[L.S_SKEW] = stats.drift_m, stats.skew_factor
         ints[L.S_MODE] = L.mode_code(st.robot_mode)
         rec[L.S_SUCCESS] = st.control_command_success_rate

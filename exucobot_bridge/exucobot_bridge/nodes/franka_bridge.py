@@ -177,6 +177,7 @@ class FrankaBridge(Node):
         msg.underruns, msg.late_samples = snap.int(L.S_UNDERRUNS), snap.int(L.S_LATE)
         msg.duplicate_samples = snap.int(L.S_DUPLICATES)
         msg.dropped_samples = snap.int(L.S_DROPPED) + self._ring_full
+        msg.skipped_samples = snap.int(L.S_SKIPPED)
         msg.rejected_samples = snap.int(L.S_REJECTED)
         msg.last_reject_reason = text["last_reject_reason"]
         msg.drift, msg.skew_factor = float(snap.record[L.S_DRIFT]), float(snap.record[L.S_SKEW])

@@ -17,8 +17,8 @@ UNITS = {"reference_samples": "1", "sample_rate_hz": "Hz", "tracked_axis": "0=x 
          "delay_ms": "ms", "rms_tracking_error_mm": "mm", "peak_reference_excursion_mm": "mm",
          "peak_force_n": "N", "sample_latency_p50_ms": "ms", "sample_latency_p99_ms": "ms",
          "underruns_while_playing": "1", "underruns_total": "1", "limit_clamps": "1",
-         "rejected_samples": "1", "robot_errors": "1", "loop_period_p99_ms": "ms",
-         "loop_period_max_ms": "ms", "loop_periods_over_19_9ms": "1"}
+         "rejected_samples": "1", "skipped_samples": "1", "robot_errors": "1",
+         "loop_period_p99_ms": "ms", "loop_period_max_ms": "ms", "loop_periods_over_19_9ms": "1"}
 
 
 def tracked_axis(data: SessionData) -> int:
@@ -69,6 +69,7 @@ def session_metrics(data: SessionData, axis: int | None = None) -> dict[str, flo
         "underruns_total": float(under[-1]) if len(under) else 0.0,
         "limit_clamps": float(s.fields["limit_clamps"][-1]) if len(under) else 0.0,
         "rejected_samples": float(s.fields["rejected_samples"][-1]) if len(under) else 0.0,
+        "skipped_samples": float(s.fields["skipped_samples"][-1]) if len(under) else 0.0,
         "robot_errors": float(robot_errors(s.last_error)),
         "loop_period_p99_ms": _histogram_p99_ms(s.period_histogram, s.period_histogram_bin_s)
         if len(s.period_histogram) else

@@ -34,7 +34,8 @@ REQUIRED = {REFERENCE: "exucobot_interfaces/msg/ReferenceSample",
             WRENCH: "geometry_msgs/msg/WrenchStamped"}
 OPTIONAL = {STATUS: "exucobot_interfaces/msg/StreamerStatus"}
 STATUS_FIELDS = ("buffer_fill", "buffer_target", "underruns", "limit_clamps", "rejected_samples",
-                 "loop_period_mean", "loop_period_p99", "loop_period_max", "loop_overruns")
+                 "skipped_samples", "loop_period_mean", "loop_period_p99", "loop_period_max",
+                 "loop_overruns")
 PROGRESS_MIN_MESSAGES = 50_000
 
 
@@ -176,7 +177,8 @@ def from_messages(rows: dict[str, list[tuple[int, Any]]], source: str = "",
     st = rows.get(STATUS, [])
     status = StatusSeries.empty() if not st else StatusSeries(
         np.array([header_s(m) for _, m in st]),
-        {f: np.array([float(getattr(m, f)) for _, m in st]) for f in STATUS_FIELDS},
+        # recordings made before a field existed decode without it: 0
+        {f: np.array([float(getattr(m, f, 0)) for _, m in st]) for f in STATUS_FIELDS},
         tuple(str(m.state) for _, m in st), tuple(str(m.last_error) for _, m in st),
         *_summed_histogram([m for _, m in st]))
     return SessionData(

@@ -11,8 +11,11 @@ time)`; sleep overshoots, so its clock ran at 0.87× real time here (3.000 s of 
 so a slow robot clock would overflow the jitter buffer. `python -m
 exucobot_bridge.robot.franky_sim_server ADDRESS` (what `FrankySim` runs) therefore drives the
 same server (`SimulationServer.run_once`) from absolute 1 ms deadlines: the robot clock keeps
-wall-clock time on average; a step that is late is followed by immediate ones (after more than
-50 ms behind it re-synchronises instead of bursting).
+wall-clock time on average; a step that is late is followed by immediate ones, so a stall of
+the simulator process (this shared 2-core machine deschedules it for tens of ms) costs no robot
+time. Only after more than CATCH_UP_LIMIT_S behind it re-synchronises instead of bursting: each
+such drop leaves the robot clock behind the references for good and the streamer's lag recovery
+skips the excess (with 50 ms, every test run under the suite's load skipped 11–130 samples).
 """
 
 from __future__ import annotations
@@ -28,6 +31,10 @@ from pathlib import Path
 from types import TracebackType
 
 from exucobot_bridge.robot.backend import RobotConnectionError
+
+# how far behind wall-clock time the simulated robot clock may fall and still catch up by
+# stepping back to back (beyond it, the lost time is dropped), s
+CATCH_UP_LIMIT_S = 0.5
 
 READY_MARKER = "Connect to the server using"
 PERIODS_MARKER = "franky-sim step periods:"
@@ -188,7 +195,7 @@ def serve(address: str, verbose: bool) -> None:
                 delay = deadline - time.monotonic()
                 if delay > 0.0:
                     time.sleep(delay)
-                elif delay < -0.05:
+                elif delay < -CATCH_UP_LIMIT_S:
                     deadline = time.monotonic()
             print(f"{PERIODS_MARKER} {json.dumps(periods.summary())}", flush=True)
             print("franky-sim: stopped", flush=True)
