@@ -33,6 +33,8 @@ ROOT = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(Path(__file__).parent))
 from bench_common import machine_info, write_result  # noqa: E402
 
+from exucobot_bridge.robot.franky_sim_server import CATCH_UP_LIMIT_S  # noqa: E402
+
 BIN = Path(sys.prefix) / "bin"
 ISOLATED, IN_PROCESS = "isolated", "in_process"
 
@@ -167,6 +169,7 @@ def main() -> int:
     parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     parser.add_argument("--duration", type=float, default=60.0, help="seconds per configuration")
     parser.add_argument("--modes", default=f"{ISOLATED},{IN_PROCESS}")
+    parser.add_argument("--note", default="", help="what else used the machine (kept in the json)")
     args = parser.parse_args()
     os.environ.setdefault("ROS_DOMAIN_ID", str(150 + os.getpid() % 80))
     os.environ.setdefault("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
@@ -206,7 +209,8 @@ def main() -> int:
                           "loop_nice": -10, "franky_sim_nice": -10,
                           "realtime_config": "ignore (standard kernel)",
                           "kernel": os.uname().release,
-                          "note": "the machine is shared: other test runs were using it"},
+                          "franky_sim_catch_up_limit_s": CATCH_UP_LIMIT_S,
+                          "note": args.note},
         "machine": machine_info(), "results": results, "goal": goal,
         "runs_dir": str(work.relative_to(ROOT))})
     return 0
