@@ -6,16 +6,18 @@ from __future__ import annotations
 import re
 import shutil
 import sys
+import time
 
 import numpy as np
 import pytest
-from geometry_msgs.msg import WrenchStamped
+from geometry_msgs.msg import PoseStamped, WrenchStamped
 from rclpy.serialization import deserialize_message
 
 from exucobot_bridge.recording.session_reader import iter_recording
 from exucobot_bridge.recording.session_writer import ChannelSpec, SessionWriter
 from exucobot_bridge.runtime.processes import Observer, start_node
 from exucobot_bridge.runtime.session import SessionSpec, header_s, run_session
+from exucobot_interfaces.msg import ReferenceSample
 
 pytestmark = pytest.mark.dds
 PUSH = next(p for p in (
@@ -199,3 +201,50 @@ def test_the_same_push_replayed_twice_moves_the_robot_the_same_way(two_replays):
     # measured 0.4-2.8 mm over runs: up to 2.7 mm of it is the simulated reference itself (the
     # replayed force meets the real-time-paced simulation at slightly different sim times)
     assert difference_mm < 5.0
+
+
+def test_replay_straight_into_mbs_sim_swings_the_pendulum_the_robot_follows(tmp_path):
+    """The recorded /franka/external_wrench replayed as it was (sign 1, offsets kept: mbs_sim
+    calibrates them away) into mbs_sim, while the bridge's own wrench is remapped out of the way
+    (`-r /franka/external_wrench:=/franka/measured_wrench`): the simulation swings as under the
+    user's hand, and the mock Panda follows the reference."""
+    observer = Observer({"/exucobot/reference": ReferenceSample,
+                         "/franka/ee_pose": PoseStamped, TOPIC: WrenchStamped},
+                        best_effort=("/exucobot/reference",))
+    procs = []
+    try:
+        procs.append(start_node("mock_panda", tmp_path, "-r",
+                                f"{TOPIC}:=/franka/measured_wrench"))
+        # the bundled push has 1 s (250 samples) untouched before the push: calibrate on half
+        sim = start_node("mbs_sim", tmp_path, "-p", "effort.calibration_samples:=125")
+        procs.append(sim)
+        # mbs_sim streams only once the replay has calibrated it: match its publisher first
+        observer.wait_for(lambda: observer.node.count_publishers("/exucobot/reference") > 0,
+                          60.0, f"mbs_sim's reference publisher\n{sim.log()}")
+        time.sleep(0.5)
+        replay = start_node("effort_replay", tmp_path, "-p", f"input:={PUSH}",
+                            "-p", f"output_topic:={TOPIC}", "-p", "sign:=1.0",
+                            "-p", "zero_from_first_s:=0.0",
+                            "-p", "start_after_topic:=/franka/ee_pose", "-p", "delay_s:=1.0",
+                            params_file=None)
+        procs.append(replay)
+        assert replay.popen.wait(90) == 0, replay.log()
+        time.sleep(2.0)  # the swing after the push
+    finally:
+        for p in reversed(procs):
+            p.stop()
+        observer.close()
+    log = sim.log()
+    assert "wrench calibrated" in log and "simulation running" in log, log
+    assert " 0 wrenches rejected" in log, log
+    wrenches = observer.get(TOPIC)
+    recorded = list(iter_recording(PUSH, [TOPIC]))
+    assert len(wrenches) <= len(recorded)  # only the replay publishes there
+    refs = [r.msg for r in observer.get("/exucobot/reference")]
+    assert refs and refs[0].sequence <= 1, f"the observer missed the reference's start\n{log}"
+    x = np.array([m.position.x for m in refs])
+    swing = x - x[0]
+    assert swing.max() > 0.005, f"the replayed push moved the reference {swing.max() * 1e3:.2f} mm"
+    assert swing.max() > -swing.min()  # first along the push (+x)
+    ee = np.array([r.msg.pose.position.x for r in observer.get("/franka/ee_pose")])
+    assert ee.max() - ee[0] > 0.8 * swing.max(), (ee.max() - ee[0], swing.max())
