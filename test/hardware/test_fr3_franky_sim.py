@@ -60,15 +60,17 @@ def start_bridge(tmp_path, sim, *args: str):
     meets the reference; with 'reference' the test would measure the simulator, not the bridge.
     No inertia compensation: franky-sim's O_F_ext_hat_K is zero (no knob mass in it to remove),
     and m·â of its jittery measured acceleration would inject forces the user never applied.
-    A 50 ms jitter buffer (target_fill 10) and lag recovery only from 4 samples of excess: the
-    stream comes from the test process, franky-sim's clock wanders by a few ms under the
-    suite's load, and with the default 20 ms buffer both underran and skipped in every run
-    (11–130 samples skipped, up to 18 underruns in 7 s, measured 2026-12-13), which judges the
-    machine's load, not the path the bridge plays. These tests judge the path, not the delay.
+    A 100 ms jitter buffer (target_fill 20, capacity 1 s), playout-rate regulation up to
+    ±10 % and no skip window: the stream comes from the test process or mbs_sim through this
+    loaded machine's ROS side, which delivered bursts of up to 30 samples, and with the default
+    20 ms buffer every run under the suite's load underran and skipped (11–130 samples, up to
+    18 underruns in 7 s, measured 2026-12-13); a skip blends onto a newer reference and cuts
+    corners, which judges the machine's load, not the path the bridge plays. These tests
+    judge the path, not the delay.
     """
     return start_node("franka_bridge", tmp_path, "-p", "backend:=fr3",
                       "-p", "streamer.target_fill:=20", "-p", "streamer.skew_bound:=0.1",
-                      "-p", "streamer.skip_window_s:=0.0", "-p", "streamer.capacity:=64",
+                      "-p", "streamer.skip_window_s:=0.0", "-p", "streamer.capacity:=200",
                       "-p", f"franka.robot_ip:={sim.address}",
                       "-p", "franka.realtime_config:=ignore",
                       "-p", "inertia_compensation.mass_matrix_kg:=[" + ", ".join(["0.0"] * 9)
@@ -220,11 +222,13 @@ def test_reference_stall_ramps_the_robot_to_rest_and_it_stays_there(bridge_sessi
     observer.wait_for(lambda: np.all(twists(observer)[1][-3:] == 0.0), 30.0, "rest")
     time.sleep(1.0)
     t_tw, tw = twists(observer)
-    moving_at_stall = np.linalg.norm(tw[(t_tw > stall_s - 0.3) & (t_tw < stall_s)][:, :3], axis=1)
-    assert moving_at_stall.max() > 0.05
     after = t_tw > stall_s
     zero = np.all(tw == 0.0, axis=1)
     first_zero = t_tw[after & zero][0]
+    # moving when the samples ran out: the buffered ones (100 ms, start_bridge) play after the
+    # stall, so the robot's fastest part can lie between the last sample and the ramp's end
+    playing = (t_tw > stall_s - 0.3) & (t_tw < first_zero)
+    assert np.linalg.norm(tw[playing][:, :3], axis=1).max() > 0.05
     assert np.all(zero[t_tw >= first_zero]), "the command left zero again"
     assert any(s.state in ("HOLDING", "RAMPING_DOWN") for s in statuses(observer))
     assert all(s.last_error == "" for s in statuses(observer))
