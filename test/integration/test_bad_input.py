@@ -4,7 +4,9 @@ parameters or models make a node refuse to start and say which."""
 from __future__ import annotations
 
 import math
+import sys
 import time
+from pathlib import Path
 
 import pytest
 from geometry_msgs.msg import WrenchStamped
@@ -12,6 +14,7 @@ from geometry_msgs.msg import WrenchStamped
 from exucobot_bridge.runtime.processes import Observer, start_node
 
 pytestmark = pytest.mark.dds
+PUSH = f"input:={Path(sys.prefix) / 'share/exucobot_bridge/data/user_push.mcap'}"
 
 
 @pytest.mark.parametrize(("executable", "args", "named"), [
@@ -25,6 +28,11 @@ pytestmark = pytest.mark.dds
     ("mbs_sim", ("-p", "model_params:=[length_m]"), "'length_m' must be 'name=number'"),
     ("mbs_sim", ("-p", "locked_axes:=[w]"), "unknown axis 'w'"),
     ("mbs_sim", ("-p", "effort.max_force_n:=-1.0"), "max_force_n"),
+    ("effort_replay", (), "the MCAP file to replay is not set"),
+    ("effort_replay", ("-p", PUSH, "-p", "sign:=2.0"), "sign must be 1 or -1, got 2.0"),
+    ("effort_replay", ("-p", PUSH, "-p", "delay_s:=-1.0"), "delay_s must be >= 0, got -1.0"),
+    ("effort_replay", ("-p", PUSH, "-p", "wait_for_subscribers:=-1"),
+     "wait_for_subscribers must be >= 0, got -1"),
 ])
 def test_node_refuses_to_start_on_invalid_input_and_names_it(tmp_path, executable, args,
                                                              named) -> None:

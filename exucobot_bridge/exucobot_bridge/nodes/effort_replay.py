@@ -90,6 +90,7 @@ class EffortReplay(Node):
             loop=bool(self.declare_parameter("loop", False).value))
         self.trigger = str(self.declare_parameter("start_after_topic", "").value)
         self.delay_s = float(self.declare_parameter("delay_s", 0.0).value)
+        self.wait_for_subscribers = int(self.declare_parameter("wait_for_subscribers", 0).value)
         self.exit_when_done = bool(self.declare_parameter("exit_when_done", True).value)
         allow_truncated = bool(self.declare_parameter("allow_truncated", False).value)
         sign = float(self.declare_parameter("sign", -1.0).value)
@@ -103,6 +104,9 @@ class EffortReplay(Node):
                               "(-p input:=session.mcap)")
         if not (np.isfinite(self.delay_s) and self.delay_s >= 0.0):
             raise ConfigError(f"delay_s must be >= 0, got {self.delay_s}")
+        if self.wait_for_subscribers < 0:
+            raise ConfigError(f"wait_for_subscribers must be >= 0, got "
+                              f"{self.wait_for_subscribers}")
         self.path = Path(source).expanduser()
         try:
             messages, decoded = load_wrenches(self.path, self.topic, allow_truncated)
@@ -130,7 +134,9 @@ class EffortReplay(Node):
         self.get_logger().info(
             f"replaying {n} messages ({span:.2f} s) of {self.topic} from {self.path} on {output}"
             f" at rate {config.rate}{', looped' if config.loop else ''}"
-            + (f", after the first message on {self.trigger}" if self.trigger else ""))
+            + (f", after the first message on {self.trigger}" if self.trigger else "")
+            + (f", once {self.wait_for_subscribers} subscription(s) matched"
+               if self.wait_for_subscribers else ""))
 
     def _arm_trigger(self) -> None:
         if self._trigger_sub is not None or self._started.is_set():
@@ -148,6 +154,12 @@ class EffortReplay(Node):
                 return
         if self._stop.wait(self.delay_s):
             return
+        if self.pub.get_subscription_count() < self.wait_for_subscribers:
+            self.get_logger().info(f"waiting for {self.wait_for_subscribers} matched "
+                                   f"subscription(s) on {self.pub.topic_name}")
+            while self.pub.get_subscription_count() < self.wait_for_subscribers:
+                if self._stop.wait(0.05):
+                    return
         due = self.schedule.due_s
         passes = 0
         while not self._stop.is_set():
