@@ -390,11 +390,13 @@ def test_config_rejects_a_bad_value_naming_the_field(field: str, value: object) 
 @settings(max_examples=8, deadline=None)
 @given(
     st.lists(st.floats(-1.0, 1.0), min_size=6, max_size=6),
-    st.floats(0.5, 3.0),
+    st.floats(0.5, 2.0),
     st.integers(0, 2**31),
 )
 def test_smooth_commands_within_the_limits_never_trip_an_error(amplitude, frequency_hz, seed):
-    # up to 0.15 m/s and 0.3 rad/s, sinusoidal at 0.5-3 Hz, faded in: well inside every limit
+    # up to 0.15 m/s and 0.3 rad/s, sinusoidal at 0.5-2 Hz, faded in: inside every limit, the
+    # joints' too (at 2.75 Hz, 0.087 m/s along x with 0.17 rad/s about y asked joint 2 for
+    # 7.59 rad/s², 1.01x its limit: the mock rightly tripped, as the robot would)
     scale = np.array([0.15] * 3 + [0.3] * 3) / math.sqrt(3.0)
     peak = np.asarray(amplitude) * scale
     mock = MockPanda(MockPandaConfig(seed=seed))
