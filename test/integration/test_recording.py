@@ -177,13 +177,6 @@ def test_channels_carry_the_metadata_rosbag2_writes(recorded_session):
                    for t, i in scan.channels.items()}
     assert reliability["/exucobot/reference"] == "best_effort"
     assert reliability["/franka/ee_pose"] == "reliable"
-    # rosbag2's own record: the bag metadata version (9: the policy names above) and counts
-    bag = yaml.safe_load(scan.metadata["rosbag2"]["serialized_metadata"])
-    assert bag["version"] == 9 and bag["relative_file_paths"] == [path.name]
-    assert bag["message_count"] == sum(scan.counts.values())
-    assert {t["topic_metadata"]["name"]: t["message_count"]
-            for t in bag["topics_with_message_count"] if t["message_count"]} == {
-                topic: n for topic, n in scan.counts.items() if n}
 
 
 def test_the_report_runs_on_the_recording(recorded_session, tmp_path):

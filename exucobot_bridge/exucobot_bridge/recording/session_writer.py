@@ -15,7 +15,6 @@ from typing import Any
 
 from mcap.writer import CompressionType, Writer
 
-from exucobot_bridge.recording.bag_metadata import RECORD_NAME, TopicCount, rosbag2_metadata
 from exucobot_bridge.recording.errors import DiskFullError, RecordingFileError
 from exucobot_bridge.recording.message_definitions import expanded_definition, schema_name
 
@@ -88,8 +87,6 @@ class _OpenFile:
     stream: _WholeWrites
     writer: Writer
     first_log_time_ns: int | None = None
-    last_log_time_ns: int = 0
-    counts: dict[str, int] = field(default_factory=dict)  # topic -> messages in this file
     channel_ids: dict[str, int] = field(default_factory=dict)
     schema_ids: dict[str, int] = field(default_factory=dict)
 
@@ -157,21 +154,12 @@ class SessionWriter:
             raise RecordingFileError(f"writing {self.path} failed: {exc}") from exc
 
     def _finish_file(self, metadata: dict[str, dict[str, str]]) -> None:
-        """Close the current file with its summary, rosbag2's own metadata record and
-        `metadata` (each split file carries its own: it is read on its own)."""
         assert self._file is not None
         f = self._file
         self._file = None
-        start_ns = f.first_log_time_ns if f.first_log_time_ns is not None else 0
-        topics = [TopicCount(t, self._channels[t].type_name,
-                             self._channels[t].offered_qos_profiles, self._channels[t].type_hash,
-                             f.counts.get(t, 0)) for t in f.channel_ids]
-        records = {RECORD_NAME: rosbag2_metadata(f.path.name, start_ns,
-                                                 max(start_ns, f.last_log_time_ns), topics),
-                   **metadata}
         try:
             def finish() -> None:
-                for name, values in records.items():
+                for name, values in metadata.items():
                     f.writer.add_metadata(name, values)
                 f.writer.finish()  # type: ignore[no-untyped-call]
             self._guard(finish)
@@ -224,8 +212,6 @@ class SessionWriter:
                                                  publish_time=publish_time_ns, data=data,
                                                  sequence=self.written[topic]))
         self.written[topic] += 1
-        f.counts[topic] = f.counts.get(topic, 0) + 1
-        f.last_log_time_ns = max(f.last_log_time_ns, log_time_ns)
         self.flush(log_time_ns, force=False)
 
     def flush(self, now_ns: int, force: bool = True) -> None:
