@@ -111,7 +111,8 @@ def skipped_samples(observer: Observer) -> int:
     the newest of a burst that arrived while the loop was starting)."""
     st = statuses(observer)
     playing = [s for s in st if s.state == "PLAYING"]
-    return st[-1].skipped_samples - playing[0].skipped_samples if playing else 0
+    assert playing, f"the bridge never reported PLAYING: {[s.state for s in st]}"
+    return st[-1].skipped_samples - playing[0].skipped_samples
 
 
 def measured_ee(observer: Observer, fk: Fk) -> tuple[np.ndarray, np.ndarray]:

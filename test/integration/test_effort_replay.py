@@ -239,14 +239,20 @@ def test_replay_straight_into_mbs_sim_swings_the_pendulum_the_robot_follows(tmp_
     log = sim.log()
     assert "wrench calibrated" in log and "simulation running" in log, log
     assert " 0 wrenches rejected" in log, log
-    wrenches = observer.get(TOPIC)
     recorded = list(iter_recording(PUSH, [TOPIC]))
-    assert len(wrenches) <= len(recorded)  # only the replay publishes there
+    got = observer.get(TOPIC)
+    # only the replay publishes there (the bridge's wrench is remapped away): the recording's
+    # messages once, give or take what this observer missed
+    assert 0.9 * len(recorded) <= len(got) <= len(recorded), (len(got), len(recorded))
+    # calibrated on the untouched start: the offset is the recording's first 0.5 s
+    first = [deserialize_message(m.data, WrenchStamped).wrench.force.x for m in recorded[:125]]
+    offset = re.search(r"offset \[([-\d.]+),", log)
+    assert offset and float(offset[1]) == pytest.approx(np.mean(first), abs=0.05), log
     refs = [r.msg for r in observer.get("/exucobot/reference")]
     assert refs and refs[0].sequence <= 1, f"the observer missed the reference's start\n{log}"
     x = np.array([m.position.x for m in refs])
     swing = x - x[0]
     assert swing.max() > 0.005, f"the replayed push moved the reference {swing.max() * 1e3:.2f} mm"
-    assert swing.max() > -swing.min()  # first along the push (+x)
+    assert np.argmax(swing) < np.argmin(swing)  # first along the push (+x), then back
     ee = np.array([r.msg.pose.position.x for r in observer.get("/franka/ee_pose")])
     assert ee.max() - ee[0] > 0.8 * swing.max(), (ee.max() - ee[0], swing.max())

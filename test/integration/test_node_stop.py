@@ -41,34 +41,40 @@ def test_the_first_signal_only_records_the_request(stop_request, sig):
     assert stop_request.signal_name == signal.Signals(sig).name
 
 
-def test_a_second_signal_raises_keyboard_interrupt(stop_request):
+def test_a_further_signal_while_stopping_is_reported_not_raised(stop_request, capfd):
     os.kill(os.getpid(), signal.SIGINT)
-    with pytest.raises(KeyboardInterrupt):
-        os.kill(os.getpid(), signal.SIGINT)
-        for _ in range(1000):
-            pass
+    os.kill(os.getpid(), signal.SIGTERM)  # e.g. a launcher escalating while the node closes
+    for _ in range(1000):
+        pass
+    assert stop_request.signal_name == "SIGINT"  # the first one stops
+    assert "SIGTERM: already stopping on SIGINT" in capfd.readouterr().err
 
 
 @pytest.mark.dds
-def test_a_node_taking_1khz_messages_exits_0_on_every_sigint(tmp_path):
-    """The recorder takes every message of a 1 kHz stream; signals land at spread-out moments."""
+def test_a_node_taking_typed_messages_and_stepping_exudyn_exits_0_on_every_signal(tmp_path):
+    """mbs_sim converts every 1 kHz pose and 250 Hz wrench into Python messages (where rclpy's
+    handler once turned a SIGINT into a RuntimeError, in vr_sync) and steps Exudyn at 200 Hz;
+    SIGINT and SIGTERM land at spread-out moments. A smoke test at the process level: the
+    deterministic check of the handlers is above, this shows the node stops cleanly as a whole."""
     log = tmp_path / "load.log"
     load = NodeProcess("sequenced_publisher", subprocess.Popen(
-        [sys.executable, str(SUPPORT / "sequenced_publisher.py"), "--duration", "120"],
+        [sys.executable, str(SUPPORT / "sequenced_publisher.py"), "--duration", "120",
+         "--pose-topic", "/franka/ee_pose", "--wrench-topic", "/franka/external_wrench",
+         "--frame", "panda_link0"],
         stdout=log.open("w"), stderr=subprocess.STDOUT), log)
     try:
-        for round_ in range(6):
-            out = tmp_path / f"r{round_}.mcap"
-            (tmp_path / f"r{round_}").mkdir()
-            rec = start_node("recorder", tmp_path / f"r{round_}", "-p", f"output:={out}",
-                             params_file=None)
+        for round_ in range(4):
+            run_dir = tmp_path / f"r{round_}"
+            run_dir.mkdir()
+            sim = start_node("mbs_sim", run_dir, "-p", "effort.calibration_samples:=50")
             deadline = time.monotonic() + 60.0
-            while "/load/pose" not in rec.log() and time.monotonic() < deadline:
-                assert rec.popen.poll() is None, rec.log()
+            while "simulation running" not in sim.log() and time.monotonic() < deadline:
+                assert sim.popen.poll() is None, sim.log()
                 time.sleep(0.05)
-            time.sleep(0.3 + 0.137 * round_)  # mid-stream, a different phase each round
+            assert "simulation running" in sim.log(), sim.log()
+            time.sleep(0.2 + 0.137 * round_)  # mid-stream, a different phase each round
             sig = signal.SIGINT if round_ % 2 == 0 else signal.SIGTERM
-            assert rec.stop(sig, timeout_s=30.0) == 0, rec.log()[-3000:]
-            assert "Traceback" not in rec.log(), rec.log()[-3000:]
+            assert sim.stop(sig, timeout_s=30.0) == 0, sim.log()[-3000:]
+            assert "Traceback" not in sim.log(), sim.log()[-3000:]
     finally:
         load.stop()

@@ -20,12 +20,17 @@ def main() -> int:
     parser = argparse.ArgumentParser()
     parser.add_argument("--duration", type=float, default=3.0)
     parser.add_argument("--subscribers", type=int, default=1)
+    parser.add_argument("--pose-topic", default="/load/pose")
+    parser.add_argument("--wrench-topic", default="/load/wrench")
+    parser.add_argument("--frame", default="",
+                        help="header.frame_id of every message (and a robot-like pose at rest) "
+                             "instead of the sequence numbers")
     args = parser.parse_args()
     rclpy.init()
     node = rclpy.create_node("sequenced_publisher")
     qos = QoSProfile(depth=100)
-    pose_pub = node.create_publisher(PoseStamped, "/load/pose", qos)
-    wrench_pub = node.create_publisher(WrenchStamped, "/load/wrench", qos)
+    pose_pub = node.create_publisher(PoseStamped, args.pose_topic, qos)
+    wrench_pub = node.create_publisher(WrenchStamped, args.wrench_topic, qos)
     try:
         deadline = time.monotonic() + 60.0
         while (pose_pub.get_subscription_count() < args.subscribers
@@ -37,17 +42,20 @@ def main() -> int:
         time.sleep(0.5)  # the subscriber's reader is matched both ways
         print("publishing", flush=True)
         pose, wrench = PoseStamped(), WrenchStamped()
+        if args.frame:  # the mock Panda's ready pose, flange down
+            pose.pose.position.x, pose.pose.position.z = 0.3069, 0.5303
+            pose.pose.orientation.x, pose.pose.orientation.w = 1.0, 0.0
         n_pose = n_wrench = 0
         start = time.monotonic()
         while time.monotonic() - start < args.duration:
             stamp = divmod(time.time_ns(), 1_000_000_000)
             pose.header.stamp.sec, pose.header.stamp.nanosec = stamp
-            pose.header.frame_id = str(n_pose)
+            pose.header.frame_id = args.frame or str(n_pose)
             pose_pub.publish(pose)
             n_pose += 1
             if n_pose % 4 == 0:
                 wrench.header.stamp = pose.header.stamp
-                wrench.header.frame_id = str(n_wrench)
+                wrench.header.frame_id = args.frame or str(n_wrench)
                 wrench_pub.publish(wrench)
                 n_wrench += 1
             target = start + n_pose * 1e-3

@@ -33,13 +33,16 @@ STOP_POLL_S = 0.05
 
 
 class StopRequest:
-    """SIGINT/SIGTERM handlers that only record the request; a second signal raises.
+    """SIGINT/SIGTERM handlers that only record the request; they never raise.
 
     rclpy's own handlers make Python raise KeyboardInterrupt wherever the main thread is. Inside a
     pybind11 call (rclpy's message take, an Exudyn step) pybind11 swallows that exception and
     raises "Unable to convert call argument" instead, with the interrupt lost from the chain, so
-    a clean stop looked like a crash (CI, 2026-12-13). These handlers raise nothing on the first
-    signal: the spin loop sees the request between callbacks and returns.
+    a clean stop looked like a crash (CI, 2026-12-13). These handlers raise nothing: the spin loop
+    sees the request between callbacks and returns, then the node closes (the recorder finishes
+    its file, the bridge ramps the robot to rest). A further signal while it closes — Ctrl-C
+    twice, or a launcher sending SIGINT then SIGTERM — must not cut that short: it is reported
+    on stderr and otherwise ignored (SIGKILL still ends the process).
     """
 
     def __init__(self) -> None:
@@ -51,9 +54,12 @@ class StopRequest:
         signal.signal(signal.SIGTERM, self._on_signal)
 
     def _on_signal(self, signum: int, _frame: FrameType | None) -> None:
+        name = signal.Signals(signum).name
         if self.event.is_set():
-            raise KeyboardInterrupt  # a second Ctrl-C: the user insists
-        self.signal_name = signal.Signals(signum).name
+            print(f"{name}: already stopping on {self.signal_name}, finishing cleanly first",
+                  file=sys.stderr, flush=True)
+            return
+        self.signal_name = name
         self.event.set()
 
 
@@ -65,7 +71,8 @@ def run_node(make_node: Callable[[], Node], args: list[str] | None = None) -> in
 
     A node whose constructor raises ValueError or an rclpy ParameterException (an invalid
     parameter or value type; the message names it) is reported on stderr and the process exits 2
-    without a traceback.
+    without a traceback. A signal during the constructor (connecting to the robot, building the
+    model) is acted on once the constructor returns: the node then closes without spinning.
     """
     # discovery stays on this machine unless the user asks for more (two-PC setup: README)
     os.environ.setdefault("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
@@ -83,15 +90,15 @@ def run_node(make_node: Callable[[], Node], args: list[str] | None = None) -> in
             executor.spin_once(timeout_sec=STOP_POLL_S)
         return 0
     except (KeyboardInterrupt, ExternalShutdownException):
-        return 0  # a second signal, or the context shut down under the executor
+        return 0  # raised by node code on a stop, or the context shut down under the executor
     except (ValueError, ParameterException, ExucobotBridgeError) as exc:
         if node is not None and (stop.event.is_set() or not rclpy.ok()):
             return 0  # see below
         print(f"refusing to start: {exc}", file=sys.stderr)
         return 2
     except Exception as exc:
-        # a second signal's KeyboardInterrupt inside a pybind11 call surfaces as another error,
-        # and an error raised while the context goes down is part of the stop, not a failure
+        # an error raised while the node stops or the context goes down is part of the stop,
+        # not a failure
         if node is not None and (stop.event.is_set() or not rclpy.ok() or interrupted(exc)):
             return 0
         raise

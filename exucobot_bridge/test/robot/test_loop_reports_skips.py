@@ -1,5 +1,6 @@
-"""The loop publishes the streamer's lag-recovery skips in its state slot (StreamerStatus
-skipped_samples): a run in which samples were skipped must be visible to the node and the report."""
+"""The loop writes the streamer's lag-recovery skips into its state slot, where the node reads
+them for StreamerStatus.skipped_samples (the node and the report are covered by the franky-sim
+and recording tests that read that field)."""
 
 from __future__ import annotations
 
