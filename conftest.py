@@ -1,17 +1,40 @@
-"""Settings for every test of the workspace: property-based tests run a fixed set of examples.
+"""Settings for every test of the workspace.
 
-Hypothesis draws new examples on every run unless told otherwise, so a CI run could fail on an
-example no earlier run tried (it did, 2026-12-13, in test_mock_panda). `derandomize` makes the
-examples a function of the test alone: the same examples every run, locally and in CI. Explore
-with new examples by running `pytest --hypothesis-profile=explore` (or HYPOTHESIS_PROFILE).
+Property-based tests run a fixed set of examples: Hypothesis draws new examples on every run
+unless told otherwise, so a CI run could fail on an example no earlier run tried (it did,
+2026-12-13, in test_mock_panda). `derandomize` makes the examples a function of the test alone.
+Explore with new examples: `HYPOTHESIS_PROFILE=explore make test`.
+
+Stale Fast DDS shared-memory segments are removed before the session: every process the tests
+SIGKILL (on purpose: the recorder's crash test, a simulation dying under vr_sync) leaves its
+`/dev/shm/fastrtps_*` files behind, and with a few hundred of them from earlier runs on this
+machine the next runs' DDS traffic stalled often enough to fail the haptic-loop underrun check
+(2 of 3 runs; 0 of 2 after removing them). Only files no live process maps or holds are removed.
 """
 
 from __future__ import annotations
 
+import importlib.util
 import os
+from pathlib import Path
 
 from hypothesis import settings
 
 settings.register_profile("ci", derandomize=True, database=None, print_blob=True)
 settings.register_profile("explore", derandomize=False)
 settings.load_profile(os.environ.get("HYPOTHESIS_PROFILE", "ci"))
+
+
+def _shm_cleanup():  # test/support is on the path only once pytest has read its ini options
+    spec = importlib.util.spec_from_file_location(
+        "shm_cleanup", Path(__file__).parent / "test" / "support" / "shm_cleanup.py")
+    assert spec is not None and spec.loader is not None
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    return module
+
+
+def pytest_sessionstart(session: object) -> None:
+    removed = _shm_cleanup().remove_stale_fastdds_segments()
+    if removed:
+        print(f"removed {removed} stale Fast DDS shared-memory files from /dev/shm")

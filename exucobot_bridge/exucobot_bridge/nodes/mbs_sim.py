@@ -20,10 +20,9 @@ from std_srvs.srv import Trigger
 from exucobot_bridge.effort import EffortFilter, EffortFilterConfig
 from exucobot_bridge.errors import ConfigError
 from exucobot_bridge.frames.mbs_base_mapping import MbsBaseMapping
-from exucobot_bridge.model import InteractiveModel, ModelConfig, RealtimePacer, SolverError
+from exucobot_bridge.model import InteractiveModel, ModelConfig, RealtimePacer
 from exucobot_bridge.model.signature import model_signature
 from exucobot_bridge.nodes import conversions as conv
-from exucobot_bridge.nodes.node_main import interrupted as _interrupted
 from exucobot_bridge.nodes.node_main import run_node
 from exucobot_bridge.nodes.params import declare_config, declare_str_list
 from exucobot_bridge.trajectory.reference_sample import ReferenceSample
@@ -210,10 +209,6 @@ class MbsSim(Node):
         sim_before_s = self.model.sim_time_s
         try:
             self._advance_and_publish()
-        except SolverError as exc:
-            if _interrupted(exc):  # SIGINT landed inside an Exudyn step: a clean shutdown
-                raise KeyboardInterrupt from exc
-            raise
         finally:
             self._compute_s += (time.perf_counter_ns() - started_ns) * 1e-9
             self._cpu_s += (time.thread_time_ns() - started_cpu_ns) * 1e-9

@@ -17,17 +17,6 @@ from rclpy.signals import SignalHandlerOptions
 
 from exucobot_bridge.errors import ExucobotBridgeError
 
-
-def interrupted(exc: BaseException) -> bool:
-    """True if a KeyboardInterrupt is anywhere in the exception's cause/context chain."""
-    seen: BaseException | None = exc
-    while seen is not None:
-        if isinstance(seen, KeyboardInterrupt):
-            return True
-        seen = seen.__cause__ or seen.__context__
-    return False
-
-
 # how often the spin loop looks at the stop request (the longest a SIGINT waits to be seen)
 STOP_POLL_S = 0.05
 
@@ -96,10 +85,10 @@ def run_node(make_node: Callable[[], Node], args: list[str] | None = None) -> in
             return 0  # see below
         print(f"refusing to start: {exc}", file=sys.stderr)
         return 2
-    except Exception as exc:
+    except Exception:
         # an error raised while the node stops or the context goes down is part of the stop,
         # not a failure
-        if node is not None and (stop.event.is_set() or not rclpy.ok() or interrupted(exc)):
+        if node is not None and (stop.event.is_set() or not rclpy.ok()):
             return 0
         raise
     finally:
