@@ -22,6 +22,9 @@ uint64 skipped_samples
 uint64 rejected_samples
 # reason of the last rejection, empty if none
 string last_reject_reason
+# largest gap between two reference samples arriving at the node in the report window [s]
+# (what DDS and the node's executor delivered; a gap beyond the buffer's time is an underrun)
+float64 reference_arrival_gap_max
 # distance between reference and measured end-effector position [m]
 float64 drift
 # commands changed by the limit guard [1]

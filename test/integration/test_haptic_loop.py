@@ -89,18 +89,26 @@ def test_loop_runs_without_robot_error_or_steady_state_underrun(pushed_loop) -> 
     # so on this non-RT 2-core machine a stall of the sample stream longer than the buffer
     # (target fill x period = 20 ms) is a real underrun. Every underrun while playing must be
     # explained by such a measured stall: a gap in the reference stream's arrivals (seen by
-    # this observer) or a loop period beyond the buffer in that status window.
+    # this observer, or by the bridge's node itself: its executor can stall while the
+    # observer's does not) or a loop period beyond the buffer, in that status window or the
+    # next (a late sample's gap is counted when it arrives, after the underrun).
     arrivals = np.array([r.stamp_s for r in observer.get("/exucobot/reference")])
     gaps = arrivals[1:][np.diff(arrivals) > 0.02]
     stamps = [r.stamp_s for r in observer.get("/franka/status") if r.msg.state == "PLAYING"]
-    for (t_prev, prev), (t, s) in itertools.pairwise(zip(stamps, playing, strict=True)):
+    windows = list(zip(stamps, playing, strict=True))
+    for i, ((t_prev, prev), (t, s)) in enumerate(itertools.pairwise(windows)):
         if s.underruns == prev.underruns:
             continue
+        after = windows[i + 2][1] if i + 2 < len(windows) else s
         stalled_loop = s.loop_period_max > 0.02
         stalled_stream = np.any((gaps > t_prev - 0.3) & (gaps < t + 0.05))
-        assert stalled_loop or stalled_stream, (
+        stalled_at_bridge = max(s.reference_arrival_gap_max,
+                                after.reference_arrival_gap_max) > 0.02
+        assert stalled_loop or stalled_stream or stalled_at_bridge, (
             f"underrun between {t_prev:.3f} and {t:.3f} s without a measured stall (loop "
-            f"period max {s.loop_period_max * 1e3:.1f} ms, no reference gap > 20 ms)")
+            f"period max {s.loop_period_max * 1e3:.1f} ms, no reference gap > 20 ms at this "
+            f"observer, largest gap at the bridge "
+            f"{max(s.reference_arrival_gap_max, after.reference_arrival_gap_max) * 1e3:.1f} ms)")
 
 
 def test_calibration_keeps_the_untouched_pendulum_at_rest(pushed_loop) -> None:

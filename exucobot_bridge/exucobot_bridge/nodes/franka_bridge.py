@@ -88,6 +88,8 @@ class FrankaBridge(Node):
         self._last_version = -1
         self._last_errors = 0
         self._ring_full = 0
+        self._last_reference_s: float | None = None  # monotonic arrival of the last sample
+        self._reference_gap_max_s = 0.0  # in the current status window
         self._hist_prev = self.loop.period_histogram()
         self.create_timer(1.0 / rates["pose_rate_hz"], self._publish_pose)
         self.create_timer(1.0 / rates["joint_state_rate_hz"], self._publish_joint_state)
@@ -111,6 +113,11 @@ class FrankaBridge(Node):
 
     # ------------------------------------------------------------------------------ inputs
     def _on_reference(self, msg: ReferenceSampleMsg) -> None:
+        now_s = time.monotonic()
+        if self._last_reference_s is not None:
+            self._reference_gap_max_s = max(self._reference_gap_max_s,
+                                            now_s - self._last_reference_s)
+        self._last_reference_s = now_s
         if msg.header.frame_id and msg.header.frame_id != self.frame_id:
             self.get_logger().warn(f"reference sample {msg.sequence} in frame "
                                    f"'{msg.header.frame_id}', expected '{self.frame_id}': dropped",
@@ -178,6 +185,7 @@ class FrankaBridge(Node):
         msg.duplicate_samples = snap.int(L.S_DUPLICATES)
         msg.dropped_samples = snap.int(L.S_DROPPED) + self._ring_full
         msg.skipped_samples = snap.int(L.S_SKIPPED)
+        msg.reference_arrival_gap_max, self._reference_gap_max_s = self._reference_gap_max_s, 0.0
         msg.rejected_samples = snap.int(L.S_REJECTED)
         msg.last_reject_reason = text["last_reject_reason"]
         msg.drift, msg.skew_factor = float(snap.record[L.S_DRIFT]), float(snap.record[L.S_SKEW])
