@@ -162,16 +162,35 @@ def ee_after_replay_start(result) -> tuple[np.ndarray, np.ndarray]:
     return t, p
 
 
+def undisturbed(result) -> str:
+    """'' if the session kept real time — the simulation never behind, no underrun while
+    playing — else what disturbed it. Only such sessions can be compared: a scheduling stall of
+    this 2-core machine changes when the replayed force meets the simulation."""
+    if "behind real time 0 times" not in result.sim.log():
+        return "mbs_sim fell behind real time"
+    playing = [r.msg.underruns for r in result.observer.get("/franka/status")
+               if r.msg.state == "PLAYING"]
+    if playing and playing[-1] != playing[0]:
+        return f"{playing[-1] - playing[0]} underrun(s) while playing"
+    return ""
+
+
 @pytest.fixture(scope="module")
 def two_replays(tmp_path_factory):
     runs = []
     for i in range(2):
-        run_dir = tmp_path_factory.mktemp(f"replay{i}")
-        spec = SessionSpec(duration_s=6.0, push_duration_s=0.0, replay_file=PUSH,
-                           replay_delay_s=0.5)
-        result = run_session(spec, run_dir)
-        assert result.replay is not None and result.replay.popen.returncode == 0, \
-            result.replay.log()
+        for attempt in range(3):
+            run_dir = tmp_path_factory.mktemp(f"replay{i}_{attempt}")
+            spec = SessionSpec(duration_s=6.0, push_duration_s=0.0, replay_file=PUSH,
+                               replay_delay_s=0.5)
+            result = run_session(spec, run_dir)
+            assert result.replay is not None and result.replay.popen.returncode == 0, \
+                result.replay.log()
+            disturbed = undisturbed(result)
+            if not disturbed:
+                break
+            print(f"replay {i} attempt {attempt}: {disturbed}; running it again")
+        assert not disturbed, f"replay {i}: every attempt was disturbed ({disturbed})"
         runs.append(ee_after_replay_start(result))
     return runs
 

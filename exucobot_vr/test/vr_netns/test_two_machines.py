@@ -201,8 +201,19 @@ def test_robot_loop_is_unaffected_by_the_lossy_and_by_a_cut_link(link_run: LinkR
     clean = [s for s in run.status if s["t"] < run.t_loss_on]
     linked = [s for s in run.status if run.t_loss_on <= s["t"] <= run.t_unblock]
     assert len(clean) > 20 and len(linked) > 100, (len(clean), len(linked))
-    assert all(s["state"] == "PLAYING" and s["last_error"] == "" for s in linked), [
-        (s["state"], s["last_error"]) for s in linked if s["state"] != "PLAYING"][:5]
+    assert all(s["last_error"] == "" for s in linked), linked[-1]["last_error"]
+    # it keeps playing: a window that is not PLAYING (an underrun hold) must be explained by a
+    # stall measured on the robot side — a reference gap beyond the 20 ms buffer at the bridge
+    # or a loop period beyond it, in that window or a neighbour — not by the link, which the
+    # samples never cross (this 2-core machine's scheduling stalls the nodes now and then)
+    for i, s in enumerate(linked):
+        if s["state"] == "PLAYING":
+            continue
+        around = linked[max(0, i - 1):i + 2]  # a late sample's gap is counted when it arrives
+        stalled = max(max(w["reference_arrival_gap_max"], w["loop_period_max"])
+                      for w in around) > 0.02
+        assert stalled and s["state"] in ("HOLDING", "WAITING_FOR_FILL"), (
+            f"{s['state']} at {s['t']:.2f} s without a robot-side stall: {around}")
     for field in ("dropped_samples", "rejected_samples"):
         assert linked[-1][field] == clean[-1][field], (field, clean[-1], linked[-1])
     print(f"robot loop: underruns {clean[0]['underruns']} -> {clean[-1]['underruns']} (clean "

@@ -15,7 +15,7 @@ from exucobot_interfaces.msg import StreamerStatus
 
 FIELDS = ("underruns", "late_samples", "dropped_samples", "rejected_samples", "loop_overruns",
           "loop_period_mean", "loop_period_p99", "loop_period_max", "robot_mode", "last_error",
-          "buffer_fill", "state")
+          "buffer_fill", "state", "reference_arrival_gap_max")
 
 
 def main() -> None:
