@@ -25,6 +25,7 @@ PUSH = next(p for p in (
     __import__("pathlib").Path(__file__).resolve().parents[2]
     / "exucobot_bridge/data/user_push.mcap") if p.is_file())
 TOPIC = "/franka/external_wrench"
+COMPARED_AFTER_ONSET_S = 3.5  # the replay-twice test compares this long after the onset
 
 
 def recorded_times_s() -> np.ndarray:
@@ -163,15 +164,12 @@ def ee_after_replay_start(result) -> tuple[np.ndarray, np.ndarray]:
 
 
 def undisturbed(result) -> str:
-    """'' if the session kept real time — the simulation never behind, no underrun while
-    playing — else what disturbed it. Only such sessions can be compared: a scheduling stall of
-    this 2-core machine changes when the replayed force meets the simulation."""
+    """'' if the simulation kept real time, else what disturbed it. Only such sessions can be
+    compared: when mbs_sim falls behind, its pacer drops time and the replayed force meets
+    another simulation state. (Underruns are not excluded: on this 2-core machine most sessions
+    have one to three, and the runs still agree within the bound.)"""
     if "behind real time 0 times" not in result.sim.log():
         return "mbs_sim fell behind real time"
-    playing = [r.msg.underruns for r in result.observer.get("/franka/status")
-               if r.msg.state == "PLAYING"]
-    if playing and playing[-1] != playing[0]:
-        return f"{playing[-1] - playing[0]} underrun(s) while playing"
     return ""
 
 
@@ -186,12 +184,13 @@ def two_replays(tmp_path_factory):
             result = run_session(spec, run_dir)
             assert result.replay is not None and result.replay.popen.returncode == 0, \
                 result.replay.log()
+            t, p = ee_after_replay_start(result)
             disturbed = undisturbed(result)
             if not disturbed:
                 break
             print(f"replay {i} attempt {attempt}: {disturbed}; running it again")
         assert not disturbed, f"replay {i}: every attempt was disturbed ({disturbed})"
-        runs.append(ee_after_replay_start(result))
+        runs.append((t, p))
     return runs
 
 
@@ -208,7 +207,7 @@ def test_the_same_push_replayed_twice_moves_the_robot_the_same_way(two_replays):
     (which depends on when each process was scheduled on this loaded 2-core machine)."""
     (t1, p1), (t2, p2) = two_replays
     o1, o2 = onset_s(t1, p1), onset_s(t2, p2)
-    grid = np.arange(-0.2, 3.5, 0.005)
+    grid = np.arange(-0.2, COMPARED_AFTER_ONSET_S, 0.005)
     a = np.column_stack([np.interp(grid + o1, t1, p1[:, k]) for k in range(2)])
     b = np.column_stack([np.interp(grid + o2, t2, p2[:, k]) for k in range(2)])
     swing = np.abs(a - a[0]).max(axis=0)
