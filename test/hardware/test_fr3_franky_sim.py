@@ -9,6 +9,7 @@ detects no collisions, so limit compliance is checked on the commands the bridge
 from __future__ import annotations
 
 import contextlib
+import dataclasses
 import signal
 import time
 
@@ -113,6 +114,16 @@ def skipped_samples(observer: Observer) -> int:
     playing = [s for s in st if s.state == "PLAYING"]
     assert playing, f"the bridge never reported PLAYING: {[s.state for s in st]}"
     return st[-1].skipped_samples - playing[0].skipped_samples
+
+
+def status_trace(observer: Observer) -> str:
+    """One line per status window: what the tests' retry messages print to explain a skip."""
+    return "\n".join(
+        f"  {s.state:8s} fill {s.buffer_fill:3d}/{s.buffer_target:<3d} underruns {s.underruns:3d} "
+        f"skipped {s.skipped_samples:4d} dropped {s.dropped_samples:3d} "
+        f"arrival gap {s.reference_arrival_gap_max * 1e3:6.1f} ms "
+        f"loop max {s.loop_period_max * 1e3:6.1f} ms skew {s.skew_factor:.3f}"
+        for s in statuses(observer))
 
 
 def measured_ee(observer: Observer, fk: Fk) -> tuple[np.ndarray, np.ndarray]:
@@ -335,36 +346,80 @@ def _pushed_session(log_dir, franky_sim):
     return observer, bridge, sim
 
 
+def played_unskipped_until_s(observer: Observer) -> float:
+    """Bridge time up to which the playout skipped nothing (inf if it never skipped): the stamp
+    of the last status window before the first one that counts a skip while playing."""
+    st = statuses(observer)
+    playing = [i for i, s in enumerate(st) if s.state == "PLAYING"]
+    assert playing, f"the bridge never reported PLAYING: {[s.state for s in st]}"
+    base = st[playing[0]].skipped_samples
+    for prev, s in zip(st[playing[0]:], st[playing[0] + 1:], strict=False):
+        if s.skipped_samples > base:
+            return header_s(prev)
+    return np.inf
+
+
+@dataclasses.dataclass(frozen=True)
+class PushRun:
+    """What one pushed session showed: the reference's swing and the robot's path (FK of
+    franky-sim's joints) up to the first skip."""
+    first_sequence: int
+    skipped: int
+    judged_s: float         # seconds of the robot's path judged (up to the first skip)
+    swing_max_m: float      # the reference's largest +x excursion from its start
+    swing_min_m: float
+    moved_max_m: float      # the robot's largest +x excursion, judged span
+    tube_max_m: float       # the judged path's largest distance from the reference path
+
+    @property
+    def reached_peak(self) -> bool:
+        return self.moved_max_m > self.swing_max_m - PATH_TUBE_M
+
+
+def judge_push(observer: Observer, fk: Fk) -> PushRun:
+    records = observer.get("/exucobot/reference")
+    ref = np.array([[r.msg.position.x, r.msg.position.y, r.msg.position.z] for r in records])
+    t_meas, meas = measured_ee(observer, fk)
+    swing = ref[:, 0] - ref[0, 0]
+    judged = (t_meas >= records[0].stamp_s) & (t_meas < played_unskipped_until_s(observer))
+    path = meas[judged]
+    some = len(path) > 1  # else a skip came first: nothing to judge, the session runs again
+    return PushRun(
+        first_sequence=records[0].msg.sequence, skipped=skipped_samples(observer),
+        judged_s=float(t_meas[judged][-1] - t_meas[judged][0]) if some else 0.0,
+        swing_max_m=float(swing.max()), swing_min_m=float(swing.min()),
+        moved_max_m=float((path[:, 0] - ref[0, 0]).max()) if some else -np.inf,
+        tube_max_m=float(distance_to_polyline(path, ref).max()) if some else np.inf)
+
+
 def test_mbs_sim_push_swings_the_pendulum_and_the_simulated_robot_follows(tmp_path, franky_sim):
     """The closed haptic loop on franky-sim: franky-sim estimates no external wrench, so the
     bridge subtracts a scripted 5 N push along +x (franka.simulated_user_wrench) from
     O_F_ext_hat_K; mbs_sim calibrates, feels the push, swings the pendulum and streams the
-    tip; the simulated FR3 follows it."""
+    tip; the simulated FR3 follows it.
+
+    A skip of lag recovery (the playout catching up after the machine stalled the stream or
+    franky-sim's clock) blends onto a newer reference and cuts the path by design, so the path
+    is judged up to the first skip; a session whose first skip came before the robot reached
+    the swing's peak is run again (CI, 2026-12-13: all three sessions skipped 35-68 samples)."""
+    fk = Fk()
     for attempt in range(ATTEMPTS):
         observer, bridge, sim = _pushed_session(tmp_path / f"attempt{attempt}", franky_sim)
-        first = observer.get("/exucobot/reference")[0].msg.sequence
-        skipped = skipped_samples(observer)
-        if first == 1 and skipped == 0:
+        run = judge_push(observer, fk)
+        if run.first_sequence == 1 and run.reached_peak:
             break
-        print(f"attempt {attempt}: the observer missed the first {first - 1} reference samples "
-              f"(late DDS matching), lag recovery skipped {skipped} samples (franky-sim's clock "
-              "fell behind); running the session again")
-    assert skipped == 0, f"franky-sim's clock fell behind in all {ATTEMPTS} attempts"
+        print(f"attempt {attempt}: {run}; the observer missed the first "
+              f"{run.first_sequence - 1} reference samples (late DDS matching) or lag recovery "
+              f"skipped before the swing's peak; running the session again\n"
+              f"{status_trace(observer)}")
     assert sim.popen.returncode == 0, sim.log()
     assert bridge.popen.returncode == 0, bridge.log()
-    fk = Fk()
-    refs = [r.msg for r in observer.get("/exucobot/reference")]
-    assert refs[0].sequence == 1, f"the observer missed the first {refs[0].sequence - 1} samples"
-    ref = np.array([[m.position.x, m.position.y, m.position.z] for m in refs])
-    t_meas, meas = measured_ee(observer, fk)
-    start = ref[0]
-    swing = ref[:, 0] - start[0]
-    assert swing.max() > 0.005, f"the push moved the reference only {swing.max() * 1e3:.2f} mm"
-    assert swing.max() > -swing.min() * 0.5  # first along the push (+x), then swinging back
-    after_start = meas[t_meas >= observer.get("/exucobot/reference")[0].stamp_s]
-    tube = distance_to_polyline(after_start, ref)
-    assert tube.max() < PATH_TUBE_M, f"left the reference path by {tube.max() * 1e3:.2f} mm"
-    moved = after_start[:, 0] - start[0]
-    # the robot reaches the swing's peak (no samples were skipped in this run)
-    assert moved.max() > swing.max() - PATH_TUBE_M, (moved.max(), swing.max())
+    assert run.first_sequence == 1, f"the observer missed {run.first_sequence - 1} first samples"
+    assert run.swing_max_m > 0.005, f"the push moved the reference {run.swing_max_m * 1e3:.2f} mm"
+    assert run.swing_max_m > -run.swing_min_m * 0.5  # first along the push (+x), then back
+    assert run.judged_s > 1.0, run
+    assert run.tube_max_m < PATH_TUBE_M, (
+        f"left the reference path by {run.tube_max_m * 1e3:.2f} mm\n{status_trace(observer)}")
+    # the robot reaches the swing's peak before any skip
+    assert run.reached_peak, f"{run}\n{status_trace(observer)}"
     assert all(s.last_error == "" for s in statuses(observer))

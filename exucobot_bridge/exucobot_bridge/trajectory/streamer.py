@@ -130,6 +130,9 @@ class Streamer:
         self._target_fill = c.target_fill
         self._mean_duration_s = 0.0
         self._drift_m = 0.0
+        # the drift correction added to last tick's command (drift_policy 'measured'): it is
+        # recomputed every tick, so what the playout wished is the command without it
+        self._correction = [0.0, 0.0, 0.0]
         self._underruns = self._rejected = self._catch_ups = self._gaps = self._ignored = 0
         self._last_reason: str | None = None
         self._by_reason: dict[str, int] = {}
@@ -194,8 +197,12 @@ class Streamer:
                 excess = len(self._buffer) - c.capacity
                 if excess > 0:  # a burst beyond the capacity: skip the oldest, blended
                     self._jump(excess * self._mean_duration_s, missed)
-                elif missed:
-                    self._plan_blend(self._commanded_state())  # from where the robot went
+                elif missed and not self._measured_drift:
+                    # from where the robot went; with drift_policy 'measured' the bounded
+                    # correction brings the robot back (a blend re-planned at every late tick
+                    # with its position offset reset grew without bound: franky-sim with the
+                    # loop at niceness 0, 2026-12-13, 0.46 m/s around a 0.04 m/s reference)
+                    self._plan_blend(self._commanded_state())
         elif state is _H or state is _R:
             self._overdue_s += dt
             self._segment_t_s += dt
@@ -220,9 +227,13 @@ class Streamer:
         est = self._cmd_position if measured_position_base_m is None else measured_position_base_m
         ex, ey, ez = ref[0] - est[0], ref[1] - est[1], ref[2] - est[2]
         self._drift_m = math.sqrt(ex * ex + ey * ey + ez * ez)
+        corr = self._correction
         if self._measured_drift and (state is _P or state is _H):
             cx, cy, cz = drift_correction(ref, est, c.drift_gain_per_s, c.max_drift_correction_m_s)
             vx, vy, vz = vx + cx, vy + cy, vz + cz
+            corr[0], corr[1], corr[2] = cx, cy, cz
+        elif corr[0] or corr[1] or corr[2]:
+            corr[0] = corr[1] = corr[2] = 0.0
         guard = self._guard
         clamped = guard.limit(vx, vy, vz)
         cmd = guard.command
@@ -281,7 +292,7 @@ class Streamer:
                 self._state = _H
                 end = self._cmd_position if self._blend is not None else self._end_state
                 self._blend = None  # the hold extrapolates the command, blend included
-                self._segment = HoldSegment(end[0:3], self._guard.command[0:3], math.inf)
+                self._segment = HoldSegment(end[0:3], self._wished_velocity(), math.inf)
                 self._segment_t_s = self._overdue_s = overdue
                 return
             start = self._end_state
@@ -319,10 +330,18 @@ class Streamer:
         self._segment_t_s = 0.0
         self._plan_blend(self._commanded_state())
 
+    def _wished_velocity(self) -> list[float]:
+        """Last tick's command without its drift correction (m/s): what the playout asked for.
+        Blends and holds continue this, never the correction: it is recomputed every tick,
+        and carried into a blend's or a hold's velocity it would count twice."""
+        v, k = self._guard.command, self._correction
+        return [v[0] - k[0], v[1] - k[1], v[2] - k[2]]
+
     def _commanded_state(self) -> list[float]:
-        """The command continued to this tick: position (integral of the commands, already at
-        this tick), the last velocity advanced by its acceleration, that acceleration."""
-        v, a, dt = self._guard.command, self._guard.acceleration, self.config.tick_s
+        """The command continued to this tick, without its drift correction: position
+        (integral of the commands, already at this tick), the last velocity advanced by its
+        acceleration, that acceleration."""
+        v, a, dt = self._wished_velocity(), self._guard.acceleration, self.config.tick_s
         return [*self._cmd_position, v[0] + a[0] * dt, v[1] + a[1] * dt, v[2] + a[2] * dt,
                 a[0], a[1], a[2]]  # fmt: skip
 
