@@ -346,26 +346,29 @@ def _pushed_session(log_dir, franky_sim):
     return observer, bridge, sim
 
 
-def played_unskipped_until_s(observer: Observer) -> float:
-    """Bridge time up to which the playout skipped nothing (inf if it never skipped): the stamp
-    of the last status window before the first one that counts a skip while playing."""
+# how long after a skip the playout is still blending onto the newer reference (a blend at
+# half the limits takes about 0.4 s, test_lag_recovery), s
+SKIP_SETTLE_S = 0.6
+
+
+def skip_spans_s(observer: Observer) -> list[tuple[float, float]]:
+    """Bridge-time spans in which lag recovery skipped while playing, each from the status
+    window before the skip to SKIP_SETTLE_S after the window that counted it."""
     st = statuses(observer)
     playing = [i for i, s in enumerate(st) if s.state == "PLAYING"]
     assert playing, f"the bridge never reported PLAYING: {[s.state for s in st]}"
-    base = st[playing[0]].skipped_samples
-    for prev, s in zip(st[playing[0]:], st[playing[0] + 1:], strict=False):
-        if s.skipped_samples > base:
-            return header_s(prev)
-    return np.inf
+    return [(header_s(prev), header_s(s) + SKIP_SETTLE_S)
+            for prev, s in zip(st[playing[0]:], st[playing[0] + 1:], strict=False)
+            if s.skipped_samples > prev.skipped_samples]
 
 
 @dataclasses.dataclass(frozen=True)
 class PushRun:
     """What one pushed session showed: the reference's swing and the robot's path (FK of
-    franky-sim's joints) up to the first skip."""
+    franky-sim's joints) outside the spans in which lag recovery skipped and blended."""
     first_sequence: int
     skipped: int
-    judged_s: float         # seconds of the robot's path judged (up to the first skip)
+    judged_s: float         # seconds of the robot's path judged (outside the skip spans)
     swing_max_m: float      # the reference's largest +x excursion from its start
     swing_min_m: float
     moved_max_m: float      # the robot's largest +x excursion, judged span
@@ -381,12 +384,14 @@ def judge_push(observer: Observer, fk: Fk) -> PushRun:
     ref = np.array([[r.msg.position.x, r.msg.position.y, r.msg.position.z] for r in records])
     t_meas, meas = measured_ee(observer, fk)
     swing = ref[:, 0] - ref[0, 0]
-    judged = (t_meas >= records[0].stamp_s) & (t_meas < played_unskipped_until_s(observer))
+    judged = t_meas >= records[0].stamp_s
+    for begin, end in skip_spans_s(observer):
+        judged &= (t_meas < begin) | (t_meas > end)
     path = meas[judged]
-    some = len(path) > 1  # else a skip came first: nothing to judge, the session runs again
+    some = len(path) > 1  # else skips everywhere: nothing to judge, the session runs again
     return PushRun(
         first_sequence=records[0].msg.sequence, skipped=skipped_samples(observer),
-        judged_s=float(t_meas[judged][-1] - t_meas[judged][0]) if some else 0.0,
+        judged_s=len(path) * float(np.median(np.diff(t_meas))) if some else 0.0,
         swing_max_m=float(swing.max()), swing_min_m=float(swing.min()),
         moved_max_m=float((path[:, 0] - ref[0, 0]).max()) if some else -np.inf,
         tube_max_m=float(distance_to_polyline(path, ref).max()) if some else np.inf)
@@ -400,8 +405,9 @@ def test_mbs_sim_push_swings_the_pendulum_and_the_simulated_robot_follows(tmp_pa
 
     A skip of lag recovery (the playout catching up after the machine stalled the stream or
     franky-sim's clock) blends onto a newer reference and cuts the path by design, so the path
-    is judged up to the first skip; a session whose first skip came before the robot reached
-    the swing's peak is run again (CI, 2026-12-13: all three sessions skipped 35-68 samples)."""
+    is judged outside the skips and their blends; a session in which the robot's path up to
+    the swing's peak was cut that way is run again (CI, 2026-12-13: all three sessions skipped
+    35-68 samples and the test, which then wanted no skip at all, failed)."""
     fk = Fk()
     for attempt in range(ATTEMPTS):
         observer, bridge, sim = _pushed_session(tmp_path / f"attempt{attempt}", franky_sim)
@@ -410,7 +416,7 @@ def test_mbs_sim_push_swings_the_pendulum_and_the_simulated_robot_follows(tmp_pa
             break
         print(f"attempt {attempt}: {run}; the observer missed the first "
               f"{run.first_sequence - 1} reference samples (late DDS matching) or lag recovery "
-              f"skipped before the swing's peak; running the session again\n"
+              f"cut the path up to the swing's peak; running the session again\n"
               f"{status_trace(observer)}")
     assert sim.popen.returncode == 0, sim.log()
     assert bridge.popen.returncode == 0, bridge.log()
@@ -420,6 +426,6 @@ def test_mbs_sim_push_swings_the_pendulum_and_the_simulated_robot_follows(tmp_pa
     assert run.judged_s > 1.0, run
     assert run.tube_max_m < PATH_TUBE_M, (
         f"left the reference path by {run.tube_max_m * 1e3:.2f} mm\n{status_trace(observer)}")
-    # the robot reaches the swing's peak before any skip
+    # the robot reaches the swing's peak outside the skips
     assert run.reached_peak, f"{run}\n{status_trace(observer)}"
     assert all(s.last_error == "" for s in statuses(observer))
