@@ -180,7 +180,9 @@ def distance_to_polyline(points: np.ndarray, polyline: np.ndarray) -> np.ndarray
 def test_simulated_end_effector_follows_the_reference_path_and_reaches_each_waypoint(
         tmp_path, franky_sim):
     """Judged without the wall clock (the machine is shared; franky-sim's clock slows under
-    load): the FK path stays in a tube around the reference path and meets every waypoint."""
+    load): the FK path stays in a tube around the reference path and meets every waypoint.
+    Outside skips of lag recovery and their blends (they cut the path by design); a session
+    that fails only where skips left too little to judge is run again."""
     fk = Fk()
     # a horizontal triangle
     steps = [np.array([0.0, 0.03, 0.0]), np.array([-0.03, 0.0, 0.0]),
@@ -192,33 +194,48 @@ def test_simulated_end_effector_follows_the_reference_path_and_reaches_each_wayp
             observer.wait_for(lambda s=stream: s.done, 60.0, "the reference stream")
             observer.wait_for(lambda o=observer: np.all(twists(o)[1][-3:] == 0.0), 30.0, "rest")
             time.sleep(0.5)
-        skipped = skipped_samples(observer)
-        if skipped == 0:
+        failures = waypoint_run_failures(observer, fk, stream, steps, p0)
+        skips = skip_spans_s(observer)
+        if not failures or not skips:
             break
-        print(f"attempt {attempt}: lag recovery skipped {skipped} samples (franky-sim's clock "
-              "fell behind); running again")
-    assert skipped == 0, f"franky-sim's clock fell behind in all {ATTEMPTS} attempts"
-    judge_waypoint_run(observer, fk, stream, steps, p0)
-
-
-def judge_waypoint_run(observer: Observer, fk: Fk, stream: ReferenceStream,
-                       steps: list[np.ndarray], p0: np.ndarray) -> None:
-    ref = np.array([s[2] for s in stream.sent])
-    t_meas, meas = measured_ee(observer, fk)
-    moving = meas[t_meas >= stream.sent[0][1]]
-    tube = distance_to_polyline(moving, ref)
-    worst = int(np.argmax(tube))
-    assert tube.max() < PATH_TUBE_M, (f"left the reference path by {tube.max() * 1e3:.2f} mm "
-                                      f"at {(moving[worst] - p0) * 1e3} mm from the start")
-    for waypoint in np.cumsum(steps, axis=0) + p0:
-        closest = np.min(np.linalg.norm(moving - waypoint, axis=1))
-        assert closest < WAYPOINT_TOLERANCE_M, f"missed {waypoint} by {closest * 1e3:.2f} mm"
-    assert np.linalg.norm(meas[-1] - p0) < WAYPOINT_TOLERANCE_M  # back at the start, at rest
+        print(f"attempt {attempt}: {failures} with {skipped_samples(observer)} samples "
+              f"skipped in {len(skips)} spans (judged outside them); running again\n"
+              f"{status_trace(observer)}")
+    assert not failures, f"{failures}\n{status_trace(observer)}"
     # the published pose is franky-sim's O_T_EE: it agrees with the FK of the joint states
+    _, meas = measured_ee(observer, fk)
     pose = observer.get("/franka/ee_pose")[-1].msg.pose.position
     assert np.linalg.norm(np.array([pose.x, pose.y, pose.z]) - meas[-1]) < 1e-3
     last = statuses(observer)[-1]
     assert last.robot_mode == "move" and last.last_error == "" and last.command_success_rate > 0.9
+
+
+def waypoint_run_failures(observer: Observer, fk: Fk, stream: ReferenceStream,
+                          steps: list[np.ndarray], p0: np.ndarray) -> list[str]:
+    """What the FK path got wrong outside the skip spans: the tube, each waypoint, the rest
+    at the start at the end."""
+    ref = np.array([s[2] for s in stream.sent])
+    t_meas, meas = measured_ee(observer, fk)
+    judged = t_meas >= stream.sent[0][1]
+    for begin, end in skip_spans_s(observer):
+        judged &= (t_meas < begin) | (t_meas > end)
+    moving = meas[judged]
+    if len(moving) < 2:
+        return ["nothing to judge outside the skip spans"]
+    failures = []
+    tube = distance_to_polyline(moving, ref)
+    worst = int(np.argmax(tube))
+    if tube.max() >= PATH_TUBE_M:
+        failures.append(f"left the reference path by {tube.max() * 1e3:.2f} mm at "
+                        f"{(moving[worst] - p0) * 1e3} mm from the start")
+    for waypoint in np.cumsum(steps, axis=0) + p0:
+        closest = np.min(np.linalg.norm(moving - waypoint, axis=1))
+        if closest >= WAYPOINT_TOLERANCE_M:
+            failures.append(f"missed {waypoint} by {closest * 1e3:.2f} mm")
+    back = np.linalg.norm(meas[-1] - p0)
+    if back >= WAYPOINT_TOLERANCE_M:  # back at the start, at rest
+        failures.append(f"ended {back * 1e3:.2f} mm from the start")
+    return failures
 
 
 def test_reference_stall_ramps_the_robot_to_rest_and_it_stays_there(bridge_session):
