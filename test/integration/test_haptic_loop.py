@@ -86,14 +86,18 @@ def test_loop_runs_without_robot_error_or_steady_state_underrun(pushed_loop) -> 
     assert playing, "the streamer never played"
     assert playing[-1].rejected_samples == 0, playing[-1].last_reject_reason
     # An underrun is the buffer running dry. The robot's clock keeps running (the mock's too),
-    # so on this non-RT 2-core machine a stall of the sample stream longer than the buffer
-    # (target fill x period = 20 ms) is a real underrun. Every underrun while playing must be
-    # explained by such a measured stall: a gap in the reference stream's arrivals (seen by
-    # this observer, or by the bridge's node itself: its executor can stall while the
-    # observer's does not) or a loop period beyond the buffer, in that status window or the
-    # next (a late sample's gap is counted when it arrives, after the underrun).
+    # so on this non-RT 2-core machine a stall of the sample stream longer than the buffer is
+    # a real underrun. The buffer holds target − 0.5 samples on average (the playout-rate
+    # regulation's set point) and target − 1 at its nominal lowest: (4 − 1) × 5 ms = 15 ms (a
+    # run beside two busy loops underran on an arrival gap of 17.6 ms at the bridge). Every
+    # underrun while playing must be explained by such a measured stall: a gap in the
+    # reference stream's arrivals (seen by this observer, or by the bridge's node itself: its
+    # executor can stall while the observer's does not) or a loop period beyond 20 ms, in that
+    # status window or the next (a late sample's gap is counted when it arrives, after the
+    # underrun).
     arrivals = np.array([r.stamp_s for r in observer.get("/exucobot/reference")])
-    gaps = arrivals[1:][np.diff(arrivals) > 0.02]
+    buffer_s = (playing[-1].buffer_target - 1) * float(np.median(np.diff(arrivals)))
+    gaps = arrivals[1:][np.diff(arrivals) > buffer_s]
     stamps = [r.stamp_s for r in observer.get("/franka/status") if r.msg.state == "PLAYING"]
     windows = list(zip(stamps, playing, strict=True))
     for i, ((t_prev, prev), (t, s)) in enumerate(itertools.pairwise(windows)):
@@ -103,11 +107,11 @@ def test_loop_runs_without_robot_error_or_steady_state_underrun(pushed_loop) -> 
         stalled_loop = s.loop_period_max > 0.02
         stalled_stream = np.any((gaps > t_prev - 0.3) & (gaps < t + 0.05))
         stalled_at_bridge = max(s.reference_arrival_gap_max,
-                                after.reference_arrival_gap_max) > 0.02
+                                after.reference_arrival_gap_max) > buffer_s
         assert stalled_loop or stalled_stream or stalled_at_bridge, (
             f"underrun between {t_prev:.3f} and {t:.3f} s without a measured stall (loop "
-            f"period max {s.loop_period_max * 1e3:.1f} ms, no reference gap > 20 ms at this "
-            f"observer, largest gap at the bridge "
+            f"period max {s.loop_period_max * 1e3:.1f} ms, no reference gap > "
+            f"{buffer_s * 1e3:.1f} ms at this observer, largest gap at the bridge "
             f"{max(s.reference_arrival_gap_max, after.reference_arrival_gap_max) * 1e3:.1f} ms)")
 
 
