@@ -61,6 +61,16 @@ _W, _P, _H, _R, _S = (
 )
 
 
+# A late tick (the robot held the last command) re-plans the blend from where the robot went
+# only when no blend is running or the loop stalled this long, s. Re-planned at every late tick,
+# a blend never played out: with the loop late at most ticks (a non-real-time kernel, no
+# niceness, a loaded machine) its offset grew to ±37 mm around a ±35 mm swing on the mock
+# Panda, to 0.4 m in the unit test (2026-12-13). With drift_policy 'measured' no late tick
+# re-plans: the bounded correction brings the position back (a re-plan there also reset the
+# blend's position offset to zero and the velocity grew without bound).
+_REPLAN_STALL_S = 0.02
+
+
 def _state_of(sample: ReferenceSample) -> list[float]:
     return [*sample.position_base_m, *sample.velocity_base_m_s, *sample.acceleration_base_m_s2]
 
@@ -197,12 +207,9 @@ class Streamer:
                 excess = len(self._buffer) - c.capacity
                 if excess > 0:  # a burst beyond the capacity: skip the oldest, blended
                     self._jump(excess * self._mean_duration_s, missed)
-                elif missed and not self._measured_drift:
-                    # from where the robot went; with drift_policy 'measured' the bounded
-                    # correction brings the robot back (a blend re-planned at every late tick
-                    # with its position offset reset grew without bound: franky-sim with the
-                    # loop at niceness 0, 2026-12-13, 0.46 m/s around a 0.04 m/s reference)
-                    self._plan_blend(self._commanded_state())
+                elif missed and not self._measured_drift and (
+                        self._blend is None or dt > _REPLAN_STALL_S):
+                    self._plan_blend(self._commanded_state())  # from where the robot went
         elif state is _H or state is _R:
             self._overdue_s += dt
             self._segment_t_s += dt

@@ -166,21 +166,22 @@ def test_random_arrival_patterns_never_produce_a_command_outside_the_limits(
     assert np.all(np.isfinite(run["twist"]))
 
 
-def _lossy_robot_run(drift: str, misses: bool) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """A robot whose velocity follows 90 % of the command with a 50 ms lag (franky-sim's
+def _late_loop_run(drift: str, misses: bool) -> tuple[float, float]:
+    """A Panda whose velocity follows 90 % of the command with a 50 ms lag (franky-sim's
     velocity controller loses 1.7-14 % of the travel); with `misses`, the loop reaches it only
-    every 1-10 ms (seeded; the robot holds the command meanwhile — franky-sim with the loop at
-    niceness 0 on a loaded machine: 1622 of 1770 sampled ticks came late, by up to 10 ms).
-    The reference: a ±30 mm, 1.2 Hz swing at 200 Hz, samples on time. Returns the reference
-    position (N, 3), the measured position (N, 3) and the command (N, 3), one row per tick."""
+    every 1-10 ms (seeded; the robot holds the command meanwhile — the loop at niceness 0 on a
+    loaded machine: 1622 of 1770 sampled ticks came late, by up to 10 ms). The reference: a
+    ±30 mm, 1.2 Hz swing at 200 Hz, samples on time. Returns the peak command speed (m/s)
+    and, over the last 3 s, the largest distance along x between the robot and the swing
+    delayed by the delay that fits best (m): how far the robot left the simulation's path."""
     wave = Sinusoid(0.03, 1.2)
     period = 0.005
     config = StreamerConfig(target_fill=4, capacity=64, drift_policy=drift)
-    streamer = Streamer(config, FR3, CENTER_BASE_M)
+    streamer = Streamer(config, PANDA, CENTER_BASE_M)
     rng = np.random.default_rng(7)
     robot = np.array(CENTER_BASE_M, dtype=float)
-    ref, measured, command = [], [], []
     now_ns, k, cmd, velocity = 0, 1, np.zeros(3), np.zeros(3)
+    peak_speed, late = 0.0, []
     while now_ns < 6e9:
         steps = int(rng.integers(1, 11)) if misses else 1
         for _ in range(steps):  # the robot's 1 ms steps with the held command
@@ -192,27 +193,28 @@ def _lossy_robot_run(drift: str, misses: bool) -> tuple[np.ndarray, np.ndarray, 
             k += 1
         out = streamer.tick(now_ns, robot.copy())
         cmd = out.twist_base[0:3].copy()
-        ref.append(out.position_base_m.copy())
-        measured.append(robot.copy())
-        command.append(cmd)
-    return np.array(ref), np.array(measured), np.array(command)
+        peak_speed = max(peak_speed, float(np.linalg.norm(cmd)))
+        if now_ns > 3e9:
+            late.append((now_ns * 1e-9, robot[0]))
+    t, x = np.array(late).T
+    off_path = min(float(np.abs(x - [wave.state(ti - d)[0] for ti in t]).max())
+                   for d in np.arange(0.0, 0.1, 0.0025))
+    return peak_speed, off_path
 
 
+@pytest.mark.parametrize("drift", ["reference", "measured"])
 @pytest.mark.parametrize("misses", [False, True])
-def test_missed_ticks_keep_the_measured_drift_correction_stable(misses):
-    """drift_policy 'measured' on a robot that loses travel, with a loop that misses periods
-    (a non-real-time kernel): the command stays within the reference's peak speed plus the
-    bounded correction and the robot near the played reference (the lag of this robot alone
-    leaves 11 mm, the held commands 24 mm — the same as with drift_policy 'reference').
-    Before the fix each late tick re-planned a blend from the command with its position
-    offset reset to zero, and the correction was counted in it as a wish: the blend's velocity
-    grew without bound (here 1.2 m/s and 0.5 m off; franky-sim, 2026-12-13: 0.46 m/s around
-    a reference of 0.04 m/s, a ±130 mm swing)."""
-    ref, measured, command = _lossy_robot_run("measured", misses)
-    reference_speed = 2 * math.pi * 1.2 * 0.03  # m/s, the swing's peak
-    correction = StreamerConfig().max_drift_correction_m_s
-    speed = np.linalg.norm(command, axis=1)
-    assert speed.max() < reference_speed + correction + 0.01, speed.max()
-    half = len(ref) // 2
-    error = np.linalg.norm(measured[half:] - ref[half:], axis=1)
-    assert error.max() < 0.03, error.max()
+def test_a_loop_late_at_most_ticks_keeps_the_robot_on_the_simulations_path(drift, misses):
+    """Either drift policy, a robot that lags and loses travel, a loop late at most ticks (a
+    non-real-time kernel): the robot stays within 6 mm of the (delayed) swing and the command
+    below twice the swing's peak speed (measured: 4.4 / 3.0 mm, 0.38 / 0.27 m/s with late ticks;
+    4.7 / 2.3 mm, 0.32 / 0.34 m/s without). Before the fix every late tick re-planned the
+    blend, which so never played out: 395 mm off and 0.67 m/s with 'reference', 662 mm and
+    1.6 m/s with 'measured' (there the blend's position offset was also reset to zero and the
+    drift correction counted as a wish). Seen 2026-12-13 with the loop at niceness 0 on a
+    loaded machine: franky-sim swung ±130 mm around a ±5 mm reference, the mock Panda carried
+    ±37 mm of blend around a ±35 mm swing."""
+    peak_speed, off_path = _late_loop_run(drift, misses)
+    swing_peak_m_s = 2 * math.pi * 1.2 * 0.03
+    assert peak_speed < 2.0 * swing_peak_m_s, peak_speed
+    assert off_path < 0.006, off_path
