@@ -12,6 +12,7 @@ from types import FrameType
 import rclpy
 from rclpy.exceptions import ParameterException
 from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
+from rclpy.impl.implementation_singleton import rclpy_implementation as _rclpy
 from rclpy.node import Node
 from rclpy.signals import SignalHandlerOptions
 
@@ -67,8 +68,12 @@ def run_node(make_node: Callable[[], Node], args: list[str] | None = None) -> in
     os.environ.setdefault("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
     stop = StopRequest()
     stop.install()
-    rclpy.init(args=args if args is not None else sys.argv,
-               signal_handler_options=SignalHandlerOptions.NO)
+    try:
+        rclpy.init(args=args if args is not None else sys.argv,
+                   signal_handler_options=SignalHandlerOptions.NO)
+    except _rclpy.RCLError as exc:  # e.g. a malformed `-p name:=value` override (rcl names it)
+        print(f"refusing to start: the ROS arguments are invalid: {exc}", file=sys.stderr)
+        return 2
     node: Node | None = None
     executor: SingleThreadedExecutor | None = None
     try:
