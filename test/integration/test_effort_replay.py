@@ -26,6 +26,7 @@ PUSH = next(p for p in (
     / "exucobot_bridge/data/user_push.mcap") if p.is_file())
 TOPIC = "/franka/external_wrench"
 COMPARED_AFTER_ONSET_S = 3.5  # the replay-twice test compares this long after the onset
+ALIGN_S = 0.05  # and refines the onsets' alignment within this, s
 
 
 def recorded_times_s() -> np.ndarray:
@@ -194,8 +195,12 @@ def two_replays(tmp_path_factory):
     return runs
 
 
-def onset_s(t: np.ndarray, p: np.ndarray, threshold_m: float = 5e-4) -> float:
-    """When the end effector first left its rest position by `threshold_m` along x."""
+def onset_s(t: np.ndarray, p: np.ndarray, threshold_m: float = 3e-3) -> float:
+    """When the end effector first left its rest position by `threshold_m` along x: about a
+    tenth of the swing, well above what it wanders at rest (0.3-0.44 mm before the push in
+    loaded runs; with 0.5 mm a loaded run once aligned on a wobble and differed by 20 mm).
+    The crossing is only as exact as the pose rate and the slope allow; the comparison
+    refines it (ALIGN_S)."""
     rest = np.median(p[(t > -0.5) & (t < 0.0), 0])
     moved = np.flatnonzero((t > 0.0) & (np.abs(p[:, 0] - rest) > threshold_m))
     assert len(moved), "the end effector never moved"
@@ -209,10 +214,16 @@ def test_the_same_push_replayed_twice_moves_the_robot_the_same_way(two_replays):
     o1, o2 = onset_s(t1, p1), onset_s(t2, p2)
     grid = np.arange(-0.2, COMPARED_AFTER_ONSET_S, 0.005)
     a = np.column_stack([np.interp(grid + o1, t1, p1[:, k]) for k in range(2)])
-    b = np.column_stack([np.interp(grid + o2, t2, p2[:, k]) for k in range(2)])
     swing = np.abs(a - a[0]).max(axis=0)
     assert swing[0] > 0.015, swing  # the replayed push swung the pendulum (x, metres)
-    difference_mm = np.abs(a - b).max() * 1e3
+
+    def difference_m(shift_s: float) -> float:
+        b = np.column_stack([np.interp(grid + o2 + shift_s, t2, p2[:, k]) for k in range(2)])
+        return float(np.abs(a - b).max())
+
+    # the onsets aligned, then the best of ±ALIGN_S (the crossing's own timing error: with a
+    # 3 mm threshold alone 0.69-4.99 mm between six loaded runs, 0.54-2.88 mm refined)
+    difference_mm = min(difference_m(s) for s in np.arange(-ALIGN_S, ALIGN_S + 5e-4, 1e-3)) * 1e3
     print(f"replay onsets {o1 * 1e3:.0f} / {o2 * 1e3:.0f} ms after the first replayed wrench; "
           f"largest EE difference from the onset: {difference_mm:.2f} mm "
           f"(swing {swing[0] * 1e3:.1f} mm)")
