@@ -100,10 +100,11 @@ def bridge_session(tmp_path, franky_sim):
         yield session
 
 
-# A run in which the streamer skipped samples while playing judges the simulator's clock, not
-# the tracking: a skip blends onto a newer reference and cuts corners (7.1 mm off the path, a
-# waypoint missed by 2.06 mm in fresh-clone runs with the default buffer). With the playout-rate
-# regulation of start_bridge a skip needs a capacity overflow; such a run is run again.
+# Where the streamer skipped samples while playing (lag recovery after a stall of the stream or
+# of franky-sim's clock), it blends onto a newer reference and cuts corners by design (7.1 mm
+# off the path, a waypoint missed by 2.06 mm in fresh-clone runs with the default buffer): the
+# path is judged outside those spans (skip_spans_s), and a session whose skips leave too
+# little to judge is run again, up to ATTEMPTS times.
 ATTEMPTS = 3
 
 
@@ -114,6 +115,22 @@ def skipped_samples(observer: Observer) -> int:
     playing = [s for s in st if s.state == "PLAYING"]
     assert playing, f"the bridge never reported PLAYING: {[s.state for s in st]}"
     return st[-1].skipped_samples - playing[0].skipped_samples
+
+
+# how long after a skip the playout is still blending onto the newer reference (a blend at
+# half the limits takes about 0.4 s, test_lag_recovery), s
+SKIP_SETTLE_S = 0.6
+
+
+def skip_spans_s(observer: Observer) -> list[tuple[float, float]]:
+    """Bridge-time spans in which lag recovery skipped while playing, each from the status
+    window before the skip to SKIP_SETTLE_S after the window that counted it."""
+    st = statuses(observer)
+    playing = [i for i, s in enumerate(st) if s.state == "PLAYING"]
+    assert playing, f"the bridge never reported PLAYING: {[s.state for s in st]}"
+    return [(header_s(prev), header_s(s) + SKIP_SETTLE_S)
+            for prev, s in zip(st[playing[0]:], st[playing[0] + 1:], strict=False)
+            if s.skipped_samples > prev.skipped_samples]
 
 
 def status_trace(observer: Observer) -> str:
@@ -361,22 +378,6 @@ def _pushed_session(log_dir, franky_sim):
             bridge.stop()
         observer.close()
     return observer, bridge, sim
-
-
-# how long after a skip the playout is still blending onto the newer reference (a blend at
-# half the limits takes about 0.4 s, test_lag_recovery), s
-SKIP_SETTLE_S = 0.6
-
-
-def skip_spans_s(observer: Observer) -> list[tuple[float, float]]:
-    """Bridge-time spans in which lag recovery skipped while playing, each from the status
-    window before the skip to SKIP_SETTLE_S after the window that counted it."""
-    st = statuses(observer)
-    playing = [i for i, s in enumerate(st) if s.state == "PLAYING"]
-    assert playing, f"the bridge never reported PLAYING: {[s.state for s in st]}"
-    return [(header_s(prev), header_s(s) + SKIP_SETTLE_S)
-            for prev, s in zip(st[playing[0]:], st[playing[0] + 1:], strict=False)
-            if s.skipped_samples > prev.skipped_samples]
 
 
 @dataclasses.dataclass(frozen=True)
