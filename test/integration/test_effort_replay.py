@@ -27,6 +27,7 @@ PUSH = next(p for p in (
 TOPIC = "/franka/external_wrench"
 COMPARED_AFTER_ONSET_S = 3.5  # the replay-twice test compares this long after the onset
 ALIGN_S = 0.05  # and refines the onsets' alignment within this, s
+REPLAY_TIMING_MAX_MS = 20.0  # a replay later than this on any message is a disturbed session
 
 
 def recorded_times_s() -> np.ndarray:
@@ -171,6 +172,11 @@ def undisturbed(result) -> str:
     have one to three, and the runs still agree within the bound.)"""
     if "behind real time 0 times" not in result.sim.log():
         return "mbs_sim fell behind real time"
+    # the replayer itself stalled: the push reached the robot late and bunched (a fresh-clone
+    # run: timing error max 337 ms, a 27.7 mm swing instead of 33 mm, 5.97 mm apart)
+    timing = re.search(r"timing error .*max ([0-9.]+) ms", result.replay.log())
+    if timing is None or float(timing.group(1)) > REPLAY_TIMING_MAX_MS:
+        return f"effort_replay's timing: {timing.group(0) if timing else 'not logged'}"
     return ""
 
 
