@@ -28,6 +28,7 @@ TOPIC = "/franka/external_wrench"
 COMPARED_AFTER_ONSET_S = 3.5  # the replay-twice test compares this long after the onset
 ALIGN_S = 0.05  # and refines the onsets' alignment within this, s
 REPLAY_TIMING_MAX_MS = 20.0  # a replay later than this on any message is a disturbed session
+REPLAY_MISSED_MAX = 5  # an observer missing more of the replayed wrenches: a disturbed session
 
 
 def recorded_times_s() -> np.ndarray:
@@ -177,7 +178,22 @@ def undisturbed(result) -> str:
     timing = re.search(r"timing error .*max ([0-9.]+) ms", result.replay.log())
     if timing is None or float(timing.group(1)) > REPLAY_TIMING_MAX_MS:
         return f"effort_replay's timing: {timing.group(0) if timing else 'not logged'}"
+    # the replay waits until the bridge and this observer matched it (run_session); an observer
+    # that still missed the start says the discovery was late anyway, and then the bridge may
+    # have missed the start of the push too (a CI run: observer 650 ms late, 11 mm apart)
+    seen = len(result.observer.get("/franka/user_wrench"))
+    if seen < len(recorded_times_s()) - REPLAY_MISSED_MAX:
+        return f"the observer saw {seen} of {len(recorded_times_s())} replayed wrenches"
     return ""
+
+
+def session_figures(result) -> str:
+    """What the bridge reported at the end: underruns and skips distort the path."""
+    status = result.observer.get("/franka/status")
+    last = status[-1].msg if status else None
+    return (f"{len(result.observer.get('/franka/user_wrench'))} replayed wrenches seen, "
+            + (f"{last.underruns} underruns, {last.skipped_samples} skipped samples, "
+               f"{last.limit_clamps} clamps" if last else "no status"))
 
 
 @pytest.fixture(scope="module")
@@ -193,6 +209,7 @@ def two_replays(tmp_path_factory):
                 result.replay.log()
             t, p = ee_after_replay_start(result)
             disturbed = undisturbed(result)
+            print(f"replay {i} attempt {attempt}: {session_figures(result)}")
             if not disturbed:
                 break
             print(f"replay {i} attempt {attempt}: {disturbed}; running it again")

@@ -57,8 +57,8 @@ class SessionSpec:
     recorder_args: tuple[str, ...] = ()
     replay_file: Path | None = None
     """If set, `effort_replay` replays this recording's wrench into the mock's user input,
-    `replay_delay_s` after the first reference sample (set push_duration_s=0 for no scripted
-    push besides)."""
+    `replay_delay_s` after the first reference sample and once the bridge, the observer and
+    the recorder subscribe to it (set push_duration_s=0 for no scripted push besides)."""
     replay_delay_s: float = 1.0
     replay_args: tuple[str, ...] = ()
 
@@ -181,9 +181,15 @@ def _observe(spec: SessionSpec, log_dir: Path, relay: list[str] | None,
         procs.insert(len(spec.extra_nodes), sim)
         replay = None
         if spec.replay_file is not None:
+            # it plays only once the bridge, this observer and the recorder have matched its
+            # publisher: in a CI run the observer matched it 650 ms after it began to play, and
+            # a bridge matching that late misses the start of the push (that run's two replays
+            # differed by 11 mm); in 5 of 6 sessions here the match came after the 0.5 s delay
+            listeners = 2 + (recorder is not None)
             replay = start_node("effort_replay", log_dir, "-p", f"input:={spec.replay_file}",
                                 "-p", "start_after_topic:=/exucobot/reference",
                                 "-p", f"delay_s:={spec.replay_delay_s}",
+                                "-p", f"wait_for_subscribers:={listeners}",
                                 "-p", "exit_when_done:=false", *spec.replay_args,
                                 params_file=None)
             procs.insert(len(spec.extra_nodes) + 1, replay)
