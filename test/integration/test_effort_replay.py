@@ -29,6 +29,11 @@ COMPARED_AFTER_ONSET_S = 3.5  # the replay-twice test compares this long after t
 ALIGN_S = 0.05  # and refines the onsets' alignment within this, s
 REPLAY_TIMING_MAX_MS = 20.0  # a replay later than this on any message is a disturbed session
 REPLAY_MISSED_MAX = 5  # an observer missing more of the replayed wrenches: a disturbed session
+# Both replays meet the same deadband: calibrated, the threshold (max - min) * 10 of each run's
+# 250 noisy calibration samples varied 0.91-1.44 N on y and 1.04-1.24 N on x between six runs,
+# which let 0.6-1.1 N of the push's 2 N on y through: up to 4.5 mm apart on y from that alone.
+# These are the values the calibration gives on average with the mock's default noise.
+SAME_DEADBAND = ("-p", "effort.deadband_threshold:=[1.1, 1.1, 1.1, 0.17, 0.17, 0.17]")
 
 
 def recorded_times_s() -> np.ndarray:
@@ -41,7 +46,8 @@ def test_replay_keeps_the_recorded_timing(tmp_path, rate):
     try:
         replay = start_node("effort_replay", tmp_path, "-p", f"input:={PUSH}",
                             "-p", "output_topic:=/replayed", "-p", f"rate:={rate}",
-                            "-p", "delay_s:=1.0", params_file=None)
+                            "-p", "delay_s:=1.0", "-p", "wait_for_subscribers:=1",
+                            params_file=None)
         observer.wait_for(lambda: observer.node.count_publishers("/replayed") > 0, 30.0,
                           "DDS discovery of effort_replay")
         code = replay.popen.wait(60)
@@ -87,7 +93,7 @@ def test_replayed_wrench_is_the_users_force_without_the_sensor_offset(tmp_path):
     try:
         replay = start_node("effort_replay", tmp_path, "-p", f"input:={PUSH}",
                             "-p", "output_topic:=/replayed", "-p", "delay_s:=1.0",
-                            params_file=None)
+                            "-p", "wait_for_subscribers:=1", params_file=None)
         observer.wait_for(lambda: observer.node.count_publishers("/replayed") > 0, 30.0,
                           "DDS discovery of effort_replay")
         assert replay.popen.wait(60) == 0, replay.log()
@@ -203,7 +209,7 @@ def two_replays(tmp_path_factory):
         for attempt in range(3):
             run_dir = tmp_path_factory.mktemp(f"replay{i}_{attempt}")
             spec = SessionSpec(duration_s=6.0, push_duration_s=0.0, replay_file=PUSH,
-                               replay_delay_s=0.5)
+                               replay_delay_s=0.5, sim_args=SAME_DEADBAND)
             result = run_session(spec, run_dir)
             assert result.replay is not None and result.replay.popen.returncode == 0, \
                 result.replay.log()
@@ -235,6 +241,8 @@ def test_the_same_push_replayed_twice_moves_the_robot_the_same_way(two_replays):
     (which depends on when each process was scheduled on this loaded 2-core machine)."""
     (t1, p1), (t2, p2) = two_replays
     o1, o2 = onset_s(t1, p1), onset_s(t2, p2)
+    for t, o in ((t1, o1), (t2, o2)):  # the session covered what is compared
+        assert t[-1] > o + COMPARED_AFTER_ONSET_S, (t[-1], o)
     grid = np.arange(-0.2, COMPARED_AFTER_ONSET_S, 0.005)
     a = np.column_stack([np.interp(grid + o1, t1, p1[:, k]) for k in range(2)])
     swing = np.abs(a - a[0]).max(axis=0)
@@ -250,8 +258,9 @@ def test_the_same_push_replayed_twice_moves_the_robot_the_same_way(two_replays):
     print(f"replay onsets {o1 * 1e3:.0f} / {o2 * 1e3:.0f} ms after the first replayed wrench; "
           f"largest EE difference from the onset: {difference_mm:.2f} mm "
           f"(swing {swing[0] * 1e3:.1f} mm)")
-    # measured 0.4-2.8 mm over runs: up to 2.7 mm of it is the simulated reference itself (the
-    # replayed force meets the real-time-paced simulation at slightly different sim times)
+    # measured (2026-12-13, same deadband, user wrench applied 50 ms after it was sent): 0.15-
+    # 2.3 mm between 7 runs; the simulated reference differed 0.2-0.7 mm of it, the rest is
+    # tracking (underruns and skips of a loaded 2-core machine); 0.6-3.0 mm beside a busy loop
     assert difference_mm < 5.0
 
 

@@ -26,6 +26,7 @@ import numpy as np
 from exucobot_bridge.bridge import loop_layout as L
 from exucobot_bridge.bridge.loop_config import LoopConfig, envelope_profile, robot_limits
 from exucobot_bridge.bridge.loop_layout import LoopChannels
+from exucobot_bridge.bridge.user_wrench_playout import UserWrenchPlayout
 from exucobot_bridge.effort.inertia_compensation import InertiaCompensation
 from exucobot_bridge.robot.backend import (
     CONTROL_PERIOD_NS,
@@ -78,6 +79,8 @@ class ControlLoop:
         self._stats: StreamerStats | None = None
         self._stats_streamer: Streamer | None = None
         self._inertia = InertiaCompensation(config.inertia_compensation)
+        self._user_wrench = UserWrenchPlayout(channels.user_wrench, config.user_wrench_delay_s,
+                                              config.user_wrench_timeout_s)
         self._callback_driven = isinstance(backend, CallbackRobotBackend)
         self._injected_wrench: np.ndarray | None = None
         self._last_twist = np.zeros(6)  # callback-driven: the last command and its difference
@@ -276,16 +279,14 @@ class ControlLoop:
         if not isinstance(self.backend, MockPanda) and not inject:
             return
         push = self.config.scripted_push
-        wrench = self._command[L.C_WRENCH:L.C_WRENCH + 6]
-        age_s = (self._wall_ns() - int(self._command[L.C_WRENCH_WALL_NS])) * 1e-9
-        fresh = self._command[L.C_WRENCH_WALL_NS] > 0 and age_s < self.config.user_wrench_timeout_s
+        wrench = self._user_wrench.wrench_at(self._wall_ns())  # zero when none is due
         if push is not None:
             t0 = self._push_t0_ns
             scale = 0.0 if t0 is None else push.force_at((now_ns - t0) * 1e-9)
             scripted = np.array([*push.force_base_n, 0.0, 0.0, 0.0]) * scale
-            user = scripted + (wrench if fresh else 0.0)
+            user = scripted + wrench
         else:
-            user = wrench.copy() if fresh else _ZERO6
+            user = wrench.copy()
         if isinstance(self.backend, MockPanda):
             self.backend.set_user_wrench_base(user)
         else:

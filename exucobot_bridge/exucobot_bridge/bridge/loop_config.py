@@ -53,9 +53,13 @@ class LoopConfig:
     thresholds (robot/franka_config.py); the limit profile follows the backend (`robot_limits`).
     realtime: pace the mock to the wall clock (tests may run
     it faster). auto_recover: recover from a robot error by itself after `auto_recover_delay_s`
-    (otherwise only the recover service does). user_wrench_timeout_s: a topic-fed user wrench
-    older than this is treated as zero (hand released). parent_check_ticks: how often the loop
-    checks that its node process is still alive (it ramps to a stop when not).
+    (otherwise only the recover service does). user_wrench_delay_s: a topic-fed user wrench
+    (`/franka/user_wrench`, the mock's input and a simulator's injected push) is applied this
+    long after its header stamp, so that node stalls shorter than this do not bend a replayed
+    push (bridge/user_wrench_playout.py); 0 applies it on arrival. user_wrench_timeout_s: a
+    user wrench due longer ago than this is treated as zero (hand released).
+    parent_check_ticks: how often the loop checks that its node process is still alive (it
+    ramps to a stop when not).
 
     envelope_*: the Cartesian translation limits the streamer plays within — the robot's own
     Cartesian limits narrowed so that the joint limits hold too. The robot also judges the joint
@@ -85,6 +89,7 @@ class LoopConfig:
     auto_recover: bool = False
     auto_recover_delay_s: float = 1.0
     scripted_push: ScriptedPush | None = None
+    user_wrench_delay_s: float = 0.05
     user_wrench_timeout_s: float = 0.2
     parent_check_ticks: int = 100
     stop_timeout_s: float = 1.0
@@ -104,6 +109,9 @@ class LoopConfig:
             value = getattr(self, name)
             if not math.isfinite(value) or value <= 0.0:
                 raise ConfigError(f"{name}={value!r} must be a positive number of seconds")
+        if not math.isfinite(self.user_wrench_delay_s) or self.user_wrench_delay_s < 0.0:
+            raise ConfigError(f"user_wrench_delay_s={self.user_wrench_delay_s!r} must be a "
+                              "number of seconds >= 0")
         for name in ("envelope_velocity_m_s", "envelope_acceleration_m_s2", "envelope_jerk_m_s3"):
             value = getattr(self, name)
             if not math.isfinite(value) or value <= 0.0:

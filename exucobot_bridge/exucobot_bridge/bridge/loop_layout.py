@@ -1,8 +1,9 @@
 """Word layout of the shared memory between the franka_bridge node and its loop process.
 
-One `LoopChannels` object maps a single shared-memory block into the four regions both sides use:
-the reference SampleRing (node → loop), the command slot (node → loop), the state slot
-(loop → node, rewritten every tick) and the loop-period histogram (loop → node, counters).
+One `LoopChannels` object maps a single shared-memory block into the regions both sides use:
+the reference SampleRing (node → loop), the UserWrenchRing (node → loop), the command slot
+(node → loop), the state slot (loop → node, rewritten every tick), the text slot and the
+loop-period histogram (loop → node, counters).
 """
 
 from __future__ import annotations
@@ -12,6 +13,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from exucobot_bridge.bridge.seqlock_slot import SeqlockSlot
+from exucobot_bridge.bridge.user_wrench_playout import UserWrenchRing
 from exucobot_bridge.trajectory.sample_ring import SampleRing
 from exucobot_bridge.trajectory.streamer_config import StreamerState
 
@@ -34,8 +36,8 @@ INT_WORDS = (S_TICK, S_ROBOT_TIME_NS, S_WALL_TIME_NS, S_STATE, S_FILL, S_TARGET,
              S_MISSED_TICKS, S_ROBOT_STEP_MAX_NS, S_SKIPPED)
 
 # --- command slot (node -> loop) --------------------------------------------------------------
-C_STOP, C_RECOVER, C_WRENCH, C_WRENCH_WALL_NS = 0, 1, 2, 8
-COMMAND_WORDS = 16
+C_STOP, C_RECOVER = 0, 1
+COMMAND_WORDS = 8
 
 # --- text slot (loop -> node): last robot error, last rejection reason, UTF-8, NUL padded -------
 TEXT_BYTES = 256
@@ -57,6 +59,7 @@ def mode_code(mode: str) -> int:
 @dataclass(frozen=True)
 class Regions:
     ring: int
+    user_wrench: int
     command: int
     state: int
     text: int
@@ -69,11 +72,12 @@ def regions() -> Regions:
         return (n + 63) // 64 * 64
 
     ring = 0
-    command = ring + up(SampleRing.nbytes(RING_CAPACITY))
+    user_wrench = ring + up(SampleRing.nbytes(RING_CAPACITY))
+    command = user_wrench + up(UserWrenchRing.nbytes())
     state = command + up(SeqlockSlot.nbytes(COMMAND_WORDS))
     text = state + up(SeqlockSlot.nbytes(STATE_WORDS))
     hist = text + up(SeqlockSlot.nbytes(TEXT_BYTES * len(TEXT_FIELDS) // 8))
-    return Regions(ring, command, state, text, hist, hist + 8 * HIST_BINS)
+    return Regions(ring, user_wrench, command, state, text, hist, hist + 8 * HIST_BINS)
 
 
 class LoopChannels:
@@ -83,7 +87,8 @@ class LoopChannels:
         r = regions()
         if len(buffer) < r.total:
             raise ValueError(f"loop shared memory has {len(buffer)} bytes, needs {r.total}")
-        self.ring = SampleRing(buffer[r.ring:r.command], RING_CAPACITY)
+        self.ring = SampleRing(buffer[r.ring:r.user_wrench], RING_CAPACITY)
+        self.user_wrench = UserWrenchRing(buffer[r.user_wrench:r.command])
         self.command = SeqlockSlot(buffer[r.command:r.state], COMMAND_WORDS)
         self.state = SeqlockSlot(buffer[r.state:r.text], STATE_WORDS)
         self.text = SeqlockSlot(buffer[r.text:r.hist], TEXT_BYTES * len(TEXT_FIELDS) // 8)

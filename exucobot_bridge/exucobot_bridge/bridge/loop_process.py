@@ -193,10 +193,10 @@ class LoopProcess:
     def _write_command(self) -> None:
         self.channels.command.write(self._command)
 
-    def set_user_wrench(self, wrench_base: np.ndarray, wall_ns: int) -> None:
-        self._command[L.C_WRENCH:L.C_WRENCH + 6] = wrench_base
-        self._command[L.C_WRENCH_WALL_NS] = float(wall_ns)
-        self._write_command()
+    def push_user_wrench(self, wrench_base: np.ndarray, sent_wall_ns: int) -> bool:
+        """Queue the user's wrench, sent at `sent_wall_ns` (this machine's wall clock), for the
+        loop to apply `user_wrench_delay_s` later; False if the ring was full (counted)."""
+        return self.channels.user_wrench.push(sent_wall_ns, wrench_base)
 
     def request_recover(self) -> None:
         self._command[L.C_RECOVER] += 1

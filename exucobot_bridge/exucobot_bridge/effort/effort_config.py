@@ -34,6 +34,11 @@ class EffortFilterConfig:
     """Output is zero when the last accepted sample is older than this, s; > 0."""
     lowpass_cutoff_hz: float | None = None
     """Cutoff of the optional first-order low-pass on the output, Hz; None disables it."""
+    deadband_threshold: tuple[float, ...] = (-1.0,) * 6
+    """Deadband threshold per axis [fx, fy, fz, tx, ty, tz] (N, N·m) used instead of the
+    calibrated (max - min) * S; a negative value keeps the calibrated one (the thesis). For a
+    characterised sensor, or replays that must meet the same filter: the calibrated threshold
+    is a range statistic of the calibration's noise and varies by about ±20 % between runs."""
 
     def __post_init__(self) -> None:
         for field in fields(self):
@@ -64,6 +69,13 @@ class EffortFilterConfig:
             raise ConfigError(
                 f"spike_torque_nm ({self.spike_torque_nm}) must be > max_torque_nm "
                 f"({self.max_torque_nm})"
+            )
+        if len(self.deadband_threshold) != 6 or not all(
+            isinstance(v, int | float) and math.isfinite(v) for v in self.deadband_threshold
+        ):
+            raise ConfigError(
+                "deadband_threshold must be 6 finite numbers [fx, fy, fz, tx, ty, tz] "
+                f"(negative = calibrated), got {self.deadband_threshold!r}"
             )
         if self.lowpass_cutoff_hz is not None and not self.lowpass_cutoff_hz > 0.0:
             raise ConfigError(

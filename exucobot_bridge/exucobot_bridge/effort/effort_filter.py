@@ -18,7 +18,7 @@ Order of operations for every accepted sample (thesis §3.3.1, with the fixes of
 from __future__ import annotations
 
 from collections import Counter
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from enum import StrEnum
 from typing import NamedTuple
 
@@ -182,7 +182,7 @@ class EffortFilter:
         self._accepted_count += 1
         if self._result is None:
             if self._calibration.add(wrench):
-                self._result = self._calibration.result()
+                self._result = self._with_fixed_threshold(self._calibration.result())
             return SampleResult(True, None, "")
         rotation = (
             np.eye(3)
@@ -203,6 +203,13 @@ class EffortFilter:
                 self._low_pass.reset()
             return FilteredWrench(_ZERO3, _ZERO3, latest.stamp_ns, False)
         return latest
+
+    def _with_fixed_threshold(self, result: CalibrationResult) -> CalibrationResult:
+        fixed = np.array(self._config.deadband_threshold, dtype=float)
+        if np.all(fixed < 0.0):
+            return result
+        threshold = np.where(fixed >= 0.0, fixed, result.threshold_array)
+        return replace(result, threshold=tuple(threshold.tolist()))
 
     def _process(
         self, wrench: NDArray[np.float64], rotation: NDArray[np.float64], stamp_ns: int

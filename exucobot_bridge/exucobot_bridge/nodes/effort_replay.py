@@ -40,6 +40,9 @@ from exucobot_bridge.recording.session_reader import (
 
 WRENCH_SCHEMA = "geometry_msgs/msg/WrenchStamped"
 OUTPUT_QOS = QoSProfile(depth=10)
+MATCH_SETTLE_S = 0.25
+"""After waiting for subscriptions: the publisher sees a match before the subscriber's side has
+matched it, and what is sent in between can be lost (a reliable history of 10 is 40 ms)."""
 
 
 def load_wrenches(path: Path, topic: str, allow_truncated: bool) -> tuple[ReplaySchedule, Any]:
@@ -160,6 +163,8 @@ class EffortReplay(Node):
             while self.pub.get_subscription_count() < self.wait_for_subscribers:
                 if self._stop.wait(0.05):
                     return
+            if self._stop.wait(MATCH_SETTLE_S):
+                return
         due = self.schedule.due_s
         passes = 0
         while not self._stop.is_set():

@@ -36,6 +36,10 @@ STATE_QOS = QoSProfile(depth=10)
 STATUS_HIST_BIN_S = 1e-4
 
 
+USER_WRENCH_CLOCK_TOLERANCE_NS = 1_000_000_000
+"""A user wrench whose header stamp is further than this from its arrival is timed by arrival."""
+
+
 class FrankaBridge(Node):
     def __init__(self, force_backend: str | None = None) -> None:
         super().__init__("franka_bridge")
@@ -88,6 +92,7 @@ class FrankaBridge(Node):
         self._last_version = -1
         self._last_errors = 0
         self._ring_full = 0
+        self._user_wrench_clock_warned = False
         self._last_reference_s: float | None = None  # monotonic arrival of the last sample
         self._reference_gap_max_s = 0.0  # in the current status window
         self._hist_prev = self.loop.period_histogram()
@@ -135,7 +140,19 @@ class FrankaBridge(Node):
         if not np.all(np.isfinite(wrench)):
             self.get_logger().warn("user wrench with NaN/inf ignored", throttle_duration_sec=1.0)
             return
-        self.loop.set_user_wrench(wrench, time.time_ns())
+        received_ns = time.time_ns()
+        sent_ns = conv.stamp_ns(msg.header.stamp)
+        if abs(received_ns - sent_ns) > USER_WRENCH_CLOCK_TOLERANCE_NS:
+            if not self._user_wrench_clock_warned:  # another machine's clock, or no stamp
+                self._user_wrench_clock_warned = True
+                self.get_logger().warn(
+                    f"user wrench stamped {(sent_ns - received_ns) * 1e-9:+.3f} s off this "
+                    "machine's clock: applied by arrival time instead (sync the clocks, or "
+                    "stamp the messages when they are sent)")
+            sent_ns = received_ns
+        if not self.loop.push_user_wrench(wrench, sent_ns):
+            self.get_logger().warn("user wrench ring full: the control loop is not consuming",
+                                   throttle_duration_sec=1.0)
 
     def _on_recover(self, _req: Trigger.Request, res: Trigger.Response) -> Trigger.Response:
         error = self.loop.text()["last_error"]

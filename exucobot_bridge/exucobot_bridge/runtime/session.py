@@ -196,9 +196,17 @@ def _observe(spec: SessionSpec, log_dir: Path, relay: list[str] | None,
         result = SessionResult(observer, bridge, sim, extra, recorder, replay)
         observer.wait_for(lambda: len(observer.get("/exucobot/reference")) > 0, 60.0,
                           "the first reference sample from mbs_sim")
-        first = observer.get("/exucobot/reference")[0].stamp_s
-        observer.wait_for(lambda: time.time() > first + spec.duration_s,
-                          spec.duration_s + 30.0, f"{spec.duration_s} s of the session")
+        end_s = observer.get("/exucobot/reference")[0].stamp_s + spec.duration_s
+        if replay is not None:
+            # the replay starts on its trigger, its delay and its subscribers' matching (DDS
+            # discovery: seen up to 2.5 s after the first sample): the session runs as long
+            # after the replay's start as it was meant to
+            observer.wait_for(lambda: len(observer.get("/franka/user_wrench")) > 0, 60.0,
+                              "the first replayed wrench from effort_replay")
+            end_s = max(end_s, observer.get("/franka/user_wrench")[0].stamp_s
+                        + spec.duration_s - spec.replay_delay_s)
+        observer.wait_for(lambda: time.time() > end_s, spec.duration_s + 90.0,
+                          f"{spec.duration_s} s of the session")
     finally:
         for proc in procs:
             proc.stop()

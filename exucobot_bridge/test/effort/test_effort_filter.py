@@ -68,6 +68,23 @@ def test_threshold_is_the_noise_band_times_the_safety_factor():
     assert result.threshold[1] == 0.0
 
 
+def test_a_fixed_threshold_replaces_the_calibrated_one_on_its_axes_only():
+    config = EffortFilterConfig(calibration_samples=3, safety_factor=10.0,
+                                deadband_threshold=(0.5, -1.0, -1.0, -1.0, -1.0, 0.2))
+    effort_filter = EffortFilter(config)
+    for stamp, (fx, fy) in enumerate([(1.0, 0.1), (1.2, 0.3), (0.9, 0.2)]):
+        feed(effort_filter, [fx, fy, 0, 0, 0, 0], stamp)
+    assert effort_filter.calibration.threshold == pytest.approx((0.5, 2.0, 0.0, 0.0, 0.0, 0.2))
+    feed(effort_filter, [1.0 + 31 / 30, 0.2, 0, 0, 0, 0], 3)  # a 1 N push on x
+    assert effort_filter.output(3).force_base_n[0] == pytest.approx(-0.5)
+
+
+@pytest.mark.parametrize("bad", [(1.0,) * 5, (1.0, 1.0, 1.0, 1.0, 1.0, float("nan"))])
+def test_a_bad_fixed_threshold_is_named(bad):
+    with pytest.raises(ConfigError, match=r"deadband_threshold must be 6 finite numbers"):
+        EffortFilterConfig(deadband_threshold=bad)
+
+
 def test_output_is_zero_while_calibrating():
     effort_filter = EffortFilter(EffortFilterConfig(calibration_samples=10))
     for stamp in range(9):

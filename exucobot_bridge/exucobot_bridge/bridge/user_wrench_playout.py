@@ -1,0 +1,76 @@
+"""The user wrench of `/franka/user_wrench` on its way from the node into the 1 kHz loop.
+
+The node pushes every message with its send time (header stamp, this machine's wall clock)
+into a `UserWrenchRing` in shared memory; the loop's `UserWrenchPlayout` applies each wrench
+`delay_s` after it was sent. A wrench that waited in the node's executor for less than the delay
+is therefore applied when it was due, not when the node got to it: a replayed push reaches the
+mock robot with its recorded shape however the node process was scheduled (a node stall of
+30-50 ms during a 0.3 s push took up to 6 % of the push's impulse when wrenches were applied on
+arrival). A wrench later than its due time is applied at once.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from exucobot_bridge.errors import ConfigError
+from exucobot_bridge.spsc_ring import SpscRing
+
+RECORD_WORDS = 8  # word 0: send time (int64 ns, wall clock), 1-3: force N, 4-6: torque N·m
+CAPACITY = 256  # ~1 s of wrenches at 250 Hz
+
+
+class UserWrenchRing(SpscRing):
+    """SPSC ring of (send time, wrench in the base frame); one view per process."""
+
+    def __init__(self, buffer: memoryview | bytearray, capacity: int = CAPACITY) -> None:
+        super().__init__(buffer, capacity, RECORD_WORDS, "UserWrenchRing")
+
+    @classmethod
+    def nbytes(cls, capacity: int = CAPACITY, record_words: int = RECORD_WORDS) -> int:
+        return SpscRing.nbytes(capacity, record_words)
+
+    def push(self, sent_wall_ns: int, wrench_base: np.ndarray) -> bool:
+        """Producer side: append; False (and counted) if the ring is full."""
+        slot = self.reserve()
+        if slot < 0:
+            return False
+        self.records[slot, 1:7] = wrench_base
+        self.record_ints[slot, 0] = sent_wall_ns
+        self.commit()
+        return True
+
+
+class UserWrenchPlayout:
+    """Loop side: the wrench due at a wall time. delay_s ≥ 0: applied this long after it was
+    sent; timeout_s > 0: a wrench due longer ago than this is over (hand released) → zero."""
+
+    def __init__(self, ring: UserWrenchRing, delay_s: float, timeout_s: float) -> None:
+        if not (np.isfinite(delay_s) and delay_s >= 0.0):
+            raise ConfigError(f"user wrench delay must be >= 0 s, got {delay_s!r}")
+        if not (np.isfinite(timeout_s) and timeout_s > 0.0):
+            raise ConfigError(f"user wrench timeout must be > 0 s, got {timeout_s!r}")
+        self._ring = ring
+        self._delay_ns = round(delay_s * 1e9)
+        self._timeout_ns = round(timeout_s * 1e9)
+        self._wrench = np.zeros(6)
+        self._due_ns: int | None = None
+        self._zero = np.zeros(6)
+
+    def wrench_at(self, now_wall_ns: int) -> np.ndarray:
+        """The wrench (6,) [N, N·m] to apply now: the latest one due, zero when none is or the
+        last one is older than the timeout. No allocation; the returned array is reused."""
+        ring = self._ring
+        while True:
+            slot = ring.peek()
+            if slot < 0:
+                break
+            due_ns = int(ring.record_ints[slot, 0]) + self._delay_ns
+            if due_ns > now_wall_ns:
+                break
+            self._wrench[:] = ring.records[slot, 1:7]
+            self._due_ns = due_ns
+            ring.release()
+        if self._due_ns is None or now_wall_ns - self._due_ns >= self._timeout_ns:
+            return self._zero
+        return self._wrench
