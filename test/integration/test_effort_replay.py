@@ -13,6 +13,7 @@ import pytest
 from geometry_msgs.msg import PoseStamped, WrenchStamped
 from rclpy.serialization import deserialize_message
 
+from exucobot_bridge.analysis.replay_comparison import replay_difference
 from exucobot_bridge.recording.session_reader import iter_recording
 from exucobot_bridge.recording.session_writer import ChannelSpec, SessionWriter
 from exucobot_bridge.runtime.processes import Observer, start_node
@@ -26,7 +27,7 @@ PUSH = next(p for p in (
     / "exucobot_bridge/data/user_push.mcap") if p.is_file())
 TOPIC = "/franka/external_wrench"
 COMPARED_AFTER_ONSET_S = 3.5  # the replay-twice test compares this long after the onset
-ALIGN_S = 0.05  # and refines the onsets' alignment within this, s
+ALIGN_S = 0.05  # and refines the onsets' alignment within this (analysis/replay_comparison.py)
 REPLAY_TIMING_MAX_MS = 20.0  # a replay later than this on any message is a disturbed session
 REPLAY_MISSED_MAX = 5  # an observer missing more of the replayed wrenches: a disturbed session
 # Both replays meet the same deadband: calibrated, the threshold (max - min) * 10 of each run's
@@ -224,44 +225,21 @@ def two_replays(tmp_path_factory):
     return runs
 
 
-def onset_s(t: np.ndarray, p: np.ndarray, threshold_m: float = 3e-3) -> float:
-    """When the end effector first left its rest position by `threshold_m` along x: about a
-    tenth of the swing, well above what it wanders at rest (0.3-0.44 mm before the push in
-    loaded runs; with 0.5 mm a loaded run once aligned on a wobble and differed by 20 mm).
-    The crossing is only as exact as the pose rate and the slope allow; the comparison
-    refines it (ALIGN_S)."""
-    rest = np.median(p[(t > -0.5) & (t < 0.0), 0])
-    moved = np.flatnonzero((t > 0.0) & (np.abs(p[:, 0] - rest) > threshold_m))
-    assert len(moved), "the end effector never moved"
-    return float(t[moved[0]])
-
-
 def test_the_same_push_replayed_twice_moves_the_robot_the_same_way(two_replays):
     """Compared from the motion's onset: the shape of the response, not the start latency
     (which depends on when each process was scheduled on this loaded 2-core machine)."""
     (t1, p1), (t2, p2) = two_replays
-    o1, o2 = onset_s(t1, p1), onset_s(t2, p2)
-    for t, o in ((t1, o1), (t2, o2)):  # the session covered what is compared
-        assert t[-1] > o + COMPARED_AFTER_ONSET_S, (t[-1], o)
-    grid = np.arange(-0.2, COMPARED_AFTER_ONSET_S, 0.005)
-    a = np.column_stack([np.interp(grid + o1, t1, p1[:, k]) for k in range(2)])
-    swing = np.abs(a - a[0]).max(axis=0)
-    assert swing[0] > 0.015, swing  # the replayed push swung the pendulum (x, metres)
-
-    def difference_m(shift_s: float) -> float:
-        b = np.column_stack([np.interp(grid + o2 + shift_s, t2, p2[:, k]) for k in range(2)])
-        return float(np.abs(a - b).max())
-
-    # the onsets aligned, then the best of ±ALIGN_S (the crossing's own timing error: with a
-    # 3 mm threshold alone 0.69-4.99 mm between six loaded runs, 0.54-2.88 mm refined)
-    difference_mm = min(difference_m(s) for s in np.arange(-ALIGN_S, ALIGN_S + 5e-4, 1e-3)) * 1e3
-    print(f"replay onsets {o1 * 1e3:.0f} / {o2 * 1e3:.0f} ms after the first replayed wrench; "
-          f"largest EE difference from the onset: {difference_mm:.2f} mm "
-          f"(swing {swing[0] * 1e3:.1f} mm)")
-    # measured (2026-12-13, same deadband, user wrench applied 50 ms after it was sent): 0.15-
-    # 2.3 mm between 7 runs; the simulated reference differed 0.2-0.7 mm of it, the rest is
-    # tracking (underruns and skips of a loaded 2-core machine); 0.6-3.0 mm beside a busy loop
-    assert difference_mm < 5.0
+    diff = replay_difference(t1, p1, t2, p2, COMPARED_AFTER_ONSET_S, ALIGN_S)
+    assert diff.swing_m > 0.015, diff  # the replayed push swung the pendulum (x, metres)
+    print(f"replay onsets {diff.onsets_s[0] * 1e3:.0f} / {diff.onsets_s[1] * 1e3:.0f} ms after "
+          f"the first replayed wrench; largest EE difference from the onset: "
+          f"{diff.largest_m * 1e3:.2f} mm (x {diff.per_axis_m[0] * 1e3:.2f}, y "
+          f"{diff.per_axis_m[1] * 1e3:.2f}; swing {diff.swing_m * 1e3:.1f} mm)")
+    # measured (2026-12-13, same deadband, user wrench applied 50 ms after it was sent; the
+    # benchmark replay_repeat.json keeps the figures): 0.15-2.3 mm between 7 runs, the
+    # simulated reference 0.2-0.7 mm of it, the rest tracking (underruns and skips of a loaded
+    # 2-core machine); 0.6-3.0 mm beside a busy loop
+    assert diff.largest_m < 5e-3
 
 
 def test_replay_straight_into_mbs_sim_swings_the_pendulum_the_robot_follows(tmp_path):

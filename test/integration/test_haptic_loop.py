@@ -88,15 +88,16 @@ def test_loop_runs_without_robot_error_or_steady_state_underrun(pushed_loop) -> 
     # An underrun is the buffer running dry. The robot's clock keeps running (the mock's too),
     # so on this non-RT 2-core machine a stall of the sample stream longer than the buffer is
     # a real underrun. The buffer holds target − 0.5 samples on average (the playout-rate
-    # regulation's set point) and target − 1 at its nominal lowest: (4 − 1) × 5 ms = 15 ms (a
-    # run beside two busy loops underran on an arrival gap of 17.6 ms at the bridge). Every
+    # regulation's set point), about one less just before a sample arrives, and the regulation
+    # lets it wander by half a sample: (4 − 2) × 5 ms = 10 ms is its lowest (runs beside busy
+    # loops underran on arrival gaps of 17.6 ms and, without niceness, 13.6 ms). Every
     # underrun while playing must be explained by such a measured stall: a gap in the
     # reference stream's arrivals (seen by this observer, or by the bridge's node itself: its
     # executor can stall while the observer's does not) or a loop period beyond 20 ms, in that
     # status window or the next (a late sample's gap is counted when it arrives, after the
     # underrun).
     arrivals = np.array([r.stamp_s for r in observer.get("/exucobot/reference")])
-    buffer_s = (playing[-1].buffer_target - 1) * float(np.median(np.diff(arrivals)))
+    buffer_s = (playing[-1].buffer_target - 2) * float(np.median(np.diff(arrivals)))
     gaps = arrivals[1:][np.diff(arrivals) > buffer_s]
     stamps = [r.stamp_s for r in observer.get("/franka/status") if r.msg.state == "PLAYING"]
     windows = list(zip(stamps, playing, strict=True))

@@ -1,0 +1,134 @@
+#!/usr/bin/env python3
+"""Replay-repeat benchmark: the bundled push replayed into the mock loop N times; how far apart
+the end effector (and the simulated reference) moved, compared from the motion's onset like the
+replay-twice test, and how much of the push's impulse the mock felt.
+
+Two configurations: mbs_sim's deadband calibrated in every run (the thesis, the default) and
+one fixed deadband (`effort.deadband_threshold`, what the test uses). Writes
+benchmarks/results/replay_repeat.json.
+"""
+
+from __future__ import annotations
+
+import argparse
+import itertools
+import os
+import sys
+import tempfile
+from pathlib import Path
+
+import numpy as np
+
+ROOT = Path(__file__).resolve().parent.parent
+sys.path.insert(0, str(Path(__file__).parent))
+from bench_common import machine_info, write_result  # noqa: E402
+
+from exucobot_bridge.analysis.replay_comparison import replay_difference  # noqa: E402
+from exucobot_bridge.runtime.session import SessionSpec, header_s, run_session  # noqa: E402
+
+PUSH = ROOT / "exucobot_bridge" / "data" / "user_push.mcap"
+COMPARED_S = 3.5
+FIXED = ("-p", "effort.deadband_threshold:=[1.1, 1.1, 1.1, 0.17, 0.17, 0.17]")
+
+
+def one_run(run_dir: Path, sim_args: tuple[str, ...]) -> dict[str, object]:
+    spec = SessionSpec(duration_s=6.0, push_duration_s=0.0, replay_file=PUSH,
+                       replay_delay_s=0.5, sim_args=sim_args)
+    r = run_session(spec, run_dir)
+    wrenches = r.observer.get("/franka/user_wrench")
+    t0 = header_s(wrenches[0].msg)
+    poses = r.observer.get("/franka/ee_pose")
+    refs = r.observer.get("/exucobot/reference")
+    felt = r.observer.get("/franka/external_wrench")  # stamped with the loop's tick
+    sent_t = np.array([header_s(m.msg) for m in wrenches]) - t0
+    sent_fx = np.array([m.msg.wrench.force.x for m in wrenches])
+    felt_t = np.array([header_s(m.msg) for m in felt]) - t0
+    felt_fx = np.array([m.msg.wrench.force.x for m in felt])
+    rest = np.median(felt_fx[(felt_t > -0.5) & (felt_t < 0.5)])
+    window = (felt_t > 0.5) & (felt_t < 2.5)
+    status = r.observer.get("/franka/status")[-1].msg
+    calibrated = next((line for line in r.sim.log().splitlines() if "deadband threshold" in line),
+                      "")
+    return {
+        "ee_t_s": [header_s(m.msg) - t0 for m in poses],
+        "ee_xy_m": [(m.msg.pose.position.x, m.msg.pose.position.y) for m in poses],
+        "ref_t_s": [header_s(m.msg) - t0 for m in refs],
+        "ref_xy_m": [(m.msg.position.x, m.msg.position.y) for m in refs],
+        "impulse_replayed_n_s": float(np.trapezoid(sent_fx[(sent_t > 0.5) & (sent_t < 2.5)],
+                                                   sent_t[(sent_t > 0.5) & (sent_t < 2.5)])),
+        "impulse_felt_n_s": float(np.trapezoid(-(felt_fx[window] - rest), felt_t[window])),
+        "underruns": int(status.underruns), "skipped_samples": int(status.skipped_samples),
+        "limit_clamps": int(status.limit_clamps),
+        "deadband": calibrated.split("deadband threshold", 1)[-1].strip(),
+    }
+
+
+def pairwise_mm(runs: list[dict[str, object]], t_key: str, p_key: str) -> list[float]:
+    out = []
+    for a, b in itertools.combinations(runs, 2):
+        d = replay_difference(np.array(a[t_key]), np.array(a[p_key]), np.array(b[t_key]),
+                              np.array(b[p_key]), COMPARED_S)
+        out.append(d.largest_m * 1e3)
+    return out
+
+
+def main() -> int:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--runs", type=int, default=6)
+    args = parser.parse_args()
+    os.environ.setdefault("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
+    load_before = os.getloadavg()
+    results: dict[str, dict[str, object]] = {}
+    for name, sim_args in (("calibrated_deadband", ()), ("fixed_deadband", FIXED)):
+        with tempfile.TemporaryDirectory() as tmp:
+            runs = [one_run(Path(tmp) / f"run{i}", sim_args) for i in range(args.runs)]
+        ee, ref = pairwise_mm(runs, "ee_t_s", "ee_xy_m"), pairwise_mm(runs, "ref_t_s", "ref_xy_m")
+        results[name] = {
+            "pairs": len(ee),
+            "ee_difference_mm_min_median_max": [min(ee), float(np.median(ee)), max(ee)],
+            "reference_difference_mm_min_median_max": [min(ref), float(np.median(ref)),
+                                                       max(ref)],
+            "impulse_felt_n_s": [r["impulse_felt_n_s"] for r in runs],
+            "impulse_replayed_n_s": [r["impulse_replayed_n_s"] for r in runs],
+            "underruns": [r["underruns"] for r in runs],
+            "skipped_samples": [r["skipped_samples"] for r in runs],
+            "limit_clamps": [r["limit_clamps"] for r in runs],
+            "deadband_per_run": [r["deadband"] for r in runs],
+        }
+        print(name, {k: v for k, v in results[name].items() if "difference" in k}, flush=True)
+
+    def span(v: list[float], digits: int) -> str:
+        return f"{min(v):.{digits}f}–{max(v):.{digits}f}"
+
+    table = []
+    for name, r in results.items():
+        ee = r["ee_difference_mm_min_median_max"]
+        ref = r["reference_difference_mm_min_median_max"]
+        assert isinstance(ee, list) and isinstance(ref, list)
+        label = name.replace("_", " ")
+        table.append([f"same push replayed {args.runs}× into the mock loop, {label}:"
+                      " EE / reference difference from the onset, min / median / max of "
+                      f"{r['pairs']} pairs (x, y; {COMPARED_S} s)",
+                      f"EE {ee[0]:.2f} / {ee[1]:.2f} / {ee[2]:.2f} mm; reference {ref[0]:.2f} / "
+                      f"{ref[1]:.2f} / {ref[2]:.2f} mm",
+                      "< 5 mm (test bound)" if name == "fixed_deadband" else ""])
+        felt = r["impulse_felt_n_s"]
+        sent = r["impulse_replayed_n_s"]
+        assert isinstance(felt, list) and isinstance(sent, list)
+        table.append([f"{label}: impulse of the push felt by the mock / replayed",
+                      f"{span(felt, 3)} / {span(sent, 3)} N·s", ""])
+    write_result("replay_repeat", {
+        "table": table,
+        "machine": machine_info(),
+        "load_average_1_5_15_before_after": [list(load_before), list(os.getloadavg())],
+        "configuration": {"runs": args.runs, "session_s": 6.0, "compared_after_onset_s":
+                          COMPARED_S, "replay": "bundled user_push.mcap into /franka/user_wrench",
+                          "user_wrench_delay_s": 0.05, "fixed_deadband": list(FIXED)},
+        "units": {"*_difference_mm_*": "mm", "impulse_*": "N·s"},
+        "results": results,
+    })
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
