@@ -145,10 +145,13 @@ class FrankaBridge(Node):
         if abs(received_ns - sent_ns) > USER_WRENCH_CLOCK_TOLERANCE_NS:
             if not self._user_wrench_clock_warned:  # another machine's clock, or no stamp
                 self._user_wrench_clock_warned = True
+                what = ("without a header stamp" if sent_ns == 0 else
+                        f"stamped {(sent_ns - received_ns) * 1e-9:+.3f} s off this machine's "
+                        "clock")
                 self.get_logger().warn(
-                    f"user wrench stamped {(sent_ns - received_ns) * 1e-9:+.3f} s off this "
-                    "machine's clock: applied by arrival time instead (sync the clocks, or "
-                    "stamp the messages when they are sent)")
+                    f"user wrench {what}: applied by arrival time instead, so node stalls "
+                    "reach the robot (stamp the messages when they are sent, on a synced "
+                    "clock)")
             sent_ns = received_ns
         if not self.loop.push_user_wrench(wrench, sent_ns):
             self.get_logger().warn("user wrench ring full: the control loop is not consuming",
