@@ -29,6 +29,9 @@ DELAY_S = 0.020
 LOSS_PERCENT = 5
 FRAME_S = 1.0 / 60.0
 CLEAN_S, LOSSY_S, BLOCKED_S, AFTER_S = 6.0, 12.0, 3.0, 4.0
+BUFFER_LOWEST_S = (4 - 2) * 0.005
+"""What the bridge's jitter buffer (default target 4 samples of mbs_sim's 200 Hz) holds at its
+lowest: a reference gap longer than this can make it underrun."""
 STATE_RATE_HZ = 100.0
 """States at 100 Hz (mbs_sim publishes on its 5 ms sample ticks: the default 60 Hz comes out as
 every 20 ms, 50 Hz). A lost state then costs 10 ms, not 20: with 5 % loss the 2-frame bound at
@@ -52,7 +55,7 @@ def _wait_log(path: Path, text: str, timeout_s: float) -> None:
 
 
 PUBSUB = """
-import sys, time, rclpy
+import os, sys, time, rclpy
 from std_msgs.msg import String
 rclpy.init(); n = rclpy.create_node('peer_' + sys.argv[1]); got = []
 if sys.argv[1] == 'pub':
@@ -64,7 +67,9 @@ while time.time() < end:
     if sys.argv[1] == 'pub':
         p.publish(String(data='x'))
     rclpy.spin_once(n, timeout_sec=0.05)
-print('received', len(got))
+print('received', len(got), flush=True)
+n.destroy_node(); rclpy.shutdown()
+os._exit(0)  # a fresh-clone run's publisher printed its count, then hung 60 s in interpreter exit
 """
 
 
@@ -203,15 +208,17 @@ def test_robot_loop_is_unaffected_by_the_lossy_and_by_a_cut_link(link_run: LinkR
     assert len(clean) > 20 and len(linked) > 100, (len(clean), len(linked))
     assert all(s["last_error"] == "" for s in linked), linked[-1]["last_error"]
     # it keeps playing: a window that is not PLAYING (an underrun hold) must be explained by a
-    # stall measured on the robot side — a reference gap beyond the 20 ms buffer at the bridge
-    # or a loop period beyond it, in that window or a neighbour — not by the link, which the
-    # samples never cross (this 2-core machine's scheduling stalls the nodes now and then)
+    # stall measured on the robot side — a reference gap at the bridge beyond what the buffer
+    # holds at its lowest, or a loop period beyond 20 ms, in that window or a neighbour — not by
+    # the link, which the samples never cross (this 2-core machine's scheduling stalls the nodes
+    # now and then). The buffer's lowest: (target 4 − 2) × 5 ms, as in test_haptic_loop.py (a
+    # fresh-clone run held on a 14.8 ms gap with the fill at 1).
     for i, s in enumerate(linked):
         if s["state"] == "PLAYING":
             continue
         around = linked[max(0, i - 1):i + 2]  # a late sample's gap is counted when it arrives
-        stalled = max(max(w["reference_arrival_gap_max"], w["loop_period_max"])
-                      for w in around) > 0.02
+        stalled = any(w["reference_arrival_gap_max"] > BUFFER_LOWEST_S
+                      or w["loop_period_max"] > 0.02 for w in around)
         assert stalled and s["state"] in ("HOLDING", "WAITING_FOR_FILL"), (
             f"{s['state']} at {s['t']:.2f} s without a robot-side stall: {around}")
     for field in ("dropped_samples", "rejected_samples"):
