@@ -85,7 +85,13 @@ def test_discovery_is_localhost_only_unless_the_other_pc_is_a_static_peer(
         procs.append(subprocess.Popen(
             pair.exec_args(ns, [sys.executable, "-c", PUBSUB, role, "5"], env),
             stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True))
-    out = [p.communicate(timeout=60)[0] for p in procs][1]
+    try:
+        out = [p.communicate(timeout=60)[0] for p in procs][1]
+    finally:  # a probe that hung must not spin on a core for the rest of the suite (seen once)
+        for p in procs:
+            if p.poll() is None:
+                p.kill()
+                p.wait(10)
     received = int(out.rsplit("received", 1)[1].split()[0])
     assert (received > 10) if static_peers else (received == 0), out
 
