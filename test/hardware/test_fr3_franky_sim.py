@@ -19,6 +19,7 @@ from geometry_msgs.msg import PoseStamped, TwistStamped
 from sensor_msgs.msg import JointState
 
 from exucobot_bridge.kinematics.panda_kinematics import PandaKinematics
+from exucobot_bridge.report.session_data import header_s
 from exucobot_bridge.runtime.processes import Observer, start_node
 from exucobot_bridge.trajectory.limit_profiles import FR3
 from exucobot_interfaces.msg import ReferenceSample, StreamerStatus
@@ -35,10 +36,6 @@ TRACKING_MAX_TOLERANCE_M = 0.005
 TOPICS = {"/franka/ee_pose": PoseStamped, "/franka/joint_states": JointState,
           "/franka/commanded_twist": TwistStamped, "/franka/status": StreamerStatus,
           "/exucobot/reference": ReferenceSample}
-
-
-def header_s(msg) -> float:
-    return msg.header.stamp.sec + msg.header.stamp.nanosec * 1e-9
 
 
 class Fk:

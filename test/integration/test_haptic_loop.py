@@ -8,6 +8,7 @@ mock robot follow. Checked: the swing, the tracking, the decay, no errors, calib
 from __future__ import annotations
 
 import itertools
+import threading
 
 import numpy as np
 import pytest
@@ -17,6 +18,7 @@ from exucobot_bridge.model import InteractiveModel
 from exucobot_bridge.models.pendulum import DEFAULTS as PENDULUM_DEFAULTS
 from exucobot_bridge.models.pendulum import theory
 from exucobot_bridge.nodes.conversions import mbs_state_from_msg
+from exucobot_bridge.report.session_data import header_s
 from exucobot_bridge.runtime.session import SessionSpec, run_session, summarise
 
 PUSH_START_S, PUSH_S, PUSH_N = 1.5, 0.3, 5.0
@@ -26,8 +28,14 @@ pytestmark = pytest.mark.dds
 
 
 def series(records, get) -> tuple[np.ndarray, np.ndarray]:
+    """(receipt time at this observer, values)."""
     t = np.array([r.stamp_s for r in records])
     return t, np.array([get(r.msg) for r in records])
+
+
+def source_series(records, get) -> tuple[np.ndarray, np.ndarray]:
+    """(header stamp: when the source published it, values)."""
+    return np.array([header_s(r.msg) for r in records]), np.array([get(r.msg) for r in records])
 
 
 @pytest.fixture(scope="module")
@@ -51,13 +59,32 @@ def test_push_swings_the_pendulum_along_the_push(pushed_loop) -> None:
 
 
 def test_measured_end_effector_follows_the_reference(pushed_loop) -> None:
+    """Timed by the sources' stamps (mbs_sim's publish time, the robot tick of the pose; one
+    wall clock on this machine), as the report does: this observer's receipt times add its
+    own executor's backlog, which differs between the 200 Hz reference and the ~600 Hz pose
+    (both best effort, 100 deep). Timed by receipt, a CI run's robot seemed to lag the
+    reference by 10 ms (34-40 ms in every run here) and to be 2.07 mm RMS off it. Reproduced
+    with two busy Python threads in the observer's process (references then reached it
+    86-228 ms late in the median): by receipt 0-27 ms and 2.6-5.3 mm RMS, by the sources'
+    stamps 41-55 ms and 0.25-0.67 mm (2026-12-13, three runs)."""
     observer, _, _ = pushed_loop
-    t_ref, ref = series(observer.get("/exucobot/reference"), lambda m: m.position.x)
-    t_ee, ee = series(observer.get("/franka/ee_pose"), lambda m: m.pose.position.x)
+    references = observer.get("/exucobot/reference")
+    poses = observer.get("/franka/ee_pose")
+    t_ref, ref = source_series(references, lambda m: m.position.x)
+    t_ee, ee = source_series(poses, lambda m: m.pose.position.x)
     result = tracking(t_ref, ref, t_ee, ee, max_lag_s=0.3)
+    status = observer.get("/franka/status")[-1].msg
+    backlog_ms = 1e3 * np.array([r.stamp_s - header_s(r.msg) for r in references])
+    figures = (f"delay {result.delay_s * 1e3:.0f} ms; {status.underruns} underruns, "
+               f"{status.skipped_samples} skipped samples, {status.limit_clamps} clamps; "
+               f"references reached this observer {np.median(backlog_ms):.1f} ms (median), "
+               f"{backlog_ms.max():.1f} ms (max) after they were sent; threads in this test "
+               f"process: {sorted(t.name for t in threading.enumerate())}")
+    print(figures)
     assert result.peak_reference_m > 0.02, "nothing to track"
-    assert result.rms_error_m < 0.002, f"RMS tracking error {result.rms_error_m * 1e3:.2f} mm"
-    assert result.delay_s < 0.15, f"measured motion lags the reference by {result.delay_s} s"
+    assert result.rms_error_m < 0.002, (
+        f"RMS tracking error {result.rms_error_m * 1e3:.2f} mm; {figures}")
+    assert result.delay_s < 0.15, f"measured motion lags the reference: {figures}"
 
 
 def test_swing_decays_as_the_damping_predicts(pushed_loop) -> None:

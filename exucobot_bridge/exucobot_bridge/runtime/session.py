@@ -23,6 +23,7 @@ from exucobot_bridge.report.session_data import (
     WRENCH,
     SessionData,
     from_messages,
+    header_s,
 )
 from exucobot_bridge.runtime.processes import NodeProcess, Observer, start_node
 from exucobot_interfaces.msg import MbsState, ReferenceSample, StreamerStatus
@@ -75,10 +76,6 @@ class SessionResult:
     def stamps_and(self, topic: str, get) -> tuple[np.ndarray, np.ndarray]:
         recs = self.observer.get(topic)
         return (np.array([r.stamp_s for r in recs]), np.array([get(r.msg) for r in recs]))
-
-
-def header_s(msg) -> float:
-    return msg.header.stamp.sec + msg.header.stamp.nanosec * 1e-9
 
 
 def observed_from_the_start(result: SessionResult) -> str | None:
