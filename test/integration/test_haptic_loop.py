@@ -64,9 +64,9 @@ def test_measured_end_effector_follows_the_reference(pushed_loop) -> None:
     own executor's backlog, which differs between the 200 Hz reference and the ~600 Hz pose
     (both best effort, 100 deep). Timed by receipt, a CI run's robot seemed to lag the
     reference by 10 ms (34-40 ms in every run here) and to be 2.07 mm RMS off it. Reproduced
-    with two busy Python threads in the observer's process (references then reached it
-    86-228 ms late in the median): by receipt 0-27 ms and 2.6-5.3 mm RMS, by the sources'
-    stamps 41-55 ms and 0.25-0.67 mm (2026-12-13, three runs)."""
+    with two busy Python threads in the observer's process and two busy loops beside it
+    (references then reached it 86-228 ms late in the median): by receipt 0-27 ms and
+    2.6-5.3 mm RMS, by the sources' stamps 41-55 ms and 0.25-0.67 mm (2026-12-13, 3 runs)."""
     observer, _, _ = pushed_loop
     references = observer.get("/exucobot/reference")
     poses = observer.get("/franka/ee_pose")
