@@ -56,19 +56,27 @@ def start_bridge(tmp_path, sim, *args: str):
     the commanded velocity into a desired pose it tracks. The measured policy corrects the
     playout toward the measured position (≤ 50 mm/s, within the limits), so the end effector
     meets the reference; with 'reference' the test would measure the simulator, not the bridge.
+    Correction gain 8/s (default 2/s): the loss grows with speed and with franky-sim's load, and
+    with 2/s the end effector reached the push's swing peak 2.9 mm short with franky-sim starved
+    to ~0.8x real time (CPU quota 0.55 core, 2026-12-13) and 3.5 mm short in CI (3 mm allowed);
+    with 8/s 0.8-1.0 mm short in three such runs.
     No inertia compensation: franky-sim's O_F_ext_hat_K is zero (no knob mass in it to remove),
     and m·â of its jittery measured acceleration would inject forces the user never applied.
-    A 100 ms jitter buffer (target_fill 20, capacity 1 s), playout-rate regulation up to
+    A 100 ms jitter buffer (target_fill 20, capacity 3 s), playout-rate regulation up to
     ±10 % and no skip window: the stream comes from the test process or mbs_sim through this
     loaded machine's ROS side, which delivered bursts of up to 30 samples, and with the default
     20 ms buffer every run under the suite's load underran and skipped (11–130 samples, up to
     18 underruns in 7 s, measured 2026-12-13); a skip blends onto a newer reference and cuts
     corners, which judges the machine's load, not the path the bridge plays. These tests
-    judge the path, not the delay.
+    judge the path, not the delay. The capacity is 3 s because franky-sim's clock falls behind
+    when it is starved of CPU: in CI (2026-12-13) it ran at ~0.8x real time for whole sessions,
+    the regulation at its 10 % bound could not keep up, the fill grew to the 1 s capacity and
+    overflow skipped 168 samples; with 3 s no sample of a 7 s session is skipped that way.
     """
     return start_node("franka_bridge", tmp_path, "-p", "backend:=fr3",
                       "-p", "streamer.target_fill:=20", "-p", "streamer.skew_bound:=0.1",
-                      "-p", "streamer.skip_window_s:=0.0", "-p", "streamer.capacity:=200",
+                      "-p", "streamer.skip_window_s:=0.0", "-p", "streamer.capacity:=600",
+                      "-p", "streamer.drift_gain_per_s:=8.0",
                       "-p", f"franka.robot_ip:={sim.address}",
                       "-p", "franka.realtime_config:=ignore",
                       "-p", "inertia_compensation.mass_matrix_kg:=[" + ", ".join(["0.0"] * 9)
