@@ -28,7 +28,13 @@ PUSH = next(p for p in (
 TOPIC = "/franka/external_wrench"
 COMPARED_AFTER_ONSET_S = 3.5  # the replay-twice test compares this long after the onset
 ALIGN_S = 0.05  # and refines the onsets' alignment within this (analysis/replay_comparison.py)
-REPLAY_TIMING_MAX_MS = 20.0  # a replay later than this on any message is a disturbed session
+# A session whose replayed wrenches reached the bridge after they were due (stamp + the 50 ms
+# user-wrench delay: the loop then applies them at once, late) is disturbed if more than
+# REPLAY_LATE_MAX of them did or one was later than REPLAY_LATE_WORST_MS. (Before the replay
+# stamped the due times, the replayer's own lateness judged this, at 20 ms: starved to a
+# 1.4-core CPU quota, every attempt was 26-31 ms late at worst, 2026-12-13.)
+REPLAY_LATE_MAX = 5
+REPLAY_LATE_WORST_MS = 20.0
 REPLAY_MISSED_MAX = 5  # an observer missing more of the replayed wrenches: a disturbed session
 # Both replays meet the same deadband: calibrated, the threshold (max - min) * 10 of each run's
 # 250 noisy calibration samples varied 0.91-1.44 N on y and 1.04-1.24 N on x between six runs,
@@ -59,10 +65,15 @@ def test_replay_keeps_the_recorded_timing(tmp_path, rate):
     got = observer.get("/replayed")
     recorded = recorded_times_s()
     assert len(got) == len(recorded), log
-    sent = np.array([header_s(r.msg) for r in got])  # stamped when sent
-    error_ms = ((sent - sent[0]) - (recorded - recorded[0]) / rate) * 1e3
-    # bound generous for a loaded 2-core machine; the benchmark states the measured figure
-    assert np.percentile(np.abs(error_ms), 99) < 20.0, error_ms
+    due = np.array([header_s(r.msg) for r in got])  # stamped with their due times
+    received = np.array([r.stamp_s for r in got])
+    # the stamps carry the recorded timing exactly (to the ns rounding of each due time) ...
+    assert np.abs((due - due[0]) - (recorded - recorded[0]) / rate).max() < 1e-6
+    # ... on this machine's wall clock: each message reached the observer after its due time
+    # (its send), within seconds however loaded the machine
+    assert np.all(received - due > -1e-3) and np.all(received - due < 5.0), received - due
+    # how late the replayer sent them, as it measured itself; bound generous for a loaded
+    # 2-core machine, the benchmark states the measured figure
     match = re.search(r"timing error p50 ([\d.]+) ms, p99 ([\d.]+) ms", log)
     assert match and float(match[2]) < 20.0, log
 
@@ -81,10 +92,10 @@ def test_loop_starts_over_until_stopped(tmp_path):
         observer.close()
     got = observer.get("/replayed")
     fx = np.array([r.msg.wrench.force.x for r in got])
-    sent = np.array([header_s(r.msg) for r in got])  # stamped when sent
+    sent = np.array([header_s(r.msg) for r in got])  # stamped with their due times
     pushes = np.flatnonzero(np.diff((fx > 2.5).astype(int)) == 1) + 1
     assert len(pushes) >= 2, "the push did not come again"
-    # one pass later, by the send stamps (this observer may miss a few of 1000 messages/s)
+    # one pass later, by the due stamps (this observer may miss a few of 1000 messages/s)
     one_pass_s = (recorded_times_s()[-1] - recorded_times_s()[0] + 0.004) / 4.0
     assert sent[pushes[1]] - sent[pushes[0]] == pytest.approx(one_pass_s, abs=0.02)
 
@@ -180,11 +191,17 @@ def undisturbed(result) -> str:
     have one to three, and the runs still agree within the bound.)"""
     if "behind real time 0 times" not in result.sim.log():
         return "mbs_sim fell behind real time"
-    # the replayer itself stalled: the push reached the robot late and bunched (a fresh-clone
-    # run: timing error max 337 ms, a 27.7 mm swing instead of 33 mm, 5.97 mm apart)
-    timing = re.search(r"timing error .*max ([0-9.]+) ms", result.replay.log())
-    if timing is None or float(timing.group(1)) > REPLAY_TIMING_MAX_MS:
-        return f"effort_replay's timing: {timing.group(0) if timing else 'not logged'}"
+    # the replayer or the bridge's node stalled beyond the user-wrench delay: the push reached
+    # the robot late and bunched (a fresh-clone run: replayer 337 ms late, a 27.7 mm swing
+    # instead of 33 mm, 5.97 mm apart)
+    log = result.bridge.log()
+    late = re.search(r"user wrenches: (\d+) received, (\d+) after they were due .*worst "
+                     r"([0-9.]+) ms late", log)
+    assert late is not None, f"the bridge did not report its user wrenches' arrivals:\n{log}"
+    if int(late[2]) > REPLAY_LATE_MAX or float(late[3]) > REPLAY_LATE_WORST_MS:
+        timing = re.search(r"timing error .*ms", result.replay.log())
+        return (f"{late[0]} (effort_replay's own "
+                f"{timing[0] if timing else 'timing not logged'})")
     # the replay waits until the bridge and this observer matched it (run_session); an observer
     # that still missed the start says the discovery was late anyway, and then the bridge may
     # have missed the start of the push too (a CI run: observer 650 ms late, 11 mm apart)
@@ -198,9 +215,11 @@ def session_figures(result) -> str:
     """What the bridge reported at the end: underruns and skips distort the path."""
     status = result.observer.get("/franka/status")
     last = status[-1].msg if status else None
+    arrivals = re.search(r"user wrenches: .*late\)", result.bridge.log())
     return (f"{len(result.observer.get('/franka/user_wrench'))} replayed wrenches seen, "
             + (f"{last.underruns} underruns, {last.skipped_samples} skipped samples, "
-               f"{last.limit_clamps} clamps" if last else "no status"))
+               f"{last.limit_clamps} clamps" if last else "no status")
+            + f"; bridge: {arrivals[0] if arrivals else 'no user wrench arrivals logged'}")
 
 
 @pytest.fixture(scope="module")

@@ -2,7 +2,11 @@
 
 Reads an MCAP (recorded by `recorder`, or anything in the ros2 profile), takes one wrench topic
 and publishes it again: into the mock Panda's user-wrench input (default /franka/user_wrench) or,
-remapped, straight into mbs_sim. Header stamps are set to the time of sending (the frame is kept).
+remapped, straight into mbs_sim. Header stamps are set to each message's due time on this
+machine's wall clock (the frame is kept): the recorded timing, not the moment the replayer got to
+send it, so a consumer that plays by stamp (the bridge's user-wrench playout, which applies each
+wrench `user_wrench_delay_s` after its stamp) reproduces the recorded shape when this process is
+scheduled late by less than that delay. The timing summary logged at the end says how late.
 Conversion: /franka/external_wrench is the wrench the robot reports (Franka's O_F_ext_hat_K
 convention, which the bridge keeps), the mock's user input is the wrench the user applies, so the
 default is `sign` -1 after subtracting the mean of the first `zero_from_first_s` (the sensor offset,
@@ -169,13 +173,14 @@ class EffortReplay(Node):
         passes = 0
         while not self._stop.is_set():
             start = time.monotonic()
+            start_wall_ns = time.time_ns()
             for i, wrench in enumerate(self.wrenches):
                 target = start + float(due[i])
                 wait = target - time.monotonic()
                 if wait > 0 and self._stop.wait(wait):
                     return
-                now_ns = time.time_ns()
-                wrench.header.stamp.sec, wrench.header.stamp.nanosec = divmod(now_ns, 10**9)
+                due_ns = start_wall_ns + round(float(due[i]) * 1e9)
+                wrench.header.stamp.sec, wrench.header.stamp.nanosec = divmod(due_ns, 10**9)
                 self.pub.publish(wrench)
                 self.errors_s.append(time.monotonic() - target)
                 self.sent += 1

@@ -19,6 +19,7 @@ from std_srvs.srv import Trigger
 from exucobot_bridge.bridge import loop_layout as L
 from exucobot_bridge.bridge.loop_config import BACKEND_LIMITS, LoopConfig, ScriptedPush
 from exucobot_bridge.bridge.loop_process import LoopProcess
+from exucobot_bridge.bridge.user_wrench_playout import UserWrenchArrivals
 from exucobot_bridge.effort.inertia_compensation import InertiaCompensationConfig
 from exucobot_bridge.errors import ConfigError
 from exucobot_bridge.nodes import conversions as conv
@@ -93,6 +94,7 @@ class FrankaBridge(Node):
         self._last_errors = 0
         self._ring_full = 0
         self._user_wrench_clock_warned = False
+        self._user_wrench_arrivals = UserWrenchArrivals(self.config.user_wrench_delay_s)
         self._last_reference_s: float | None = None  # monotonic arrival of the last sample
         self._reference_gap_max_s = 0.0  # in the current status window
         self._hist_prev = self.loop.period_histogram()
@@ -153,6 +155,7 @@ class FrankaBridge(Node):
                     "reach the robot (stamp the messages when they are sent, on a synced "
                     "clock)")
             sent_ns = received_ns
+        self._user_wrench_arrivals.add(sent_ns, received_ns)
         if not self.loop.push_user_wrench(wrench, sent_ns):
             self.get_logger().warn("user wrench ring full: the control loop is not consuming",
                                    throttle_duration_sec=1.0)
@@ -229,6 +232,8 @@ class FrankaBridge(Node):
         self._status_pub.publish(msg)
 
     def close(self) -> None:
+        if self._user_wrench_arrivals.received:
+            self.get_logger().info(self._user_wrench_arrivals.summary())
         if self.loop.close():
             self.get_logger().info("control loop stopped: motion finished (ramped to rest, "
                                    "motion_finished sent)")

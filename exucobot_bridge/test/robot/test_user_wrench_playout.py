@@ -11,7 +11,11 @@ from exucobot_bridge.bridge import loop_layout as L
 from exucobot_bridge.bridge.control_loop import ControlLoop
 from exucobot_bridge.bridge.loop_config import LoopConfig
 from exucobot_bridge.bridge.loop_layout import LoopChannels
-from exucobot_bridge.bridge.user_wrench_playout import UserWrenchPlayout, UserWrenchRing
+from exucobot_bridge.bridge.user_wrench_playout import (
+    UserWrenchArrivals,
+    UserWrenchPlayout,
+    UserWrenchRing,
+)
 from exucobot_bridge.errors import ConfigError
 from exucobot_bridge.robot.mock_panda import MockPanda, MockPandaConfig
 
@@ -112,3 +116,20 @@ def test_applied_on_arrival_the_same_stall_cuts_the_push():
     undisturbed, stalled = felt_by_the_mock(0, delay_s=0.0), felt_by_the_mock(30, delay_s=0.0)
     assert np.ptp(undisturbed) > 4.0
     assert np.abs(stalled - undisturbed).max() > 4.0
+
+
+def test_arrivals_count_the_wrenches_that_came_after_they_were_due():
+    arrivals = UserWrenchArrivals(delay_s=0.05)
+    arrivals.add(1000 * MS, 1010 * MS)  # 10 ms in transit: in time
+    arrivals.add(1000 * MS, 1050 * MS)  # exactly due: in time
+    arrivals.add(1000 * MS, 1062 * MS)  # 12 ms late
+    arrivals.add(2000 * MS, 2057 * MS)  # 7 ms late
+    assert (arrivals.received, arrivals.late) == (4, 2)
+    assert arrivals.worst_late_s == pytest.approx(0.012)
+    assert arrivals.summary() == ("user wrenches: 4 received, 2 after they were due "
+                                  "(sent + 50 ms; worst 12.0 ms late)")
+
+
+def test_arrivals_refuse_a_negative_delay():
+    with pytest.raises(ConfigError, match="user wrench delay"):
+        UserWrenchArrivals(delay_s=-0.01)
