@@ -13,6 +13,7 @@ from __future__ import annotations
 import argparse
 import itertools
 import os
+import re
 import sys
 import tempfile
 from pathlib import Path
@@ -47,6 +48,10 @@ def one_run(run_dir: Path, sim_args: tuple[str, ...]) -> dict[str, object]:
     rest = np.median(felt_fx[(felt_t > -0.5) & (felt_t < 0.5)])
     window = (felt_t > 0.5) & (felt_t < 2.5)
     status = r.observer.get("/franka/status")[-1].msg
+    late = re.search(r"user wrenches: \d+ received, (\d+) after they were due .*worst "
+                     r"([0-9.]+) ms late", r.bridge.log())
+    replay_timing = re.search(r"timing error p50 ([0-9.]+) ms, p99 ([0-9.]+) ms, max ([0-9.]+)",
+                              r.replay.log() if r.replay else "")
     calibrated = next((line for line in r.sim.log().splitlines() if "deadband threshold" in line),
                       "")
     return {
@@ -59,6 +64,10 @@ def one_run(run_dir: Path, sim_args: tuple[str, ...]) -> dict[str, object]:
         "impulse_felt_n_s": float(np.trapezoid(-(felt_fx[window] - rest), felt_t[window])),
         "underruns": int(status.underruns), "skipped_samples": int(status.skipped_samples),
         "limit_clamps": int(status.limit_clamps),
+        "user_wrenches_late": int(late[1]) if late else None,
+        "user_wrench_worst_late_ms": float(late[2]) if late else None,
+        "replayer_lateness_p99_max_ms": ([float(replay_timing[2]), float(replay_timing[3])]
+                                         if replay_timing else None),
         "deadband": calibrated.split("deadband threshold", 1)[-1].strip(),
     }
 
@@ -93,6 +102,9 @@ def main() -> int:
             "underruns": [r["underruns"] for r in runs],
             "skipped_samples": [r["skipped_samples"] for r in runs],
             "limit_clamps": [r["limit_clamps"] for r in runs],
+            "user_wrenches_late": [r["user_wrenches_late"] for r in runs],
+            "user_wrench_worst_late_ms": [r["user_wrench_worst_late_ms"] for r in runs],
+            "replayer_lateness_p99_max_ms": [r["replayer_lateness_p99_max_ms"] for r in runs],
             "deadband_per_run": [r["deadband"] for r in runs],
         }
         print(name, {k: v for k, v in results[name].items() if "difference" in k}, flush=True)
@@ -117,6 +129,12 @@ def main() -> int:
         assert isinstance(felt, list) and isinstance(sent, list)
         table.append([f"{label}: impulse of the push felt by the mock / replayed",
                       f"{span(felt, 3)} / {span(sent, 3)} N·s", ""])
+        late, lateness = r["user_wrenches_late"], r["replayer_lateness_p99_max_ms"]
+        assert isinstance(late, list) and isinstance(lateness, list)
+        worst = max((m for _, m in filter(None, lateness)), default=float("nan"))
+        table.append([f"{label}: user wrenches that reached the bridge after they were due "
+                      "(stamp + 50 ms), per run; replayer's own lateness, worst",
+                      f"{', '.join(str(n) for n in late)} of 695; {worst:.1f} ms", ""])
     write_result("replay_repeat", {
         "table": table,
         "machine": machine_info(),
@@ -124,7 +142,7 @@ def main() -> int:
         "configuration": {"runs": args.runs, "session_s": 6.0, "compared_after_onset_s":
                           COMPARED_S, "replay": "bundled user_push.mcap into /franka/user_wrench",
                           "user_wrench_delay_s": 0.05, "fixed_deadband": list(FIXED)},
-        "units": {"*_difference_mm_*": "mm", "impulse_*": "N·s"},
+        "units": {"*_difference_mm_*": "mm", "impulse_*": "N·s", "*_ms": "ms"},
         "results": results,
     })
     return 0
