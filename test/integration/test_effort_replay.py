@@ -28,14 +28,18 @@ PUSH = next(p for p in (
 TOPIC = "/franka/external_wrench"
 COMPARED_AFTER_ONSET_S = 3.5  # the replay-twice test compares this long after the onset
 ALIGN_S = 0.05  # and refines the onsets' alignment within this (analysis/replay_comparison.py)
-# A session whose replayed wrenches reached the bridge after they were due (stamp + the 50 ms
-# user-wrench delay: the loop then applies them at once, late) is disturbed if more than
-# REPLAY_LATE_MAX of them did or one was later than REPLAY_LATE_WORST_MS. (Before the replay
-# stamped the due times, the replayer's own lateness judged this, at 20 ms: starved to a
-# 1.4-core CPU quota, every attempt was 26-31 ms late at worst, 2026-12-13.)
-REPLAY_LATE_MAX = 5
+# A session in which a replayed wrench reached the bridge more than REPLAY_LATE_WORST_MS after
+# it was due (its stamp + the user-wrench delay; the loop then applies it at once, late) is
+# disturbed. (Before the replay stamped the due times, the replayer's own lateness was judged,
+# at the same 20 ms: starved to a 1.4-core CPU quota, every attempt was 26-31 ms late at worst
+# and the test refused to compare, 2026-12-13.)
 REPLAY_LATE_WORST_MS = 20.0
-REPLAY_MISSED_MAX = 5  # an observer missing more of the replayed wrenches: a disturbed session
+# The replay-twice test runs the bridge with a 300 ms user-wrench delay instead of 50 ms: what
+# it judges is that a replay repeats, not its latency, and with the whole suite starved to a
+# 1.2-core quota the bridge's node took the wrenches up to 233 ms after their stamps (a 50 ms
+# delay then left every attempt disturbed). 300 ms of 250 Hz wrenches fit the 256-slot ring.
+REPLAY_BRIDGE_ARGS = ("-p", "user_wrench_delay_s:=0.3")
+REPLAY_MISSED_MAX = 5  # the observer or the bridge missing more replayed wrenches: disturbed
 # Both replays meet the same deadband: calibrated, the threshold (max - min) * 10 of each run's
 # 250 noisy calibration samples varied 0.91-1.44 N on y and 1.04-1.24 N on x between six runs,
 # which let 0.6-1.1 N of the push's 2 N on y through: up to 4.5 mm apart on y from that alone.
@@ -198,7 +202,8 @@ def undisturbed(result) -> str:
     late = re.search(r"user wrenches: (\d+) received, (\d+) after they were due .*worst "
                      r"([0-9.]+) ms late", log)
     assert late is not None, f"the bridge did not report its user wrenches' arrivals:\n{log}"
-    if int(late[2]) > REPLAY_LATE_MAX or float(late[3]) > REPLAY_LATE_WORST_MS:
+    if (int(late[1]) < len(recorded_times_s()) - REPLAY_MISSED_MAX
+            or float(late[3]) > REPLAY_LATE_WORST_MS):
         timing = re.search(r"timing error .*ms", result.replay.log())
         return (f"{late[0]} (effort_replay's own "
                 f"{timing[0] if timing else 'timing not logged'})")
@@ -229,7 +234,8 @@ def two_replays(tmp_path_factory):
         for attempt in range(3):
             run_dir = tmp_path_factory.mktemp(f"replay{i}_{attempt}")
             spec = SessionSpec(duration_s=6.0, push_duration_s=0.0, replay_file=PUSH,
-                               replay_delay_s=0.5, sim_args=SAME_DEADBAND)
+                               replay_delay_s=0.5, sim_args=SAME_DEADBAND,
+                               bridge_args=REPLAY_BRIDGE_ARGS)
             result = run_session(spec, run_dir)
             assert result.replay is not None and result.replay.popen.returncode == 0, \
                 result.replay.log()

@@ -43,10 +43,12 @@ from exucobot_bridge.recording.session_reader import (
 )
 
 WRENCH_SCHEMA = "geometry_msgs/msg/WrenchStamped"
-OUTPUT_QOS = QoSProfile(depth=10)
+OUTPUT_QOS = QoSProfile(depth=256)
+"""Reliable, ~1 s of a 250 Hz recording: a subscriber that falls behind for longer than the
+history loses what it did not acknowledge (the bridge's subscription is as deep)."""
 MATCH_SETTLE_S = 0.25
 """After waiting for subscriptions: the publisher sees a match before the subscriber's side has
-matched it, and what is sent in between can be lost (a reliable history of 10 is 40 ms)."""
+matched it, and what is sent in between can be lost."""
 
 
 def load_wrenches(path: Path, topic: str, allow_truncated: bool) -> tuple[ReplaySchedule, Any]:

@@ -19,6 +19,7 @@ from std_srvs.srv import Trigger
 from exucobot_bridge.bridge import loop_layout as L
 from exucobot_bridge.bridge.loop_config import BACKEND_LIMITS, LoopConfig, ScriptedPush
 from exucobot_bridge.bridge.loop_process import LoopProcess
+from exucobot_bridge.bridge.user_wrench_playout import CAPACITY as USER_WRENCH_RING_CAPACITY
 from exucobot_bridge.bridge.user_wrench_playout import UserWrenchArrivals
 from exucobot_bridge.effort.inertia_compensation import InertiaCompensationConfig
 from exucobot_bridge.errors import ConfigError
@@ -34,6 +35,10 @@ from exucobot_interfaces.msg import StreamerStatus
 
 REFERENCE_QOS = QoSProfile(depth=10, reliability=ReliabilityPolicy.BEST_EFFORT)
 STATE_QOS = QoSProfile(depth=10)
+USER_WRENCH_QOS = QoSProfile(depth=USER_WRENCH_RING_CAPACITY)
+"""Reliable, as deep as the ring into the loop (~1 s at 250 Hz): every wrench of a push counts.
+With a history of 10 (40 ms), a bridge node starved to a 1.2-core CPU quota lost 27-59 of a
+replayed push's 695 wrenches (2026-12-13)."""
 STATUS_HIST_BIN_S = 1e-4
 
 
@@ -88,7 +93,7 @@ class FrankaBridge(Node):
         self.create_subscription(ReferenceSampleMsg, "/exucobot/reference", self._on_reference,
                                  REFERENCE_QOS)
         self.create_subscription(WrenchStamped, "/franka/user_wrench", self._on_user_wrench,
-                                 STATE_QOS)
+                                 USER_WRENCH_QOS)
         self.create_service(Trigger, "/franka/recover", self._on_recover)
         self._last_version = -1
         self._last_errors = 0
