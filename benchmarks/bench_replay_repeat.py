@@ -48,7 +48,7 @@ def one_run(run_dir: Path, sim_args: tuple[str, ...]) -> dict[str, object]:
     rest = np.median(felt_fx[(felt_t > -0.5) & (felt_t < 0.5)])
     window = (felt_t > 0.5) & (felt_t < 2.5)
     status = r.observer.get("/franka/status")[-1].msg
-    late = re.search(r"user wrenches: \d+ received, (\d+) after they were due .*worst "
+    late = re.search(r"user wrenches: (\d+) received, (\d+) after they were due .*worst "
                      r"([0-9.]+) ms late", r.bridge.log())
     replay_timing = re.search(r"timing error p50 ([0-9.]+) ms, p99 ([0-9.]+) ms, max ([0-9.]+)",
                               r.replay.log() if r.replay else "")
@@ -64,8 +64,9 @@ def one_run(run_dir: Path, sim_args: tuple[str, ...]) -> dict[str, object]:
         "impulse_felt_n_s": float(np.trapezoid(-(felt_fx[window] - rest), felt_t[window])),
         "underruns": int(status.underruns), "skipped_samples": int(status.skipped_samples),
         "limit_clamps": int(status.limit_clamps),
-        "user_wrenches_late": int(late[1]) if late else None,
-        "user_wrench_worst_late_ms": float(late[2]) if late else None,
+        "user_wrenches_received": int(late[1]) if late else None,
+        "user_wrenches_late": int(late[2]) if late else None,
+        "user_wrench_worst_late_ms": float(late[3]) if late else None,
         "replayer_lateness_p99_max_ms": ([float(replay_timing[2]), float(replay_timing[3])]
                                          if replay_timing else None),
         "deadband": calibrated.split("deadband threshold", 1)[-1].strip(),
@@ -102,6 +103,7 @@ def main() -> int:
             "underruns": [r["underruns"] for r in runs],
             "skipped_samples": [r["skipped_samples"] for r in runs],
             "limit_clamps": [r["limit_clamps"] for r in runs],
+            "user_wrenches_received": [r["user_wrenches_received"] for r in runs],
             "user_wrenches_late": [r["user_wrenches_late"] for r in runs],
             "user_wrench_worst_late_ms": [r["user_wrench_worst_late_ms"] for r in runs],
             "replayer_lateness_p99_max_ms": [r["replayer_lateness_p99_max_ms"] for r in runs],
@@ -129,12 +131,14 @@ def main() -> int:
         assert isinstance(felt, list) and isinstance(sent, list)
         table.append([f"{label}: impulse of the push felt by the mock / replayed",
                       f"{span(felt, 3)} / {span(sent, 3)} N·s", ""])
-        late, lateness = r["user_wrenches_late"], r["replayer_lateness_p99_max_ms"]
-        assert isinstance(late, list) and isinstance(lateness, list)
+        got, late = r["user_wrenches_received"], r["user_wrenches_late"]
+        lateness = r["replayer_lateness_p99_max_ms"]
+        assert isinstance(got, list) and isinstance(late, list) and isinstance(lateness, list)
         worst = max((m for _, m in filter(None, lateness)), default=float("nan"))
-        table.append([f"{label}: user wrenches that reached the bridge after they were due "
-                      "(stamp + 50 ms), per run; replayer's own lateness, worst",
-                      f"{', '.join(str(n) for n in late)} of 695; {worst:.1f} ms", ""])
+        table.append([f"{label}: user wrenches the bridge received / of them after they were "
+                      "due (stamp + 50 ms), per run; replayer's own lateness, worst",
+                      f"{', '.join(map(str, got))} of 695 / {', '.join(map(str, late))}; "
+                      f"{worst:.1f} ms", ""])
     write_result("replay_repeat", {
         "table": table,
         "machine": machine_info(),

@@ -28,6 +28,8 @@ PUSH = f"input:={Path(sys.prefix) / 'share/exucobot_bridge/data/user_push.mcap'}
     ("mbs_sim", ("-p", "model_params:=[length_m]"), "'length_m' must be 'name=number'"),
     ("mbs_sim", ("-p", "locked_axes:=[w]"), "unknown axis 'w'"),
     ("mbs_sim", ("-p", "effort.max_force_n:=-1.0"), "max_force_n"),
+    ("mbs_sim", ("-p", "wait_for_subscribers:=-1"),
+     "wait_for_subscribers=-1 must be in [0, 100]"),
     ("mock_panda", ("-p", "mock.push_force_n:=[5.0, 0, 0]"), "mock.push_force_n"),
     ("effort_replay", (), "the MCAP file to replay is not set"),
     ("effort_replay", ("-p", PUSH, "-p", "sign:=2.0"), "sign must be 1 or -1, got 2.0"),

@@ -4,6 +4,8 @@ Waits for the robot's start pose (/franka/ee_pose) and a calibrated effort filte
 robot is untouched), then every 1/sample_rate_hz advances the model to real time, publishes the
 UIP motion mapped into the robot base frame as ReferenceSample, and MbsState at state_rate_hz.
 Pauses while the robot reports an error and re-synchronises its start pose after recovery.
+`wait_for_subscribers` N > 0: the first start also waits until N subscriptions matched the
+reference topic (the bridge, a recorder, an observer), so they get the stream from sample 1.
 """
 
 from __future__ import annotations
@@ -31,6 +33,7 @@ from exucobot_interfaces.msg import ReferenceSample as ReferenceSampleMsg
 
 REFERENCE_QOS = QoSProfile(depth=10, reliability=ReliabilityPolicy.BEST_EFFORT)
 STATE_QOS = QoSProfile(depth=10)
+SUBSCRIBERS_SETTLE_S = 0.25
 MBS_STATE_LEASE_S = 0.5
 MBS_STATE_LIFESPAN_S = 0.1
 
@@ -72,6 +75,11 @@ class MbsSim(Node):
         self.mbs_frame = self.declare_parameter("mbs_frame", "mbs").value
         self.start_pose_timeout_s = float(
             self.declare_parameter("start_pose_timeout_s", 10.0).value)
+        self.wait_for_subscribers = int(self.declare_parameter("wait_for_subscribers", 0).value)
+        if not 0 <= self.wait_for_subscribers <= 100:
+            raise ConfigError(f"parameter wait_for_subscribers={self.wait_for_subscribers} must "
+                              "be in [0, 100]")
+        self._subscribers_matched_ns: int | None = None
         for name, value, high in (("sample_rate_hz", self.sample_rate_hz, 1000.0),
                                   ("state_rate_hz", self.state_rate_hz, 1000.0),
                                   ("start_pose_timeout_s", self.start_pose_timeout_s, 3600.0)):
@@ -171,16 +179,33 @@ class MbsSim(Node):
         return res
 
     # ------------------------------------------------------------------------------ loop
+    def _subscribers_settled(self) -> bool:
+        """Before the first start: `wait_for_subscribers` matched the reference publisher
+        SUBSCRIBERS_SETTLE_S ago (the publisher sees a match before the subscriber does)."""
+        if self.mapping is not None or self.wait_for_subscribers == 0 or self._sequence > 0:
+            return True
+        now = time.monotonic_ns()
+        if self._ref_pub.get_subscription_count() < self.wait_for_subscribers:
+            self._subscribers_matched_ns = None
+            return False
+        if self._subscribers_matched_ns is None:
+            self._subscribers_matched_ns = now
+        return now - self._subscribers_matched_ns >= SUBSCRIBERS_SETTLE_S * 1e9
+
     def _ready(self) -> bool:
         if self._paused_reason is not None:
             return False
         done, needed = self.effort.calibration_progress
-        if self._latest_pose is None or done < needed:
+        matched = self._subscribers_settled()
+        if self._latest_pose is None or done < needed or not matched:
             waited_s = (time.monotonic_ns() - self._started_ns) * 1e-9
             if waited_s - self._waiting_logged_s > self.start_pose_timeout_s:
                 self._waiting_logged_s = waited_s
                 what = ("no start pose on /franka/ee_pose" if self._latest_pose is None
-                        else f"calibration {done}/{needed} wrench samples")
+                        else f"calibration {done}/{needed} wrench samples" if done < needed
+                        else f"{self._ref_pub.get_subscription_count()} of "
+                             f"{self.wait_for_subscribers} subscriptions (wait_for_subscribers) "
+                             "matched /exucobot/reference")
                 self.get_logger().error(f"still waiting after {waited_s:.0f} s: {what}")
             return False
         if self.mapping is None:

@@ -111,6 +111,8 @@ def run_session(spec: SessionSpec, log_dir: Path, relay: list[str] | None = None
 
 
 _sessions = itertools.count()
+REFERENCE_MATCH_SETTLE_S = 0.5
+"""After this observer saw mbs_sim's reference publisher: the matching of the other side."""
 
 
 def _fresh_domain() -> int:
@@ -118,6 +120,19 @@ def _fresh_domain() -> int:
     linger in discovery until their lease expires, and a new run in the same domain was seen to
     match late."""
     return 1 + (os.getpid() * 37 + next(_sessions) * 11) % 200
+
+
+def reference_subscribers(spec: SessionSpec, relay: list[str] | None) -> int:
+    """How many subscriptions of mbs_sim's /exucobot/reference a session has: this observer,
+    the bridge (or the relay in front of it), the recorder unless given other topics."""
+    count = 1
+    if relay or spec.reference_topic == "/exucobot/reference":
+        count += 1
+    if spec.record_to is not None:
+        topics = [a for a in spec.recorder_args if a.startswith("topics:=")]
+        if not topics or "/exucobot/reference" in topics[0]:
+            count += 1
+    return count
 
 
 def _run_session_once(spec: SessionSpec, log_dir: Path, relay: list[str] | None,
@@ -147,10 +162,25 @@ def _observe(spec: SessionSpec, log_dir: Path, relay: list[str] | None,
         if spec.record_to is not None:
             recorder = start_node("recorder", log_dir, "-p", f"output:={spec.record_to}",
                                   *spec.recorder_args, params_file=None)
-        # Start order: the bridge first, until this observer receives its poses (the endpoints
-        # of the bridge were seen to be discovered up to 2.5 s late); then mbs_sim, which starts
-        # simulating only after the bridge's start pose and a 1 s calibration, so the observer
-        # has discovered its publisher before the first sample.
+        # Start order: mbs_sim first, until this observer has discovered its reference
+        # publisher — it streams only after the bridge's start pose, a 1 s calibration and
+        # `wait_for_subscribers` matched subscriptions (this observer, the bridge or its relay,
+        # the recorder), so the observer sees it from sample 1 (started after the bridge, the
+        # observer missed the first 146-285 samples in 5 benchmark sessions of 14, and in
+        # one of 8 even with mbs_sim waiting for its subscriptions: a writer-side match is not
+        # yet the reader's); then the bridge, until this observer receives its poses (the
+        # endpoints of the bridge were seen to be discovered up to 2.5 s late).
+        sim = start_node("mbs_sim", log_dir,
+                         "-p", f"wait_for_subscribers:={reference_subscribers(spec, relay)}",
+                         *spec.sim_args)
+        procs.append(sim)
+        observer.wait_for(
+            lambda: (observer.node.count_publishers("/exucobot/reference") > 0
+                     or sim.popen.poll() is not None),
+            60.0, f"DDS discovery of mbs_sim's reference publisher\n{sim.log()[-2000:]}")
+        if sim.popen.poll() is not None:
+            raise RuntimeError(f"mbs_sim exited with {sim.popen.returncode}:\n{sim.log()}")
+        time.sleep(REFERENCE_MATCH_SETTLE_S)
         bridge = start_node(spec.bridge_executable, log_dir,
                             "-p", f"mock.push_force_n:=[{f[0]}, {f[1]}, {f[2]}]",
                             "-p", f"mock.push_start_s:={spec.push_start_s}",
@@ -173,9 +203,8 @@ def _observe(spec: SessionSpec, log_dir: Path, relay: list[str] | None,
             node = start_node(executable, log_dir, *args, params_file=None)
             procs.insert(0, node)  # stopped first, while the simulation still streams
             extra.append(node)
-        sim = start_node("mbs_sim", log_dir, *spec.sim_args)
-        # stopped after the extra nodes, before the bridge, which then ramps down on the stall
-        procs.insert(len(spec.extra_nodes), sim)
+        # stop order: the extra nodes, mbs_sim (procs[len(extra_nodes)]), the replay, the
+        # bridge, which then ramps down on the stall, the relay
         replay = None
         if spec.replay_file is not None:
             # it plays only once the bridge, this observer and the recorder have matched its
