@@ -34,11 +34,14 @@ ALIGN_S = 0.05  # and refines the onsets' alignment within this (analysis/replay
 # at the same 20 ms: starved to a 1.4-core CPU quota, every attempt was 26-31 ms late at worst
 # and the test refused to compare, 2026-12-13.)
 REPLAY_LATE_WORST_MS = 20.0
-# The replay-twice test runs the bridge with a 300 ms user-wrench delay instead of 50 ms: what
-# it judges is that a replay repeats, not its latency, and with the whole suite starved to a
-# 1.2-core quota the bridge's node took the wrenches up to 233 ms after their stamps (a 50 ms
-# delay then left every attempt disturbed). 300 ms of 250 Hz wrenches fit the 256-slot ring.
-REPLAY_BRIDGE_ARGS = ("-p", "user_wrench_delay_s:=0.3")
+# The replay-twice test judges that a replay repeats, not its latency, so its bridge has more
+# slack than the haptic default: a 300 ms user-wrench delay instead of 50 ms (with the whole
+# suite starved to a 1.2-core quota the bridge's node took the wrenches up to 233 ms after their
+# stamps; 300 ms of 250 Hz wrenches fit the 256-slot ring) and a 100 ms jitter buffer instead
+# of 20 ms (starved to 1.4 cores, 12 underruns per session put two replays 5.25 mm apart;
+# with 100 ms: 1-2 underruns, 2.56 and 3.22 mm in two such runs, 0.59 mm idle; 2026-12-14).
+REPLAY_BRIDGE_ARGS = ("-p", "user_wrench_delay_s:=0.3", "-p", "streamer.target_fill:=20",
+                      "-p", "streamer.capacity:=64")
 REPLAY_MISSED_MAX = 5  # the observer or the bridge missing more replayed wrenches: disturbed
 # Both replays meet the same deadband: calibrated, the threshold (max - min) * 10 of each run's
 # 250 noisy calibration samples varied 0.91-1.44 N on y and 1.04-1.24 N on x between six runs,
@@ -260,10 +263,10 @@ def test_the_same_push_replayed_twice_moves_the_robot_the_same_way(two_replays):
           f"the first replayed wrench; largest EE difference from the onset: "
           f"{diff.largest_m * 1e3:.2f} mm (x {diff.per_axis_m[0] * 1e3:.2f}, y "
           f"{diff.per_axis_m[1] * 1e3:.2f}; swing {diff.swing_m * 1e3:.1f} mm)")
-    # measured (2026-12-13, same deadband, user wrench applied 50 ms after it was sent; the
-    # benchmark replay_repeat.json keeps the figures): 0.15-2.3 mm between 7 runs, the
-    # simulated reference 0.2-0.7 mm of it, the rest tracking (underruns and skips of a loaded
-    # 2-core machine); 0.6-3.0 mm beside a busy loop
+    # measured with the haptic defaults (2026-12-14, same deadband, 50 ms user-wrench delay,
+    # 20 ms buffer; benchmark replay_repeat.json): 0.15-0.45 mm between 6 idle runs; this
+    # test's more lenient bridge (REPLAY_BRIDGE_ARGS): 0.59 mm idle, 2.6-3.2 mm starved to 1.4
+    # cores
     assert diff.largest_m < 5e-3
 
 
