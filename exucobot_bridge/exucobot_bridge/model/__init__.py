@@ -2,7 +2,8 @@
 
 A user model is a module with ``build(mbs, params) -> ModelBuild``; :class:`InteractiveModel`
 loads it, adds the force at the UIP, the pre-step hook and the step-wise solver, and exposes
-the UIP motion and the system state. :class:`RealtimePacer` keeps it in real time.
+the UIP motion and the system state. ``simulation.RealtimePacer`` keeps it in real
+time.
 """
 
 from exucobot_bridge.model.errors import (
@@ -17,7 +18,6 @@ from exucobot_bridge.model.model_build import ModelBuild, PreStepHook
 from exucobot_bridge.model.model_config import AXIS_NAMES, ModelConfig
 from exucobot_bridge.model.model_loader import bundled_model_names, load_model_module
 from exucobot_bridge.model.model_state import SystemStateArrays, UipState
-from exucobot_bridge.model.realtime_pacer import PacingReport, RealtimePacer
 
 __all__ = [
     "AXIS_NAMES",
@@ -27,9 +27,7 @@ __all__ = [
     "ModelConfig",
     "ModelLoadError",
     "ModelStateError",
-    "PacingReport",
     "PreStepHook",
-    "RealtimePacer",
     "SolverError",
     "SystemStateArrays",
     "UipState",

@@ -11,11 +11,11 @@ from types import ModuleType
 
 from exucobot_bridge.model.errors import ModelLoadError
 
-BUNDLED_PACKAGE = "exucobot_bridge.models"
+BUNDLED_PACKAGE = "exucobot_bridge.bundled_models"
 
 
 def bundled_model_names() -> tuple[str, ...]:
-    """Names of the models shipped in ``exucobot_bridge.models`` (e.g. 'pendulum')."""
+    """Names of the models shipped in ``exucobot_bridge.bundled_models`` (e.g. 'pendulum')."""
     package = importlib.import_module(BUNDLED_PACKAGE)
     return tuple(
         sorted(info.name for info in pkgutil.iter_modules(package.__path__) if not info.ispkg)

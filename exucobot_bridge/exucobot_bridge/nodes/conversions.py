@@ -8,8 +8,8 @@ from geometry_msgs.msg import PoseStamped, TwistStamped, Vector3, WrenchStamped
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Header
 
-from exucobot_bridge.bridge import loop_layout as L
-from exucobot_bridge.bridge.loop_process import LoopSnapshot
+from exucobot_bridge.loop import loop_layout as L
+from exucobot_bridge.loop.loop_process import LoopSnapshot
 from exucobot_bridge.model.model_state import SystemStateArrays
 from exucobot_bridge.trajectory.reference_sample import ReferenceSample
 from exucobot_interfaces.msg import MbsState

@@ -22,7 +22,8 @@ from std_srvs.srv import Trigger
 from exucobot_bridge.effort import EffortFilter, EffortFilterConfig
 from exucobot_bridge.errors import ConfigError
 from exucobot_bridge.frames.mbs_base_mapping import MbsBaseMapping
-from exucobot_bridge.model import InteractiveModel, ModelConfig, RealtimePacer
+from exucobot_bridge.model import InteractiveModel, ModelConfig
+from exucobot_bridge.simulation.realtime_pacer import RealtimePacer
 from exucobot_bridge.model.signature import model_signature
 from exucobot_bridge.nodes import conversions as conv
 from exucobot_bridge.nodes.node_main import run_node

@@ -14,7 +14,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from exucobot_bridge.spsc_ring import SpscRing
+from exucobot_bridge.shared_memory.spsc_ring import SpscRing
 from exucobot_bridge.trajectory.reference_sample import ReferenceSample
 
 RECORD_WORDS = 16

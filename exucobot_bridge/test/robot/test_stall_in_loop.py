@@ -5,10 +5,10 @@ from __future__ import annotations
 
 import numpy as np
 
-from exucobot_bridge.bridge import loop_layout as L
-from exucobot_bridge.bridge.control_loop import ControlLoop
-from exucobot_bridge.bridge.loop_config import LoopConfig
-from exucobot_bridge.bridge.loop_layout import LoopChannels
+from exucobot_bridge.loop import loop_layout as L
+from exucobot_bridge.loop.control_loop import ControlLoop
+from exucobot_bridge.loop.loop_config import LoopConfig
+from exucobot_bridge.loop.loop_layout import LoopChannels
 from exucobot_bridge.robot.mock_panda import MockPanda, MockPandaConfig
 from exucobot_bridge.trajectory.reference_sample import ReferenceSample
 from exucobot_bridge.trajectory.streamer_config import StreamerConfig, StreamerState

@@ -21,9 +21,9 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
-from exucobot_bridge.bridge import loop_layout as L
-from exucobot_bridge.bridge.loop_config import LoopConfig, robot_limits
-from exucobot_bridge.bridge.loop_layout import LoopChannels
+from exucobot_bridge.loop import loop_layout as L
+from exucobot_bridge.loop.loop_config import LoopConfig, robot_limits
+from exucobot_bridge.loop.loop_layout import LoopChannels
 from exucobot_bridge.errors import ExucobotBridgeError
 from exucobot_bridge.robot.backend import CallbackRobotBackend, RobotBackend
 from exucobot_bridge.trajectory.reference_sample import ReferenceSample
@@ -62,7 +62,7 @@ def _buffer(shm: shared_memory.SharedMemory) -> memoryview:
 
 
 def _loop_main(shm_name: str, config: LoopConfig, error_queue: Queue[str]) -> None:
-    from exucobot_bridge.bridge.control_loop import ControlLoop
+    from exucobot_bridge.loop.control_loop import ControlLoop
 
     # A spawned child shares its parent's resource tracker, so attaching registers nothing new
     # and the segment stays until the node process unlinks it.

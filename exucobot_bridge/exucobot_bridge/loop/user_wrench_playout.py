@@ -14,7 +14,7 @@ from __future__ import annotations
 import numpy as np
 
 from exucobot_bridge.errors import ConfigError
-from exucobot_bridge.spsc_ring import SpscRing
+from exucobot_bridge.shared_memory.spsc_ring import SpscRing
 
 RECORD_WORDS = 8  # word 0: send time (int64 ns, wall clock), 1-3: force N, 4-6: torque N·m
 CAPACITY = 256  # ~1 s of wrenches at 250 Hz

@@ -25,7 +25,7 @@ from exucobot_bridge.report.session_data import (
     from_messages,
     header_s,
 )
-from exucobot_bridge.runtime.processes import NodeProcess, Observer, start_node
+from exucobot_bridge.harness.processes import NodeProcess, Observer, start_node
 from exucobot_interfaces.msg import MbsState, ReferenceSample, StreamerStatus
 
 __all__ = ["SessionResult", "SessionSpec", "format_table", "run_session", "summarise"]

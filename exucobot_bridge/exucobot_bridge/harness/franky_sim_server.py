@@ -9,7 +9,7 @@ Pacing. franky-sim's own `franky-sim` command paces each 1 ms step with `sleep(1
 time)`; sleep overshoots, so its clock ran at 0.87× real time here (3.000 s of robot time in
 3.46 s). A real robot's clock is a quartz at 1 kHz, and the references arrive in wall-clock time,
 so a slow robot clock would overflow the jitter buffer. `python -m
-exucobot_bridge.robot.franky_sim_server ADDRESS` (what `FrankySim` runs) therefore drives the
+exucobot_bridge.harness.franky_sim_server ADDRESS` (what `FrankySim` runs) therefore drives the
 same server (`SimulationServer.run_once`) from absolute 1 ms deadlines: the robot clock keeps
 wall-clock time on average; a step that is late is followed by immediate ones, so a stall of
 the simulator process (this shared 2-core machine deschedules it for tens of ms) costs no robot
@@ -71,7 +71,7 @@ class FrankySim:
             raise RobotConnectionError(f"franky-sim is not installed ({executable()} missing)")
         env = dict(os.environ, PYTHONUNBUFFERED="1", MUJOCO_GL=os.environ.get("MUJOCO_GL", "egl"))
         out = self.log_path.open("wb")
-        args = [sys.executable, "-m", "exucobot_bridge.robot.franky_sim_server", self.address]
+        args = [sys.executable, "-m", "exucobot_bridge.harness.franky_sim_server", self.address]
         if self.verbose:
             args.append("--verbose")
         self.popen = subprocess.Popen(args, stdout=out, stderr=subprocess.STDOUT, env=env,

@@ -6,7 +6,7 @@ does with three processes:
 * **mbs_sim**: every 1/``sample_rate_hz`` the filtered user force (EffortFilter output, base →
   MBS) is applied at the UIP, the model is advanced to the tick's time and its UIP motion is sent
   as a ReferenceSample; it arrives in the bridge's ring ``sample_delay_ms`` later.
-* **franka_bridge**: the real :class:`~exucobot_bridge.bridge.control_loop.ControlLoop` with the
+* **franka_bridge**: the real :class:`~exucobot_bridge.loop.control_loop.ControlLoop` with the
   real :class:`~exucobot_bridge.robot.mock_panda.MockPanda`, ticked once per ms (its clocks are
   the robot clock, so nothing depends on the wall time). Every 1/``wrench_rate_hz`` the wrench is
   read from the loop's state slot, as the node publishes it, and reaches the effort filter
@@ -39,10 +39,10 @@ from dataclasses import dataclass, field, replace
 import numpy as np
 from numpy.typing import NDArray
 
-from exucobot_bridge.bridge import loop_layout as L
-from exucobot_bridge.bridge.control_loop import ControlLoop
-from exucobot_bridge.bridge.loop_config import LoopConfig, ScriptedPush
-from exucobot_bridge.bridge.loop_layout import LoopChannels, regions
+from exucobot_bridge.loop import loop_layout as L
+from exucobot_bridge.loop.control_loop import ControlLoop
+from exucobot_bridge.loop.loop_config import LoopConfig, ScriptedPush
+from exucobot_bridge.loop.loop_layout import LoopChannels, regions
 from exucobot_bridge.effort import EffortFilter, EffortFilterConfig
 from exucobot_bridge.errors import ConfigError
 from exucobot_bridge.frames.mbs_base_mapping import MbsBaseMapping
