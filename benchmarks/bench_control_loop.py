@@ -15,9 +15,9 @@ from pathlib import Path
 
 import numpy as np
 
-from exucobot_bridge.bridge.control_loop import ControlLoop
-from exucobot_bridge.bridge.loop_config import LoopConfig
-from exucobot_bridge.bridge.loop_layout import LoopChannels, regions
+from exucobot_bridge.loop.control_loop import ControlLoop
+from exucobot_bridge.loop.loop_config import LoopConfig
+from exucobot_bridge.loop.loop_layout import LoopChannels, regions
 from exucobot_bridge.robot.mock_panda import MockPanda
 from exucobot_bridge.trajectory.reference_sample import ReferenceSample
 

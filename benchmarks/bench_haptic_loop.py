@@ -17,7 +17,7 @@ from pathlib import Path
 
 import numpy as np
 
-from exucobot_bridge.runtime.session import SessionSpec, header_s, run_session, summarise
+from exucobot_bridge.harness.session import SessionSpec, header_s, run_session, summarise
 
 ROOT = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(Path(__file__).parent))

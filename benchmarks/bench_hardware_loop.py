@@ -33,7 +33,7 @@ ROOT = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(Path(__file__).parent))
 from bench_common import machine_info, write_result  # noqa: E402
 
-from exucobot_bridge.robot.franky_sim_server import CATCH_UP_LIMIT_S  # noqa: E402
+from exucobot_bridge.harness.franky_sim_server import CATCH_UP_LIMIT_S  # noqa: E402
 
 BIN = Path(sys.prefix) / "bin"
 ISOLATED, IN_PROCESS = "isolated", "in_process"
@@ -43,11 +43,11 @@ ISOLATED, IN_PROCESS = "isolated", "in_process"
 def run_in_process_bridge(ros_args: list[str]) -> int:
     """franka_bridge whose ControlLoop runs in a thread of the node process."""
 
-    from exucobot_bridge.bridge import loop_layout as L
-    from exucobot_bridge.bridge import loop_process
-    from exucobot_bridge.bridge.control_loop import ControlLoop
-    from exucobot_bridge.bridge.loop_config import LoopConfig
-    from exucobot_bridge.bridge.loop_layout import LoopChannels
+    from exucobot_bridge.loop import loop_layout as L
+    from exucobot_bridge.loop import loop_process
+    from exucobot_bridge.loop.control_loop import ControlLoop
+    from exucobot_bridge.loop.loop_config import LoopConfig
+    from exucobot_bridge.loop.loop_layout import LoopChannels
     from exucobot_bridge.nodes import franka_bridge
     from exucobot_bridge.nodes.node_main import run_node
 
@@ -116,8 +116,8 @@ def stop(proc: subprocess.Popen[bytes], timeout_s: float = 20.0) -> int:
 
 
 def run_config(mode: str, duration_s: float, work: Path, address: str) -> dict[str, object]:
-    from exucobot_bridge.robot.franky_sim_server import FrankySim, step_period_summary
-    from exucobot_bridge.runtime.processes import default_config
+    from exucobot_bridge.harness.franky_sim_server import FrankySim, step_period_summary
+    from exucobot_bridge.harness.processes import default_config
 
     work.mkdir(parents=True, exist_ok=True)
     summary_path = work / "loop_periods.json"
@@ -173,7 +173,7 @@ def main() -> int:
     args = parser.parse_args()
     os.environ.setdefault("ROS_DOMAIN_ID", str(150 + os.getpid() % 80))
     os.environ.setdefault("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
-    from exucobot_bridge.robot.franky_sim_server import loopback_address
+    from exucobot_bridge.harness.franky_sim_server import loopback_address
 
     work = ROOT / "runs" / f"bench_hardware_loop_{time.strftime('%Y%m%d_%H%M%S')}"
     results: dict[str, object] = {}

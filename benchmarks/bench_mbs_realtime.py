@@ -19,8 +19,8 @@ from pathlib import Path
 
 from geometry_msgs.msg import PoseStamped, WrenchStamped
 
+from exucobot_bridge.harness.processes import Observer, start_node
 from exucobot_bridge.model import InteractiveModel
-from exucobot_bridge.runtime.processes import Observer, start_node
 
 sys.path.insert(0, str(Path(__file__).parent))
 from bench_common import machine_info, write_result

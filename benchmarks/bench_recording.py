@@ -24,12 +24,12 @@ ROOT = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(Path(__file__).parent))
 from bench_common import machine_info, write_result  # noqa: E402
 
+from exucobot_bridge.harness.processes import BIN, start_node  # noqa: E402
+from exucobot_bridge.harness.session import SessionSpec, run_session  # noqa: E402
 from exucobot_bridge.recording.session_reader import (  # noqa: E402
     iter_recording,
     scan_recording,
 )
-from exucobot_bridge.runtime.processes import BIN, start_node  # noqa: E402
-from exucobot_bridge.runtime.session import SessionSpec, run_session  # noqa: E402
 
 PUSH = ROOT / "exucobot_bridge" / "data" / "user_push.mcap"
 TIMING = re.compile(r"timing error p50 ([\d.]+) ms, p99 ([\d.]+) ms, max ([\d.]+) ms")

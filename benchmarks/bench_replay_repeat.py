@@ -25,7 +25,7 @@ sys.path.insert(0, str(Path(__file__).parent))
 from bench_common import machine_info, write_result  # noqa: E402
 
 from exucobot_bridge.analysis.replay_comparison import replay_difference  # noqa: E402
-from exucobot_bridge.runtime.session import SessionSpec, header_s, run_session  # noqa: E402
+from exucobot_bridge.harness.session import SessionSpec, header_s, run_session  # noqa: E402
 
 PUSH = ROOT / "exucobot_bridge" / "data" / "user_push.mcap"
 COMPARED_S = 3.5

@@ -21,11 +21,11 @@ import time
 from dataclasses import replace
 from pathlib import Path
 
+from exucobot_bridge.harness.franky_sim_server import FrankySim, loopback_address
+from exucobot_bridge.harness.session import SessionResult, SessionSpec, run_session
 from exucobot_bridge.recording.errors import RecordingError
 from exucobot_bridge.report.cli import write_report
 from exucobot_bridge.report.metrics import format_table
-from exucobot_bridge.robot.franky_sim_server import FrankySim, loopback_address
-from exucobot_bridge.runtime.session import SessionResult, SessionSpec, run_session
 
 ROOT = Path(__file__).resolve().parent.parent
 

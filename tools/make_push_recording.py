@@ -16,9 +16,9 @@ import sys
 import tempfile
 from pathlib import Path
 
+from exucobot_bridge.harness.session import SessionSpec, run_session
 from exucobot_bridge.recording.session_reader import ScanResult, iter_recording
 from exucobot_bridge.recording.session_writer import ChannelSpec, SessionWriter
-from exucobot_bridge.runtime.session import SessionSpec, run_session
 
 ROOT = Path(__file__).resolve().parent.parent
 TOPIC = "/franka/external_wrench"

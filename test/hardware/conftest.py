@@ -8,7 +8,7 @@ from pathlib import Path
 
 import pytest
 
-from exucobot_bridge.robot.franky_sim_server import FrankySim, loopback_address
+from exucobot_bridge.harness.franky_sim_server import FrankySim, loopback_address
 
 _counter = [0]
 

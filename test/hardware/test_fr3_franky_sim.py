@@ -18,9 +18,9 @@ import pytest
 from geometry_msgs.msg import PoseStamped, TwistStamped
 from sensor_msgs.msg import JointState
 
+from exucobot_bridge.harness.processes import Observer, start_node
 from exucobot_bridge.kinematics.panda_kinematics import PandaKinematics
 from exucobot_bridge.report.session_data import header_s
-from exucobot_bridge.runtime.processes import Observer, start_node
 from exucobot_bridge.trajectory.limit_profiles import FR3
 from exucobot_interfaces.msg import ReferenceSample, StreamerStatus
 from hardware.reference_stream import ReferenceStream

@@ -7,10 +7,10 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from exucobot_bridge.bridge import loop_layout as L
-from exucobot_bridge.bridge.control_loop import ControlLoop
-from exucobot_bridge.bridge.loop_config import LoopConfig
-from exucobot_bridge.bridge.loop_layout import LoopChannels
+from exucobot_bridge.loop import loop_layout as L
+from exucobot_bridge.loop.control_loop import ControlLoop
+from exucobot_bridge.loop.loop_config import LoopConfig
+from exucobot_bridge.loop.loop_layout import LoopChannels
 from exucobot_bridge.robot.backend import RobotConnectionError
 from exucobot_bridge.robot.franka_config import FrankaConfig
 from exucobot_bridge.robot.mock_panda import MockPandaConfig

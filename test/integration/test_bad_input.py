@@ -11,7 +11,7 @@ from pathlib import Path
 import pytest
 from geometry_msgs.msg import WrenchStamped
 
-from exucobot_bridge.runtime.processes import Observer, start_node
+from exucobot_bridge.harness.processes import Observer, start_node
 
 pytestmark = pytest.mark.dds
 PUSH = f"input:={Path(sys.prefix) / 'share/exucobot_bridge/data/user_push.mcap'}"

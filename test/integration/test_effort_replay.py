@@ -14,10 +14,10 @@ from geometry_msgs.msg import PoseStamped, WrenchStamped
 from rclpy.serialization import deserialize_message
 
 from exucobot_bridge.analysis.replay_comparison import replay_difference
+from exucobot_bridge.harness.processes import Observer, start_node
+from exucobot_bridge.harness.session import SessionSpec, header_s, run_session
 from exucobot_bridge.recording.session_reader import iter_recording
 from exucobot_bridge.recording.session_writer import ChannelSpec, SessionWriter
-from exucobot_bridge.runtime.processes import Observer, start_node
-from exucobot_bridge.runtime.session import SessionSpec, header_s, run_session
 from exucobot_interfaces.msg import ReferenceSample
 
 pytestmark = pytest.mark.dds

@@ -14,12 +14,12 @@ import numpy as np
 import pytest
 
 from exucobot_bridge.analysis.tracking import tracking
+from exucobot_bridge.bundled_models.pendulum import DEFAULTS as PENDULUM_DEFAULTS
+from exucobot_bridge.bundled_models.pendulum import theory
+from exucobot_bridge.harness.session import SessionSpec, run_session, summarise
 from exucobot_bridge.model import InteractiveModel
-from exucobot_bridge.models.pendulum import DEFAULTS as PENDULUM_DEFAULTS
-from exucobot_bridge.models.pendulum import theory
 from exucobot_bridge.nodes.conversions import mbs_state_from_msg
 from exucobot_bridge.report.session_data import header_s
-from exucobot_bridge.runtime.session import SessionSpec, run_session, summarise
 
 PUSH_START_S, PUSH_S, PUSH_N = 1.5, 0.3, 5.0
 RUN_S = 9.0

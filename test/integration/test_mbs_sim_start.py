@@ -6,7 +6,7 @@ from __future__ import annotations
 import pytest
 from rclpy.qos import QoSProfile, ReliabilityPolicy
 
-from exucobot_bridge.runtime.processes import Observer, start_node
+from exucobot_bridge.harness.processes import Observer, start_node
 from exucobot_interfaces.msg import ReferenceSample
 
 pytestmark = pytest.mark.dds

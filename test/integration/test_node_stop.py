@@ -16,8 +16,8 @@ from pathlib import Path
 
 import pytest
 
+from exucobot_bridge.harness.processes import NodeProcess, start_node
 from exucobot_bridge.nodes.node_main import StopRequest
-from exucobot_bridge.runtime.processes import NodeProcess, start_node
 
 SUPPORT = Path(__file__).resolve().parents[1] / "support"
 

@@ -17,10 +17,10 @@ from geometry_msgs.msg import PoseStamped, WrenchStamped
 from rclpy.serialization import deserialize_message
 from support.disks import tiny_tmpfs
 
+from exucobot_bridge.harness.processes import BIN, NodeProcess, start_node
+from exucobot_bridge.harness.session import SessionSpec, run_session
 from exucobot_bridge.recording.errors import RecordingFileError
 from exucobot_bridge.recording.session_reader import iter_recording, scan_recording
-from exucobot_bridge.runtime.processes import BIN, NodeProcess, start_node
-from exucobot_bridge.runtime.session import SessionSpec, run_session
 
 pytestmark = pytest.mark.dds
 SUPPORT = Path(__file__).resolve().parents[1] / "support"

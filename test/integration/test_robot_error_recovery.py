@@ -8,7 +8,7 @@ import time
 import pytest
 from std_srvs.srv import Trigger
 
-from exucobot_bridge.runtime.processes import Observer, start_node
+from exucobot_bridge.harness.processes import Observer, start_node
 from exucobot_interfaces.msg import ReferenceSample, StreamerStatus
 
 pytestmark = pytest.mark.dds

@@ -10,8 +10,8 @@ import numpy as np
 import pytest
 from geometry_msgs.msg import WrenchStamped
 
-from exucobot_bridge.runtime.processes import Observer, start_node
-from exucobot_bridge.runtime.session import header_s
+from exucobot_bridge.harness.processes import Observer, start_node
+from exucobot_bridge.harness.session import header_s
 
 pytestmark = pytest.mark.dds
 DELAY_S = 0.05  # LoopConfig.user_wrench_delay_s default

@@ -39,13 +39,13 @@ from dataclasses import dataclass, field, replace
 import numpy as np
 from numpy.typing import NDArray
 
+from exucobot_bridge.effort import EffortFilter, EffortFilterConfig
+from exucobot_bridge.errors import ConfigError
+from exucobot_bridge.frames.mbs_base_mapping import MbsBaseMapping
 from exucobot_bridge.loop import loop_layout as L
 from exucobot_bridge.loop.control_loop import ControlLoop
 from exucobot_bridge.loop.loop_config import LoopConfig, ScriptedPush
 from exucobot_bridge.loop.loop_layout import LoopChannels, regions
-from exucobot_bridge.effort import EffortFilter, EffortFilterConfig
-from exucobot_bridge.errors import ConfigError
-from exucobot_bridge.frames.mbs_base_mapping import MbsBaseMapping
 from exucobot_bridge.model import InteractiveModel, ModelConfig
 from exucobot_bridge.robot.backend import CONTROL_PERIOD_NS
 from exucobot_bridge.robot.mock_panda import MockPanda

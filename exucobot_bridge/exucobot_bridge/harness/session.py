@@ -15,6 +15,7 @@ from pathlib import Path
 import numpy as np
 from geometry_msgs.msg import PoseStamped, TwistStamped, WrenchStamped
 
+from exucobot_bridge.harness.processes import NodeProcess, Observer, start_node
 from exucobot_bridge.report.metrics import format_table, session_metrics
 from exucobot_bridge.report.session_data import (
     EE_POSE,
@@ -25,7 +26,6 @@ from exucobot_bridge.report.session_data import (
     from_messages,
     header_s,
 )
-from exucobot_bridge.harness.processes import NodeProcess, Observer, start_node
 from exucobot_interfaces.msg import MbsState, ReferenceSample, StreamerStatus
 
 __all__ = ["SessionResult", "SessionSpec", "format_table", "run_session", "summarise"]

@@ -23,11 +23,11 @@ from typing import cast
 
 import numpy as np
 
+from exucobot_bridge.effort.inertia_compensation import InertiaCompensation
 from exucobot_bridge.loop import loop_layout as L
 from exucobot_bridge.loop.loop_config import LoopConfig, envelope_profile, robot_limits
 from exucobot_bridge.loop.loop_layout import LoopChannels
 from exucobot_bridge.loop.user_wrench_playout import UserWrenchPlayout
-from exucobot_bridge.effort.inertia_compensation import InertiaCompensation
 from exucobot_bridge.robot.backend import (
     CONTROL_PERIOD_NS,
     CallbackRobotBackend,

@@ -12,8 +12,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from exucobot_bridge.shared_memory.seqlock_slot import SeqlockSlot
 from exucobot_bridge.loop.user_wrench_playout import UserWrenchRing
+from exucobot_bridge.shared_memory.seqlock_slot import SeqlockSlot
 from exucobot_bridge.trajectory.sample_ring import SampleRing
 from exucobot_bridge.trajectory.streamer_config import StreamerState
 

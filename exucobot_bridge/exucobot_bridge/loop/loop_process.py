@@ -21,10 +21,10 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
+from exucobot_bridge.errors import ExucobotBridgeError
 from exucobot_bridge.loop import loop_layout as L
 from exucobot_bridge.loop.loop_config import LoopConfig, robot_limits
 from exucobot_bridge.loop.loop_layout import LoopChannels
-from exucobot_bridge.errors import ExucobotBridgeError
 from exucobot_bridge.robot.backend import CallbackRobotBackend, RobotBackend
 from exucobot_bridge.trajectory.reference_sample import ReferenceSample
 

@@ -16,13 +16,13 @@ from rclpy.qos import QoSProfile, ReliabilityPolicy
 from sensor_msgs.msg import JointState
 from std_srvs.srv import Trigger
 
+from exucobot_bridge.effort.inertia_compensation import InertiaCompensationConfig
+from exucobot_bridge.errors import ConfigError
 from exucobot_bridge.loop import loop_layout as L
 from exucobot_bridge.loop.loop_config import BACKEND_LIMITS, LoopConfig, ScriptedPush
 from exucobot_bridge.loop.loop_process import LoopProcess
 from exucobot_bridge.loop.user_wrench_playout import CAPACITY as USER_WRENCH_RING_CAPACITY
 from exucobot_bridge.loop.user_wrench_playout import UserWrenchArrivals
-from exucobot_bridge.effort.inertia_compensation import InertiaCompensationConfig
-from exucobot_bridge.errors import ConfigError
 from exucobot_bridge.nodes import conversions as conv
 from exucobot_bridge.nodes.node_main import run_node
 from exucobot_bridge.nodes.params import declare_config

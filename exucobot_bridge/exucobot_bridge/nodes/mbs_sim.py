@@ -23,11 +23,11 @@ from exucobot_bridge.effort import EffortFilter, EffortFilterConfig
 from exucobot_bridge.errors import ConfigError
 from exucobot_bridge.frames.mbs_base_mapping import MbsBaseMapping
 from exucobot_bridge.model import InteractiveModel, ModelConfig
-from exucobot_bridge.simulation.realtime_pacer import RealtimePacer
 from exucobot_bridge.model.signature import model_signature
 from exucobot_bridge.nodes import conversions as conv
 from exucobot_bridge.nodes.node_main import run_node
 from exucobot_bridge.nodes.params import declare_config, declare_str_list
+from exucobot_bridge.simulation.realtime_pacer import RealtimePacer
 from exucobot_bridge.trajectory.reference_sample import ReferenceSample
 from exucobot_interfaces.msg import MbsState, StreamerStatus
 from exucobot_interfaces.msg import ReferenceSample as ReferenceSampleMsg

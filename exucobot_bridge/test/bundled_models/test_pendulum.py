@@ -3,9 +3,9 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
+from exucobot_bridge.bundled_models import pendulum
 from exucobot_bridge.errors import ConfigError
 from exucobot_bridge.model import InteractiveModel, ModelConfig
-from exucobot_bridge.bundled_models import pendulum
 
 
 def record_tip(model: InteractiveModel, duration_s: float) -> tuple[np.ndarray, np.ndarray]:

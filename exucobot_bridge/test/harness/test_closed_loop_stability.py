@@ -8,6 +8,8 @@ import math
 
 import pytest
 
+from exucobot_bridge.bundled_models.pendulum import theory
+from exucobot_bridge.effort.inertia_compensation import InertiaCompensationConfig
 from exucobot_bridge.harness.closed_loop_sim import (
     ClosedLoopConfig,
     ClosedLoopResult,
@@ -15,8 +17,6 @@ from exucobot_bridge.harness.closed_loop_sim import (
     simulate,
 )
 from exucobot_bridge.loop.loop_config import LoopConfig, ScriptedPush
-from exucobot_bridge.effort.inertia_compensation import InertiaCompensationConfig
-from exucobot_bridge.bundled_models.pendulum import theory
 from exucobot_bridge.robot.mock_panda import MockPandaConfig
 
 DIAGONAL_PUSH = ScriptedPush((4.0, 4.0, 4.0), start_s=0.5, duration_s=0.3)  # after 1st sample

@@ -4,8 +4,8 @@ from __future__ import annotations
 
 import pytest
 
-from exucobot_bridge.loop.loop_config import LoopConfig, envelope_profile, robot_limits
 from exucobot_bridge.errors import ConfigError
+from exucobot_bridge.loop.loop_config import LoopConfig, envelope_profile, robot_limits
 from exucobot_bridge.robot.franka_config import FrankaConfig
 from exucobot_bridge.robot.mock_panda import MockPandaConfig
 from exucobot_bridge.trajectory.limit_profiles import FR3, PANDA

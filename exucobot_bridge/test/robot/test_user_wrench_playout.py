@@ -7,6 +7,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
+from exucobot_bridge.errors import ConfigError
 from exucobot_bridge.loop import loop_layout as L
 from exucobot_bridge.loop.control_loop import ControlLoop
 from exucobot_bridge.loop.loop_config import LoopConfig
@@ -16,7 +17,6 @@ from exucobot_bridge.loop.user_wrench_playout import (
     UserWrenchPlayout,
     UserWrenchRing,
 )
-from exucobot_bridge.errors import ConfigError
 from exucobot_bridge.robot.mock_panda import MockPanda, MockPandaConfig
 
 MS = 1_000_000

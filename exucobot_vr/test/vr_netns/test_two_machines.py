@@ -20,7 +20,7 @@ import pytest
 from vr_support.netns import BIN, NetnsPair, netns_pair, netns_process
 from vr_support.processes import fresh_domain, private_dir, read_frames, thesis_lab_config
 
-from exucobot_bridge.runtime.processes import default_config
+from exucobot_bridge.harness.processes import default_config
 
 pytestmark = pytest.mark.dds
 

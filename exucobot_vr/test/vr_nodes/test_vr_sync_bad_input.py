@@ -7,7 +7,7 @@ import os
 import openvr
 import pytest
 
-from exucobot_bridge.runtime.processes import start_node
+from exucobot_bridge.harness.processes import start_node
 
 pytestmark = pytest.mark.dds
 

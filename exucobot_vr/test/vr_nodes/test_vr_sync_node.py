@@ -25,7 +25,7 @@ from vr_support.processes import (
 )
 from vr_support.xvfb import xvfb_display
 
-from exucobot_bridge.runtime.processes import NodeProcess, Observer, start_node
+from exucobot_bridge.harness.processes import NodeProcess, Observer, start_node
 
 pytestmark = pytest.mark.dds
 

@@ -16,7 +16,7 @@ from typing import Any
 
 import numpy as np
 
-from exucobot_bridge.runtime.processes import NodeProcess
+from exucobot_bridge.harness.processes import NodeProcess
 
 SOURCE_CONFIG = Path(__file__).resolve().parents[2] / "config" / "thesis_lab.yaml"
 
