@@ -87,13 +87,34 @@ class LoopChannels:
         r = regions()
         if len(buffer) < r.total:
             raise ValueError(f"loop shared memory has {len(buffer)} bytes, needs {r.total}")
-        self.ring = SampleRing(buffer[r.ring:r.user_wrench], RING_CAPACITY)
-        self.user_wrench = UserWrenchRing(buffer[r.user_wrench:r.command])
-        self.command = SeqlockSlot(buffer[r.command:r.state], COMMAND_WORDS)
-        self.state = SeqlockSlot(buffer[r.state:r.text], STATE_WORDS)
-        self.text = SeqlockSlot(buffer[r.text:r.hist], TEXT_BYTES * len(TEXT_FIELDS) // 8)
-        self.period_histogram = np.ndarray((HIST_BINS,), dtype=np.int64,
-                                           buffer=buffer[r.hist:r.total])
+        self._slices = [buffer[a:b] for a, b in (
+            (r.ring, r.user_wrench), (r.user_wrench, r.command), (r.command, r.state),
+            (r.state, r.text), (r.text, r.hist), (r.hist, r.total))]
+        ring, user_wrench, command, state, text, hist = self._slices
+        self.ring = SampleRing(ring, RING_CAPACITY)
+        self.user_wrench = UserWrenchRing(user_wrench)
+        self.command = SeqlockSlot(command, COMMAND_WORDS)
+        self.state = SeqlockSlot(state, STATE_WORDS)
+        self.text = SeqlockSlot(text, TEXT_BYTES * len(TEXT_FIELDS) // 8)
+        self.period_histogram = np.ndarray((HIST_BINS,), dtype=np.int64, buffer=hist)
+
+    def release(self) -> None:
+        """Drop every view this object holds of the buffer, so that the shared memory can be
+        unmapped; the channels are unusable afterwards. Raises BufferError naming the region
+        whose view someone else still holds (an array taken from `ring`, `state`, ...)."""
+        for name in ("ring", "user_wrench", "command", "state", "text", "period_histogram"):
+            self.__dict__.pop(name, None)
+        held = []
+        for name, view in zip(("ring", "user_wrench", "command", "state", "text",
+                               "period_histogram"), self._slices, strict=True):
+            try:
+                view.release()
+            except BufferError:
+                held.append(name)
+        if held:
+            raise BufferError(f"views of the loop's shared memory are still held elsewhere: "
+                              f"{', '.join(held)}")
+        self._slices = []
 
     def write_text(self, **fields: str) -> None:
         """Loop side, rare (on change): replace the named text fields."""

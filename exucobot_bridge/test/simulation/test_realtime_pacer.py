@@ -5,7 +5,7 @@ import math
 import pytest
 
 from exucobot_bridge.errors import ConfigError
-from exucobot_bridge.model import RealtimePacer
+from exucobot_bridge.simulation.realtime_pacer import RealtimePacer
 
 
 class FakeClock:
