@@ -99,21 +99,14 @@ class LoopChannels:
         self.period_histogram = np.ndarray((HIST_BINS,), dtype=np.int64, buffer=hist)
 
     def release(self) -> None:
-        """Drop every view this object holds of the buffer, so that the shared memory can be
-        unmapped; the channels are unusable afterwards. Raises BufferError naming the region
-        whose view someone else still holds (an array taken from `ring`, `state`, ...)."""
+        """Drop this object's arrays and release its views of the buffer, so that the shared
+        memory can be unmapped; the channels are unusable afterwards. (NumPy arrays keep no
+        export of the buffer: an array taken from these channels must not be used after the
+        segment is closed.)"""
         for name in ("ring", "user_wrench", "command", "state", "text", "period_histogram"):
             self.__dict__.pop(name, None)
-        held = []
-        for name, view in zip(("ring", "user_wrench", "command", "state", "text",
-                               "period_histogram"), self._slices, strict=True):
-            try:
-                view.release()
-            except BufferError:
-                held.append(name)
-        if held:
-            raise BufferError(f"views of the loop's shared memory are still held elsewhere: "
-                              f"{', '.join(held)}")
+        for view in self._slices:
+            view.release()
         self._slices = []
 
     def write_text(self, **fields: str) -> None:

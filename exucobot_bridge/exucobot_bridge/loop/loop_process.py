@@ -15,6 +15,7 @@ import queue
 import signal
 import sys
 import time
+import warnings
 from dataclasses import dataclass
 from multiprocessing import shared_memory
 from typing import TYPE_CHECKING
@@ -96,10 +97,15 @@ def _loop_main(shm_name: str, config: LoopConfig, error_queue: Queue[str]) -> No
         close = getattr(loop.backend if loop is not None else None, "close", None)
         if callable(close):
             close()  # disconnect from the robot
-        loop = channels = None  # drop the numpy views of the segment before closing it
+        loop = None  # the loop's own views of the segment (cycles: collected)
         gc.collect()
-        with contextlib.suppress(BufferError):
+        try:
+            if channels is not None:
+                channels.release()
             shm.close()
+        except BufferError as exc:  # the mapping ends with this process; the node unlinks
+            print(f"control loop: shared memory {shm_name} left mapped until exit: {exc}",
+                  file=sys.stderr)
 
 
 def loop_period_summary(channels: LoopChannels) -> dict[str, object]:
@@ -157,14 +163,18 @@ class LoopProcess:
 
     def __init__(self, config: LoopConfig, start_timeout_s: float = 30.0) -> None:
         self.config = config
-        self._shm = shared_memory.SharedMemory(create=True, size=L.regions().total)
+        self._shm: shared_memory.SharedMemory | None = shared_memory.SharedMemory(
+            create=True, size=L.regions().total)
+        self.shm_name = self._shm.name
+        self._still_mapped: shared_memory.SharedMemory | None = None
         buf = _buffer(self._shm)
         buf[:] = b"\0" * len(buf)
         self.channels = LoopChannels(buf)
+        del buf
         self._command = np.zeros(L.COMMAND_WORDS)
         ctx = mp.get_context("spawn")
         errors: Queue[str] = ctx.Queue()
-        self._process = ctx.Process(target=_loop_main, args=(self._shm.name, config, errors),
+        self._process = ctx.Process(target=_loop_main, args=(self.shm_name, config, errors),
                                     name="exucobot-control-loop", daemon=False)
         self._process.start()
         message: str | None = None
@@ -233,11 +243,26 @@ class LoopProcess:
         if self._process.is_alive():
             self._process.kill()
             self._process.join()
-        try:
-            self.channels = None  # type: ignore[assignment]
-            time.sleep(0)
-            self._shm.close()
-            self._shm.unlink()
-        except (FileNotFoundError, BufferError):
-            pass
+        self._release_shared_memory()
         return finished
+
+    def _release_shared_memory(self) -> None:
+        """Unlink the segment, always: its name is gone at once and its memory with the last
+        mapping. Unmap it here once the channels' views are released; a view someone else still
+        holds keeps the mapping until it is dropped, with a RuntimeWarning naming it."""
+        shm, self._shm = self._shm, None
+        if shm is None:
+            return
+        channels, self.channels = self.channels, None  # type: ignore[assignment]
+        try:
+            if channels is not None:
+                channels.release()
+            del channels
+            shm.close()
+        except BufferError as exc:
+            self._still_mapped = shm  # closed when collected, once its holder let go
+            warnings.warn(f"shared memory {shm.name} unlinked but still mapped: {exc}",
+                          RuntimeWarning, stacklevel=3)
+        finally:
+            with contextlib.suppress(FileNotFoundError):  # already unlinked
+                shm.unlink()
