@@ -2,7 +2,9 @@
 Exudyn build of the same model, places it in the VR frame through the tracking chain (robot
 end effector from /franka/ee_pose or FK of /franka/joint_states), draws the room, the hand and
 the knob, and renders at vr_fps. Shows "stale" when states stop, refuses states that do not fit
-the local model.
+the local model. Which state each frame shows, when the view is stale and when a log line repeats
+are decided by the ROS-free FrameClock and LogThrottle (scene/); this node feeds them messages,
+parameters and the wall clock.
 """
 
 from __future__ import annotations
@@ -23,6 +25,7 @@ from rclpy.qos import QoSProfile
 from sensor_msgs.msg import JointState
 
 from exucobot_bridge.errors import ExucobotBridgeError
+from exucobot_bridge.model import SystemStateArrays
 from exucobot_bridge.model.signature import model_signature
 from exucobot_bridge.nodes.mbs_sim import parse_model_params
 from exucobot_bridge.nodes.node_main import run_node
@@ -38,16 +41,17 @@ from exucobot_vr.errors import (
 )
 from exucobot_vr.nodes import conversions as conv
 from exucobot_vr.nodes.state_qos import requested_state_qos
-from exucobot_vr.scene.frame_log import FrameLog
+from exucobot_vr.scene.frame_clock import Arrival, FrameClock, FrameClockConfig
+from exucobot_vr.scene.log_throttle import LogThrottle, deadline_miss_is_logged
 from exucobot_vr.scene.mirror_scene import MirrorScene
 from exucobot_vr.scene.room_config import RoomConfig
 from exucobot_vr.scene.scene_renderer import SceneRenderer
-from exucobot_vr.scene.state_gate import StateGate
 from exucobot_vr.scene.view_config import ViewConfig
 from exucobot_vr.tracking import RigidTransform, TrackingChain, TrackingConfig
 
 EE_SOURCES = ("pose", "joint_states", "none")
-MISMATCH_LOG_PERIOD_S = 5.0
+MISMATCH_LOG_PERIOD_NS = 5_000_000_000
+"""A refused state is logged at most once per this period (with the count of refused ones)."""
 
 
 class VrSync(Node):
@@ -68,7 +72,7 @@ class VrSync(Node):
                                                   "/franka/joint_states").value)
         ee_offset_m = float(self.declare_parameter("ee_offset_m", 0.060).value)
         self.render = bool(self.declare_parameter("render", True).value)
-        self.apply_on_arrival = bool(self.declare_parameter("apply_on_arrival", True).value)
+        apply_on_arrival = bool(self.declare_parameter("apply_on_arrival", True).value)
         snapshot = str(self.declare_parameter("snapshot", "").value)
         self._snapshot_path = Path(snapshot) if snapshot else None
         frame_log = str(self.declare_parameter("frame_log", "").value)
@@ -87,7 +91,8 @@ class VrSync(Node):
             "static_poses": tuple(self._double_list("devices.static_poses")),
         })
         qos = requested_state_qos(state_rate_hz, deadline_periods, lease_s)
-        self.gate = StateGate(stale_after_s)
+        self.clock: FrameClock[SystemStateArrays] = FrameClock(FrameClockConfig.at_fps(
+            self.tracking.vr_fps, stale_after_s, apply_on_arrival))
 
         try:
             self.scene = MirrorScene(self.model, self.model_params, self.room)
@@ -112,14 +117,11 @@ class VrSync(Node):
             from exucobot_bridge.kinematics.panda_kinematics import PandaKinematics
             self.kinematics = PandaKinematics(ee_offset_m=ee_offset_m)
 
-        self.log = FrameLog()
-        self._pending: tuple[MbsState, int] | None = None
         self._ee_position_base_m: np.ndarray | None = None
         self._T_mbs_vr: RigidTransform | None = None
         self._counts = {"deadline_missed": 0, "liveliness_lost": 0, "mismatched": 0,
                         "incompatible_qos": 0, "received": 0}
-        self._last_mismatch_log = -1e9
-        self._stale_logged: bool | None = None
+        self._mismatch_log = LogThrottle(MISMATCH_LOG_PERIOD_NS)
         self._param_client: AsyncParameterClient | None = None
         self._remote_model_asked = False
         self.remote_model: str | None = None
@@ -151,24 +153,27 @@ class VrSync(Node):
     # ------------------------------------------------------------------ callbacks
     def _on_state(self, msg: MbsState) -> None:
         self._counts["received"] += 1
-        now_ns = time.time_ns()
-        if not self.apply_on_arrival:
-            self._pending = (msg, now_ns)  # shown at the next frame tick
+        receive_ns = time.time_ns()
+        state = conv.state_from_msg(msg)
+        if not self._fits(msg, state):
             return
-        # shown now: applying signals Exudyn's render thread to redraw; the frame tick keeps
-        # hand, knob and the stale view going at vr_fps
-        self._apply(msg, now_ns, now_ns)
+        shown = self.clock.receive(Arrival(int(msg.step), conv.stamp_ns(msg.header.stamp),
+                                           receive_ns, float(msg.sim_time), state))
+        if shown is not None:
+            # shown now: applying signals Exudyn's render thread to redraw; the frame tick
+            # keeps hand, knob and the stale view going at vr_fps
+            self.scene.apply(shown)
 
     def _on_deadline(self, status: Any) -> None:
         self._counts["deadline_missed"] = int(status.total_count)
-        if (status.total_count_change and status.total_count <= 3) or status.total_count % 100 == 0:
+        if deadline_miss_is_logged(int(status.total_count), int(status.total_count_change)):
             self.get_logger().warning(
                 f"MbsState deadline missed ({status.total_count} in total)")
 
     def _on_liveliness(self, status: Any) -> None:
         if status.not_alive_count_change > 0:
             self._counts["liveliness_lost"] += int(status.not_alive_count_change)
-            self.gate.liveliness_lost()
+            self.clock.liveliness_lost()
             self.get_logger().error(
                 f"the simulation's MbsState writer lost liveliness (lease expired; "
                 f"{self._counts['liveliness_lost']} time(s)): showing stale")
@@ -194,57 +199,43 @@ class VrSync(Node):
     # ------------------------------------------------------------------ frame
     def _on_frame(self) -> None:
         now_ns = time.time_ns()
-        pending, self._pending = self._pending, None
-        if pending is not None:
-            self._apply(pending[0], pending[1], now_ns)
-        self.log.tick(now_ns)
+        frame = self.clock.frame(now_ns)
+        if frame.apply is not None:
+            self.scene.apply(frame.apply)
         self._place_scene(now_ns)
-        stale = self.gate.is_stale(now_ns)
-        if stale:
-            self.log.stale_frames += 1
-        if stale != self._stale_logged:
-            age = self.gate.age_s(now_ns)
-            text = "no MbsState yet" if age is None else f"no MbsState for {age:.1f} s"
-            if stale and self._stale_logged is not None:
-                self.get_logger().warning(f"stale: {text}; showing the last valid state")
-            elif not stale:
+        change = frame.stale_change
+        if change is not None:
+            if change.warn:
+                self.get_logger().warning(f"stale: {change.text}; showing the last valid state")
+            elif not change.stale:
                 self.get_logger().info("MbsState stream live")
-            self._stale_logged = stale
             if self.renderer is not None:
-                self.renderer.set_stale(stale, text)
+                self.renderer.set_stale(change.stale, change.text)
         if self.renderer is not None:
             self.renderer.frame()
 
-    def _apply(self, msg: MbsState, receive_ns: int, now_ns: int) -> None:
-        """Apply a received state (if it fits and is newer); logged as shown at ``now_ns``."""
-        state = conv.state_from_msg(msg)
+    def _fits(self, msg: MbsState, state: SystemStateArrays) -> bool:
+        """True if a received state fits the local model; a refusal is counted and logged."""
+        now_ns = time.monotonic_ns()  # the throttle's clock: immune to wall-clock steps
         try:
             self.scene.check(state)
         except StateMismatchError as exc:
             self._counts["mismatched"] += 1
-            self._report_mismatch(exc)
-            return
+            self._report_mismatch(exc, now_ns)
+            return False
         if msg.model and msg.model != self.model_signature:
             self._counts["mismatched"] += 1
-            now = time.monotonic()
-            if now - self._last_mismatch_log >= MISMATCH_LOG_PERIOD_S:
-                self._last_mismatch_log = now
+            if self._mismatch_log.allow(now_ns):
                 self.get_logger().error(
                     f"model mismatch: the simulation's states come from '{msg.model}', vr_sync "
                     f"loaded '{self.model_signature}'; state refused "
                     f"({self._counts['mismatched']} refused)")
-            return
-        if not self.gate.offer(int(msg.step), now_ns):
-            return
-        self.scene.apply(state)
-        self.log.add(now_ns, conv.stamp_ns(msg.header.stamp), receive_ns, int(msg.step),
-                     float(msg.sim_time))
+            return False
+        return True
 
-    def _report_mismatch(self, exc: StateMismatchError) -> None:
-        now = time.monotonic()
-        if now - self._last_mismatch_log < MISMATCH_LOG_PERIOD_S:
+    def _report_mismatch(self, exc: StateMismatchError, now_ns: int) -> None:
+        if not self._mismatch_log.allow(now_ns):
             return
-        self._last_mismatch_log = now
         remote = (f"mbs_sim ({self.sim_node}) loaded model '{self.remote_model}'"
                   if self.remote_model else f"asking {self.sim_node} which model it loaded")
         self.get_logger().error(f"{exc}; {remote} ({self._counts['mismatched']} refused)")
@@ -307,17 +298,19 @@ class VrSync(Node):
                               else T_mbs_vr @ self.chain.hand_pose_vr(tracker.T_vr_device))
 
     def counters(self) -> dict[str, object]:
-        gate = self.gate.counters
+        gate, frames = self.clock.gate_counters, self.clock.counters
         return {**self._counts, "accepted": gate.accepted, "out_of_order": gate.out_of_order,
                 "restarts": gate.restarts, "stale_episodes": gate.stale_episodes,
-                "applied": self.scene.applied_states, "remote_model": self.remote_model}
+                "applied": self.scene.applied_states, "frames": frames.frames,
+                "missed_frames": frames.missed_frames, "skipped_states": frames.skipped_states,
+                "remote_model": self.remote_model}
 
     def _log_summary(self) -> None:
         self.get_logger().info(f"vr_sync: {self.counters()}")
 
     def close(self) -> None:
         if self._frame_log_path is not None:
-            self.log.write(self._frame_log_path, self.counters())
+            self.clock.log.write(self._frame_log_path, self.counters())
         if self.renderer is not None:
             if self._snapshot_path is not None:
                 try:
