@@ -14,7 +14,11 @@ from __future__ import annotations
 import numpy as np
 
 from exucobot_bridge.errors import ConfigError
+from exucobot_bridge.loop.user_wrench_intake import UserWrenchArrivals
 from exucobot_bridge.shared_memory.spsc_ring import SpscRing
+
+__all__ = ["CAPACITY", "UserWrenchArrivals", "UserWrenchPlayout", "UserWrenchRing"]
+# UserWrenchArrivals moved to user_wrench_intake.py (the node side); importable here too
 
 RECORD_WORDS = 8  # word 0: send time (int64 ns, wall clock), 1-3: force N, 4-6: torque N·m
 CAPACITY = 256  # ~1 s of wrenches at 250 Hz
@@ -74,30 +78,3 @@ class UserWrenchPlayout:
         if self._due_ns is None or now_wall_ns - self._due_ns >= self._timeout_ns:
             return self._zero
         return self._wrench
-
-
-class UserWrenchArrivals:
-    """Node side: how many user wrenches reached the node only after they were due (sent +
-    delay_s), which the loop then applies at once, late — the node's report of whether a
-    replayed push reached the robot with its recorded shape."""
-
-    def __init__(self, delay_s: float) -> None:
-        if not (np.isfinite(delay_s) and delay_s >= 0.0):
-            raise ConfigError(f"user wrench delay must be >= 0 s, got {delay_s!r}")
-        self.delay_s = delay_s
-        self._delay_ns = round(delay_s * 1e9)
-        self.received = 0
-        self.late = 0
-        self.worst_late_s = 0.0
-
-    def add(self, sent_wall_ns: int, received_wall_ns: int) -> None:
-        self.received += 1
-        late_ns = received_wall_ns - sent_wall_ns - self._delay_ns
-        if late_ns > 0:
-            self.late += 1
-            self.worst_late_s = max(self.worst_late_s, late_ns * 1e-9)
-
-    def summary(self) -> str:
-        return (f"user wrenches: {self.received} received, {self.late} after they were due "
-                f"(sent + {self.delay_s * 1e3:.0f} ms; worst {self.worst_late_s * 1e3:.1f} ms "
-                "late)")

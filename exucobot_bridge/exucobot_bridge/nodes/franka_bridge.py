@@ -1,7 +1,10 @@
 """franka_bridge: ReferenceSample in, 1 kHz Cartesian velocity to the robot, robot state out.
 
-The 1 kHz loop runs in its own process (bridge/loop_process.py); this node only moves messages
-to and from its shared memory. Topics, parameters and QoS: exucobot_bridge/README.md.
+The 1 kHz loop runs in its own process (loop/loop_process.py); this node only moves messages
+to and from its shared memory. What it decides on the way lives in loop/: which reference samples
+go in (reference_intake.py), which user wrenches and with which send time (user_wrench_intake.py),
+the status window's loop-period statistics (status_report.py). Topics, parameters and QoS:
+exucobot_bridge/README.md.
 """
 
 from __future__ import annotations
@@ -9,7 +12,6 @@ from __future__ import annotations
 import time
 from dataclasses import replace
 
-import numpy as np
 from geometry_msgs.msg import PoseStamped, TwistStamped, WrenchStamped
 from rclpy.node import Node
 from rclpy.qos import QoSProfile, ReliabilityPolicy
@@ -21,8 +23,10 @@ from exucobot_bridge.errors import ConfigError
 from exucobot_bridge.loop import loop_layout as L
 from exucobot_bridge.loop.loop_config import BACKEND_LIMITS, LoopConfig, ScriptedPush
 from exucobot_bridge.loop.loop_process import LoopProcess
+from exucobot_bridge.loop.reference_intake import ReferenceIntake
+from exucobot_bridge.loop.status_report import LoopPeriodWindows
+from exucobot_bridge.loop.user_wrench_intake import UserWrenchIntake
 from exucobot_bridge.loop.user_wrench_playout import CAPACITY as USER_WRENCH_RING_CAPACITY
-from exucobot_bridge.loop.user_wrench_playout import UserWrenchArrivals
 from exucobot_bridge.nodes import conversions as conv
 from exucobot_bridge.nodes.node_main import run_node
 from exucobot_bridge.nodes.params import declare_config
@@ -36,14 +40,9 @@ from exucobot_interfaces.msg import StreamerStatus
 REFERENCE_QOS = QoSProfile(depth=10, reliability=ReliabilityPolicy.BEST_EFFORT)
 STATE_QOS = QoSProfile(depth=10)
 USER_WRENCH_QOS = QoSProfile(depth=USER_WRENCH_RING_CAPACITY)
-"""Reliable, as deep as the ring into the loop (~1 s at 250 Hz): every wrench of a push counts.
-With a history of 10 (40 ms), a bridge node starved to a 1.2-core CPU quota lost 27-59 of a
-replayed push's 695 wrenches (2026-12-13)."""
-STATUS_HIST_BIN_S = 1e-4
-
-
-USER_WRENCH_CLOCK_TOLERANCE_NS = 1_000_000_000
-"""A user wrench whose header stamp is further than this from its arrival is timed by arrival."""
+"""Reliable, as deep as the ring into the loop (~1 s at 250 Hz): every wrench of a push counts,
+also when this node falls behind for a while (a history of 10 lost wrenches of a replayed push
+on a starved machine)."""
 
 
 class FrankaBridge(Node):
@@ -82,7 +81,20 @@ class FrankaBridge(Node):
         if backend != "mock":
             franka.require_ip(str(backend))
         self.loop = LoopProcess(self.config)
+        try:
+            self._connect(rates)
+        except BaseException:
+            self.loop.close()  # the robot ramps to rest; the loop process does not outlive us
+            raise
         self.get_logger().info(f"control loop started: backend {backend}, robot {profile.name}")
+
+    def _connect(self, rates: dict[str, float]) -> None:
+        """Publishers, subscriptions, the recover service and the output timers."""
+        self._last_version = -1
+        self._last_errors = 0
+        self._references = ReferenceIntake(self.frame_id)
+        self._user_wrenches = UserWrenchIntake.from_config(self.config)
+        self._loop_periods = LoopPeriodWindows(self.loop.period_histogram())
         self._pose_pub = self.create_publisher(PoseStamped, "/franka/ee_pose", STATE_QOS)
         self._joint_pub = self.create_publisher(JointState, "/franka/joint_states", STATE_QOS)
         self._wrench_pub = self.create_publisher(WrenchStamped, "/franka/external_wrench",
@@ -95,14 +107,6 @@ class FrankaBridge(Node):
         self.create_subscription(WrenchStamped, "/franka/user_wrench", self._on_user_wrench,
                                  USER_WRENCH_QOS)
         self.create_service(Trigger, "/franka/recover", self._on_recover)
-        self._last_version = -1
-        self._last_errors = 0
-        self._ring_full = 0
-        self._user_wrench_clock_warned = False
-        self._user_wrench_arrivals = UserWrenchArrivals(self.config.user_wrench_delay_s)
-        self._last_reference_s: float | None = None  # monotonic arrival of the last sample
-        self._reference_gap_max_s = 0.0  # in the current status window
-        self._hist_prev = self.loop.period_histogram()
         self.create_timer(1.0 / rates["pose_rate_hz"], self._publish_pose)
         self.create_timer(1.0 / rates["joint_state_rate_hz"], self._publish_joint_state)
         self.create_timer(1.0 / rates["wrench_rate_hz"], self._publish_wrench)
@@ -125,43 +129,26 @@ class FrankaBridge(Node):
 
     # ------------------------------------------------------------------------------ inputs
     def _on_reference(self, msg: ReferenceSampleMsg) -> None:
-        now_s = time.monotonic()
-        if self._last_reference_s is not None:
-            self._reference_gap_max_s = max(self._reference_gap_max_s,
-                                            now_s - self._last_reference_s)
-        self._last_reference_s = now_s
-        if msg.header.frame_id and msg.header.frame_id != self.frame_id:
-            self.get_logger().warn(f"reference sample {msg.sequence} in frame "
-                                   f"'{msg.header.frame_id}', expected '{self.frame_id}': dropped",
-                                   throttle_duration_sec=1.0)
+        dropped = self._references.offer(msg.sequence, msg.header.frame_id, time.monotonic())
+        if dropped is not None:
+            self.get_logger().warn(dropped, throttle_duration_sec=1.0)
             return
         if not self.loop.push_sample(conv.reference_from_msg(msg)):
-            self._ring_full += 1
+            self._references.refused_by_ring()
             self.get_logger().warn("reference ring full: the control loop is not consuming",
                                    throttle_duration_sec=1.0)
 
     def _on_user_wrench(self, msg: WrenchStamped) -> None:
-        if self.config.backend != "mock" and not self.config.franka.simulated_user_wrench:
-            return
         wrench = conv.wrench_from_msg(msg)
-        if not np.all(np.isfinite(wrench)):
-            self.get_logger().warn("user wrench with NaN/inf ignored", throttle_duration_sec=1.0)
+        decision = self._user_wrenches.offer(wrench, conv.stamp_ns(msg.header.stamp),
+                                             time.time_ns())
+        if decision.clock_warning:
+            self.get_logger().warn(decision.clock_warning)
+        if decision.send_ns is None:
+            if decision.ignored:
+                self.get_logger().warn(decision.ignored, throttle_duration_sec=1.0)
             return
-        received_ns = time.time_ns()
-        sent_ns = conv.stamp_ns(msg.header.stamp)
-        if abs(received_ns - sent_ns) > USER_WRENCH_CLOCK_TOLERANCE_NS:
-            if not self._user_wrench_clock_warned:  # another machine's clock, or no stamp
-                self._user_wrench_clock_warned = True
-                what = ("without a header stamp" if sent_ns == 0 else
-                        f"stamped {(sent_ns - received_ns) * 1e-9:+.3f} s off this machine's "
-                        "clock")
-                self.get_logger().warn(
-                    f"user wrench {what}: applied by arrival time instead, so node stalls "
-                    "reach the robot (stamp the messages when they are sent, on a synced "
-                    "clock)")
-            sent_ns = received_ns
-        self._user_wrench_arrivals.add(sent_ns, received_ns)
-        if not self.loop.push_user_wrench(wrench, sent_ns):
+        if not self.loop.push_user_wrench(wrench, decision.send_ns):
             self.get_logger().warn("user wrench ring full: the control loop is not consuming",
                                    throttle_duration_sec=1.0)
 
@@ -202,8 +189,7 @@ class FrankaBridge(Node):
 
     def _publish_status(self) -> None:
         snap, text = self.loop.snapshot(), self.loop.text()
-        hist = self.loop.period_histogram()
-        window, self._hist_prev = hist - self._hist_prev, hist
+        periods = self._loop_periods.take(self.loop.period_histogram())
         msg = StreamerStatus()
         msg.header.stamp = conv.time_msg(snap.int(L.S_WALL_TIME_NS))
         msg.header.frame_id = self.frame_id
@@ -211,34 +197,32 @@ class FrankaBridge(Node):
         msg.buffer_fill, msg.buffer_target = snap.int(L.S_FILL), snap.int(L.S_TARGET)
         msg.underruns, msg.late_samples = snap.int(L.S_UNDERRUNS), snap.int(L.S_LATE)
         msg.duplicate_samples = snap.int(L.S_DUPLICATES)
-        msg.dropped_samples = snap.int(L.S_DROPPED) + self._ring_full
+        msg.dropped_samples = snap.int(L.S_DROPPED) + self._references.ring_full
         msg.skipped_samples = snap.int(L.S_SKIPPED)
-        msg.reference_arrival_gap_max, self._reference_gap_max_s = self._reference_gap_max_s, 0.0
+        msg.reference_arrival_gap_max = self._references.take_arrival_gap_max_s()
         msg.rejected_samples = snap.int(L.S_REJECTED)
         msg.last_reject_reason = text["last_reject_reason"]
         msg.drift, msg.skew_factor = float(snap.record[L.S_DRIFT]), float(snap.record[L.S_SKEW])
         msg.limit_clamps = snap.int(L.S_CLAMPS)
-        n = int(window.sum())
-        if n:
-            centers = (np.arange(L.HIST_BINS) + 0.5) * L.HIST_BIN_S
-            msg.loop_period_mean = float((window * centers).sum() / n)
-            cumulative = np.cumsum(window)
-            msg.loop_period_p99 = float(centers[np.searchsorted(cumulative, 0.99 * n)])
-            msg.loop_period_max = float(centers[np.nonzero(window)[0][-1]])
-            msg.loop_overruns = int(window[int(1.5e-3 / L.HIST_BIN_S):].sum())
-        # the window's histogram at 0.1 ms bins (200 bins to 20 ms; the last collects the rest)
-        factor = round(STATUS_HIST_BIN_S / L.HIST_BIN_S)
-        msg.loop_period_histogram_bin_s = STATUS_HIST_BIN_S
-        msg.loop_period_histogram = window.reshape(-1, factor).sum(axis=1).astype(
-            np.uint32).tolist()
+        msg.loop_period_mean, msg.loop_period_p99 = periods.mean_s, periods.p99_s
+        msg.loop_period_max, msg.loop_overruns = periods.max_s, periods.overruns
+        msg.loop_period_histogram_bin_s = periods.histogram_bin_s
+        msg.loop_period_histogram = list(periods.histogram)
         msg.robot_mode = L.ROBOT_MODES[snap.int(L.S_MODE)]
         msg.command_success_rate = float(snap.record[L.S_SUCCESS])
         msg.last_error = text["last_error"]
         self._status_pub.publish(msg)
 
     def close(self) -> None:
-        if self._user_wrench_arrivals.received:
-            self.get_logger().info(self._user_wrench_arrivals.summary())
+        """Ramp the robot to rest and end the loop process (also after a crash)."""
+        try:
+            arrivals = self._user_wrenches.arrivals
+            if arrivals.received:
+                self.get_logger().info(arrivals.summary())
+        finally:
+            self._close_loop()
+
+    def _close_loop(self) -> None:
         if self.loop.close():
             self.get_logger().info("control loop stopped: motion finished (ramped to rest, "
                                    "motion_finished sent)")

@@ -6,6 +6,7 @@ import os
 import signal
 import sys
 import threading
+import traceback
 from collections.abc import Callable
 from types import FrameType
 
@@ -28,7 +29,7 @@ class StopRequest:
     rclpy's own handlers make Python raise KeyboardInterrupt wherever the main thread is. Inside a
     pybind11 call (rclpy's message take, an Exudyn step) pybind11 swallows that exception and
     raises "Unable to convert call argument" instead, with the interrupt lost from the chain, so
-    a clean stop looked like a crash (CI, 2026-12-13). These handlers raise nothing: the spin loop
+    a clean stop looked like a crash in CI. These handlers raise nothing: the spin loop
     sees the request between callbacks and returns, then the node closes (the recorder finishes
     its file, the bridge ramps the robot to rest). A further signal while it closes — Ctrl-C
     twice, or a launcher sending SIGINT then SIGTERM — must not cut that short: it is reported
@@ -54,15 +55,19 @@ class StopRequest:
 
 
 def run_node(make_node: Callable[[], Node], args: list[str] | None = None) -> int:
-    """Create the node, spin it until shutdown; exit 0 on SIGINT/SIGTERM, 2 on invalid config.
+    """Create the node, spin it until shutdown; exit 0 on SIGINT/SIGTERM, 2 on invalid config,
+    1 on a crash.
 
     DDS discovery is limited to this machine (ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST) unless
     the environment sets it.
 
     A node whose constructor raises ValueError or an rclpy ParameterException (an invalid
-    parameter or value type; the message names it) is reported on stderr and the process exits 2
-    without a traceback. A signal during the constructor (connecting to the robot, building the
-    model) is acted on once the constructor returns: the node then closes without spinning.
+    parameter or value type; the message names it) is reported on stderr as "refusing to start"
+    and the process exits 2 without a traceback. Any exception a callback raises at run time is
+    a crash, whatever its type: it is logged with its traceback through the node's logger, the
+    node is closed as on a stop (the bridge ramps the robot to rest) and the process exits 1.
+    A signal during the constructor (connecting to the robot, building the model) is acted on
+    once the constructor returns: the node then closes without spinning.
     """
     # discovery stays on this machine unless the user asks for more (two-PC setup: README)
     os.environ.setdefault("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
@@ -74,34 +79,70 @@ def run_node(make_node: Callable[[], Node], args: list[str] | None = None) -> in
     except _rclpy.RCLError as exc:  # e.g. a malformed `-p name:=value` override (rcl names it)
         print(f"refusing to start: the ROS arguments are invalid: {exc}", file=sys.stderr)
         return 2
-    node: Node | None = None
-    executor: SingleThreadedExecutor | None = None
     try:
-        node = make_node()
-        executor = SingleThreadedExecutor()
+        node = _construct(make_node)
+    except BaseException:
+        rclpy.try_shutdown()
+        raise
+    if isinstance(node, int):
+        rclpy.try_shutdown()
+        return node
+    code = 0
+    executor = SingleThreadedExecutor()
+    try:
         executor.add_node(node)
+        code = _spin(node, executor, stop)
+    finally:
+        code = max(code, _close(node, executor))
+        rclpy.try_shutdown()
+    return code
+
+
+def _stopping(stop: StopRequest) -> bool:
+    return stop.event.is_set() or not rclpy.ok()
+
+
+def _construct(make_node: Callable[[], Node]) -> Node | int:
+    """The node, or the exit code of a constructor that did not make one (0: stopped, 2:
+    refused on invalid input). Any other constructor error propagates (a traceback, exit 1)."""
+    try:
+        return make_node()
+    except (KeyboardInterrupt, ExternalShutdownException):
+        return 0
+    except (ValueError, ParameterException, ExucobotBridgeError) as exc:
+        print(f"refusing to start: {exc}", file=sys.stderr)
+        return 2
+
+
+def _spin(node: Node, executor: SingleThreadedExecutor, stop: StopRequest) -> int:
+    """Spin until a stop (0) or until a callback raises (1, logged as a crash)."""
+    try:
         while rclpy.ok() and not stop.event.is_set():
             executor.spin_once(timeout_sec=STOP_POLL_S)
         return 0
     except (KeyboardInterrupt, ExternalShutdownException):
         return 0  # raised by node code on a stop, or the context shut down under the executor
-    except (ValueError, ParameterException, ExucobotBridgeError) as exc:
-        if node is not None and (stop.event.is_set() or not rclpy.ok()):
-            return 0  # see below
-        print(f"refusing to start: {exc}", file=sys.stderr)
-        return 2
-    except Exception:
-        # an error raised while the node stops or the context goes down is part of the stop,
-        # not a failure
-        if node is not None and (stop.event.is_set() or not rclpy.ok()):
-            return 0
-        raise
-    finally:
-        if executor is not None:
-            executor.shutdown(timeout_sec=1.0)
-        if node is not None:
-            close = getattr(node, "close", None)
-            if callable(close):
-                close()
-            node.destroy_node()
-        rclpy.try_shutdown()
+    except Exception as exc:
+        if _stopping(stop):
+            return 0  # an error raised while the context goes down is part of the stop
+        node.get_logger().fatal(f"crashed: {type(exc).__name__} raised in a callback; closing "
+                                f"the node as on a stop\n{traceback.format_exc()}")
+        return 1
+
+
+def _close(node: Node, executor: SingleThreadedExecutor) -> int:
+    """Shut the executor down, run the node's close() (the bridge's stop ramp), destroy it;
+    1 if any of these raised (logged with its traceback), else 0."""
+    code = 0
+    for what, step in (("executor shutdown", lambda: executor.shutdown(timeout_sec=1.0)),
+                       ("close()", getattr(node, "close", None)),
+                       ("destroy_node()", node.destroy_node)):
+        if not callable(step):
+            continue
+        try:
+            step()
+        except Exception:
+            code = 1
+            print(f"[{node.get_name()}] {what} failed:\n{traceback.format_exc()}",
+                  file=sys.stderr, flush=True)
+    return code
