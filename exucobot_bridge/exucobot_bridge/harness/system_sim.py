@@ -1,0 +1,250 @@
+"""The whole haptic loop in simulated time, one process, deterministic.
+
+:func:`run` plays a :class:`~exucobot_bridge.harness.scenario.Scenario` tick by tick on the
+robot's 1 ms clock with the real parts of every node:
+
+* **mbs_sim** — the real :class:`~exucobot_bridge.simulation.sim_session.SimSession` around the
+  real Exudyn model and effort filter, ticked by its sample timer on the simulation PC's
+  clock (the robot's, skewed by `clock_skew`; silent during `sim_stalls`);
+* **franka_bridge** — the real :class:`~exucobot_bridge.loop.control_loop.ControlLoop`
+  (streamer, limit guard, user-wrench playout, inertia compensation) with the real
+  :class:`~exucobot_bridge.robot.mock_panda.MockPanda` (noise, offsets, reflexes, joint
+  limits), ticked once per ms; the node's publishing (pose, wrench, status) at its rates;
+* **the links between them** — a seeded :class:`~exucobot_bridge.harness.transport.Link` each
+  (delay, loss, bursts, stalls, reordering);
+* **the user** — the mock's scripted push, and/or a recording's wrench replayed as
+  effort_replay does (same loading and conversion), stamped with its due time.
+
+Nothing reads a clock: the same scenario gives bit-identical series.
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass, replace
+from typing import Any
+
+import numpy as np
+from numpy.typing import NDArray
+
+from exucobot_bridge.effort import EffortFilter
+from exucobot_bridge.harness.scenario import LINK_NAMES, Scenario
+from exucobot_bridge.harness.transport import Link, LinkStats, link_rng
+from exucobot_bridge.loop import loop_layout as L
+from exucobot_bridge.loop.control_loop import ControlLoop
+from exucobot_bridge.loop.loop_layout import LoopChannels, regions
+from exucobot_bridge.model import InteractiveModel
+from exucobot_bridge.robot.backend import CONTROL_PERIOD_NS
+from exucobot_bridge.robot.mock_panda import MockPanda
+from exucobot_bridge.simulation.sim_session import LogEvent, SimSession
+from exucobot_bridge.trajectory.reference_sample import ReferenceSample
+
+Array = NDArray[np.float64]
+
+
+@dataclass(frozen=True)
+class SystemRun:
+    """The series of one run; per-tick arrays have one row per 1 ms robot tick, base frame.
+
+    t_s (n,): robot time since the loop started, s. reference_base_m (n, 3): the streamer's
+    reference (the model's UIP after transport, buffer and interpolation), m.
+    measured_base_m (n, 3): the robot's measured EE position, m. twist_base (n, 6): the
+    commanded twist, m/s and rad/s. published_wrench_base (n, 6): what the bridge publishes,
+    N and N·m. applied_force_base_n (n, 3): the force the model applies at the UIP, N.
+    fill (n,): buffer fill, samples. streamer_state (n,): StreamerState names' index.
+    sample_sent_s (m,), sample_position_base_m (m, 3), sample_sim_time_s (m,): every reference
+    sample mbs_sim sent (robot time), its UIP position and simulation time.
+    counters: the loop's counters at the end (underruns, late, duplicates, dropped, rejected,
+    clamps, skipped, errors, ring_dropped). last_error: the robot's last error ('' if none).
+    events: (robot time s, level, text) of what mbs_sim logged. links: each link's counts.
+    model_start_s: when the model started (NaN if never). user_wrench_sent: replayed
+    wrenches sent. wall_s: wall time the run took (not part of the deterministic result).
+    """
+
+    t_s: Array
+    reference_base_m: Array
+    measured_base_m: Array
+    twist_base: Array
+    published_wrench_base: Array
+    applied_force_base_n: Array
+    fill: NDArray[np.int64]
+    streamer_state: NDArray[np.int64]
+    sample_sent_s: Array
+    sample_position_base_m: Array
+    sample_sim_time_s: Array
+    counters: dict[str, int]
+    last_error: str
+    events: tuple[tuple[float, str, str], ...]
+    links: dict[str, LinkStats]
+    model_start_s: float
+    user_wrench_sent: int
+    wall_s: float
+
+    @property
+    def fault(self) -> str:
+        """The robot's fault by name ('' if the run had none)."""
+        return self.last_error if self.counters["errors"] else ""
+
+    def series(self) -> dict[str, Array]:
+        """Every deterministic array, by name (for comparisons and the recording)."""
+        return {name: np.asarray(getattr(self, name)) for name in (
+            "t_s", "reference_base_m", "measured_base_m", "twist_base", "published_wrench_base",
+            "applied_force_base_n", "fill", "streamer_state", "sample_sent_s",
+            "sample_position_base_m", "sample_sim_time_s")}
+
+
+COUNTERS = {"underruns": L.S_UNDERRUNS, "late": L.S_LATE, "duplicates": L.S_DUPLICATES,
+            "dropped": L.S_DROPPED, "rejected": L.S_REJECTED, "clamps": L.S_CLAMPS,
+            "skipped": L.S_SKIPPED, "errors": L.S_ERRORS, "ring_dropped": L.S_RING_DROPPED}
+
+
+class _Clock:
+    def __init__(self, now_ns: int = 0) -> None:
+        self.now_ns = now_ns
+
+    def __call__(self) -> int:
+        return self.now_ns
+
+
+def _user_wrenches(scenario: Scenario) -> tuple[NDArray[np.int64], Array]:
+    """(due ns after the replay starts, wrench (k, 6)) of the scenario's recording, converted
+    as effort_replay converts it (sign −1, offset of the first 0.5 s removed)."""
+    if scenario.user_wrench_file is None:
+        return np.zeros(0, dtype=np.int64), np.zeros((0, 6))
+    from exucobot_bridge.nodes.effort_replay import convert_wrenches, load_wrenches
+    from exucobot_bridge.recording.replay_schedule import ReplayConfig, plan_replay
+    messages, decoded = load_wrenches(scenario.user_wrench_file, "/franka/external_wrench", False)
+    schedule = plan_replay(messages, ReplayConfig())
+    convert_wrenches(decoded, -1.0, 0.5)
+    by_id = {id(m): d for m, d in zip(messages, decoded, strict=True)}
+    values = np.array([[w.wrench.force.x, w.wrench.force.y, w.wrench.force.z,
+                        w.wrench.torque.x, w.wrench.torque.y, w.wrench.torque.z]
+                       for w in (by_id[id(m)] for m in schedule.messages)])
+    return np.round(schedule.due_s * 1e9).astype(np.int64), values
+
+
+def run(scenario: Scenario) -> SystemRun:
+    """Run `scenario`; see the module docstring. A robot fault ends nothing: it is counted and
+    named in the result (`fault`), and the run goes on as the system would."""
+    started = time.perf_counter()
+    sc = scenario
+    loop_config = replace(sc.loop, realtime=False, scripted_push=sc.push,
+                          mock=sc.loop.mock if sc.loop.mock.seed else
+                          replace(sc.loop.mock, seed=int(sc.seed)))
+    robot_clock = _Clock()
+    channels = LoopChannels(memoryview(bytearray(regions().total)))
+    loop = ControlLoop(loop_config, MockPanda(loop_config.mock), channels,
+                       wall_ns=robot_clock, monotonic_ns=robot_clock, sleep=lambda _s: None)
+    t0_ns = loop.state.time_ns
+    robot_clock.now_ns = t0_ns
+    sim_clock = _Clock(t0_ns)
+    model = InteractiveModel.load(sc.model, dict(sc.model_params), sc.model_config)
+    session = SimSession(model, EffortFilter(sc.effort), sc.session, sim_clock)
+    rotation = model.rotation_base_from_mbs
+    links: dict[str, Link[Any]] = {name: Link(getattr(sc.links, name), link_rng(sc.seed, i), name)
+                                   for i, name in enumerate(LINK_NAMES)}
+    user_due_ns, user_values = _user_wrenches(sc)
+    user_start_ns: int | None = None
+    user_next = 0
+
+    n = round(sc.duration_s * 1000.0)
+    reference, measured = np.zeros((n, 3)), np.zeros((n, 3))
+    twist, published = np.zeros((n, 6)), np.zeros((n, 6))
+    force = np.zeros((n, 3))
+    fill, state = np.zeros(n, dtype=np.int64), np.zeros(n, dtype=np.int64)
+    sent_s: list[float] = []
+    sent_pos: list[tuple[float, float, float]] = []
+    sent_sim: list[float] = []
+    events: list[tuple[float, str, str]] = []
+    record = np.zeros(L.STATE_WORDS)
+    ints = record.view(np.int64)
+    periods = {"sample": round(1e9 / sc.session.sample_rate_hz),
+               "pose": round(1e9 / sc.pose_rate_hz), "wrench": round(1e9 / sc.wrench_rate_hz),
+               "status": round(1e9 / sc.status_rate_hz)}
+    next_sim_tick_ns = 0  # on the simulation PC's clock, since the start
+    next_pub = {"pose": 0, "wrench": 0, "status": 0}
+    stalls = [(round(s.start_s * 1e9), round((s.start_s + s.duration_s) * 1e9))
+              for s in sc.sim_stalls]
+
+    def log(now_s: float, event: LogEvent | None) -> None:
+        if event is not None:
+            events.append((now_s, event.level, event.text))
+
+    for k in range(n):
+        now_ns = k * CONTROL_PERIOD_NS  # robot time since the start
+        robot_clock.now_ns = t0_ns + now_ns
+        sim_ns = round(now_ns * (1.0 + sc.clock_skew))
+        sim_clock.now_ns = t0_ns + sim_ns
+        now_s = now_ns * 1e-9
+        # --- deliveries into the bridge (its node pushes into the loop's rings)
+        for sample in links["reference"].deliver(now_ns):
+            channels.ring.push(sample)
+        for sent_at_ns, wrench in links["user_wrench"].deliver(now_ns):
+            channels.user_wrench.push(t0_ns + sent_at_ns, wrench)
+        # --- deliveries into mbs_sim
+        for frame, position in links["pose"].deliver(now_ns):
+            if session.needs_start_pose:
+                log(now_s, session.on_pose(frame, position, sim_clock.now_ns))
+        for frame, wrench in links["wrench"].deliver(now_ns):
+            log(now_s, session.on_wrench(frame, wrench, sim_clock.now_ns))
+        for mode, last_error in links["status"].deliver(now_ns):
+            log(now_s, session.on_robot_status(mode, last_error))
+        # --- mbs_sim's sample timer (an executor stall delays it; it then fires once)
+        if sim_ns >= next_sim_tick_ns and not any(a <= sim_ns < b for a, b in stalls):
+            while next_sim_tick_ns <= sim_ns:
+                next_sim_tick_ns += periods["sample"]
+            tick = session.tick(sim_clock.now_ns, 0)
+            for event in tick.events:
+                log(now_s, event)
+            if tick.sample is not None:
+                links["reference"].send(now_ns, tick.sample)
+                sent_s.append(now_s)
+                sent_pos.append(tick.sample.position_base_m)
+                sent_sim.append(tick.sample.sim_time_s)
+                if user_start_ns is None and len(user_due_ns):
+                    user_start_ns = now_ns + round(sc.user_wrench_start_s * 1e9)
+        # --- the replayer
+        while (user_start_ns is not None and user_next < len(user_due_ns)
+               and user_start_ns + user_due_ns[user_next] <= now_ns):
+            due_ns = int(user_start_ns + user_due_ns[user_next])
+            links["user_wrench"].send(now_ns, (due_ns, user_values[user_next].copy()))
+            user_next += 1
+        # --- the 1 kHz loop
+        loop.tick()
+        channels.state.read_into(record)
+        # --- the bridge node's publishers
+        for name in ("pose", "wrench", "status"):
+            if now_ns >= next_pub[name]:
+                next_pub[name] += periods[name]
+                if name == "pose":
+                    links["pose"].send(now_ns, ("panda_link0",
+                                                record[L.S_POS:L.S_POS + 3].copy()))
+                elif name == "wrench":
+                    links["wrench"].send(now_ns, ("panda_link0",
+                                                  record[L.S_WRENCH:L.S_WRENCH + 6].copy()))
+                else:
+                    links["status"].send(now_ns, (L.ROBOT_MODES[int(ints[L.S_MODE])],
+                                                  channels.read_text()["last_error"]))
+        reference[k] = record[L.S_REF_POS:L.S_REF_POS + 3]
+        measured[k] = record[L.S_POS:L.S_POS + 3]
+        twist[k] = record[L.S_TWIST:L.S_TWIST + 6]
+        published[k] = record[L.S_WRENCH:L.S_WRENCH + 6]
+        fill[k], state[k] = ints[L.S_FILL], ints[L.S_STATE]
+        force[k] = rotation @ model.applied_force_mbs_n
+    model.close()
+    counters = {name: int(ints[word]) for name, word in COUNTERS.items()}
+    start_events = [t for t, _, text in events if text.endswith("simulation running")]
+    return SystemRun(
+        np.arange(n) * 1e-3, reference, measured, twist, published, force, fill, state,
+        np.array(sent_s), np.array(sent_pos).reshape(-1, 3), np.array(sent_sim), counters,
+        channels.read_text()["last_error"], tuple(events),
+        {name: link.stats for name, link in links.items()},
+        start_events[0] if start_events else float("nan"), user_next,
+        time.perf_counter() - started)
+
+
+def runs_identical(a: SystemRun, b: SystemRun) -> bool:
+    """Bit-identical series, counters and events (wall time aside)."""
+    sa, sb = a.series(), b.series()
+    return (all(np.array_equal(sa[k], sb[k]) for k in sa) and a.counters == b.counters
+            and a.events == b.events and a.last_error == b.last_error)
