@@ -5,30 +5,55 @@ server binds to a loopback address of its own and prints the address to connect 
 accepts connections; `FrankySim` waits for that line. Headless: franky-sim renders only when
 asked to, so MuJoCo needs no display (MUJOCO_GL=egl is set anyway).
 
-Pacing. franky-sim's own `franky-sim` command paces each 1 ms step with `sleep(1 ms − step
-time)`; sleep overshoots, so its clock ran at 0.87× real time here (3.000 s of robot time in
-3.46 s). A real robot's clock is a quartz at 1 kHz, and the references arrive in wall-clock time,
-so a slow robot clock would overflow the jitter buffer. `python -m
-exucobot_bridge.harness.franky_sim_server ADDRESS` (what `FrankySim` runs) therefore drives the
-same server (`SimulationServer.run_once`) from absolute 1 ms deadlines: the robot clock keeps
-wall-clock time on average; a step that is late is followed by immediate ones, so a stall of
-the simulator process (this shared 2-core machine deschedules it for tens of ms) costs no robot
-time. Only after more than CATCH_UP_LIMIT_S behind it re-synchronises instead of bursting: each
-such drop leaves the robot clock behind the references for good and the streamer's lag recovery
-skips the excess (with 50 ms, every test run under the suite's load skipped 11–130 samples).
+`python -m exucobot_bridge.harness.franky_sim_server ADDRESS [--lockstep]` (what `FrankySim`
+runs) drives franky-sim's own server pieces (`SimulationServer`: a `FrankaRobotServer` per robot
+over a `MujocoSimulator`) in one of two pacings. In both, a step is: process the commands that
+arrived (TCP requests, UDP motion commands), advance MuJoCo by 1 ms, send the state; the robot
+clock libfranka reports (`RobotState.time`) is the state's message id, i.e. 1 ms per step.
+
+Realtime (the default; `tools/demo.py --robot fr3`, the real-process tests). franky-sim's own
+`franky-sim` command paces each step with `sleep(1 ms − step time)`; sleep overshoots, so its
+clock runs slower than real time. A real robot's clock is a quartz at 1 kHz, and the references
+arrive in wall-clock time, so a slow robot clock would overflow the jitter buffer. This server
+therefore steps on absolute 1 ms deadlines: the robot clock keeps wall-clock time on average; a
+step that is late is followed by immediate ones, so a stall of the simulator process costs no
+robot time. Only after more than CATCH_UP_LIMIT_S behind it re-synchronises instead of
+bursting (each such drop leaves the robot clock behind the references for good). Under load the
+simulator cannot keep up, and its clock then falls behind wall-clock time anyway.
+
+Lockstep (`--lockstep`; harness/fr3_lockstep.py). While a motion runs, the robot steps once per
+motion command it receives, whatever the load: the client sends a command answering the state it
+read (libfranka stamps the command with that state's message id), the server steps and answers
+with the next state. pylibfranka, the libfranka protocol and MuJoCo's dynamics are unchanged;
+only the wall-clock deadline is gone. Outside that exchange no command is to be waited for:
+while no motion runs (connecting, `read_once`, error recovery) and from the start of a motion
+until its first command (libfranka's `startMotion` waits for a state showing the motion, its
+first `readOnce` for one more). Then the robot clock ticks on 1 ms deadlines as in realtime
+mode, but MuJoCo is not stepped: the robot holds its pose exactly, so what it does depends only
+on the commands it got, not on how long the client took to send the first one (the same
+commands give bit-identical motions). States sent in that window may still sit unread in the
+client's socket when its first command arrives; a command answering an older state than the
+last one sent is therefore taken as the current command without a step (the client reads the
+newer state at once and answers it), so from the first stepped command on every command is
+answered by exactly one 1 ms step. In this mode the state's `control_command_success_rate` is
+what a robot reports, the share of the last 100 ticks that carried a command, so a client can
+tell when the exchange has begun (> 0) and that it ran for 100 ms without a free tick (1.0).
 """
 
 from __future__ import annotations
 
 import contextlib
+import itertools
 import json
 import os
 import signal
+import struct
 import subprocess
 import sys
 import time
 from pathlib import Path
 from types import TracebackType
+from typing import Any
 
 from exucobot_bridge.robot.backend import RobotConnectionError
 
@@ -38,6 +63,7 @@ CATCH_UP_LIMIT_S = 0.5
 
 READY_MARKER = "Connect to the server using"
 PERIODS_MARKER = "franky-sim step periods:"
+LOCKSTEP_MARKER = "franky-sim lockstep ticks:"
 
 
 def executable() -> Path:
@@ -50,16 +76,26 @@ def loopback_address(seed: int) -> str:
     return f"127.{(seed >> 16) % 250 + 3}.{(seed >> 8) % 256}.{seed % 250 + 2}"
 
 
+_addresses = itertools.count()
+
+
+def next_loopback_address() -> str:
+    """A loopback address not yet handed out in this process (64 per process, then reused)."""
+    return loopback_address(os.getpid() * 64 + next(_addresses) % 64)
+
+
 class FrankySim:
     """`with FrankySim(address, log_path) as sim: ... sim.address` — started, ready, stopped."""
 
     def __init__(self, address: str, log_path: Path, start_timeout_s: float = 90.0,
-                 verbose: bool = True, nice: int = -10) -> None:
+                 verbose: bool = True, nice: int = -10, lockstep: bool = False) -> None:
         """verbose: franky-sim's -v; it then logs each motion's end ('Sent kMove response:
         ... status=kSuccess' after motion_finished), not every packet. nice: the simulator's
         CPU niceness (a robot's controller does not share the CPU with anything; applied when
-        permitted)."""
+        permitted). lockstep: step once per motion command instead of on 1 ms deadlines (see
+        the module docstring)."""
         self.nice = nice
+        self.lockstep = lockstep
         self.verbose = verbose
         self.address = address
         self.log_path = log_path
@@ -74,6 +110,8 @@ class FrankySim:
         args = [sys.executable, "-m", "exucobot_bridge.harness.franky_sim_server", self.address]
         if self.verbose:
             args.append("--verbose")
+        if self.lockstep:
+            args.append("--lockstep")
         self.popen = subprocess.Popen(args, stdout=out, stderr=subprocess.STDOUT, env=env,
                                       start_new_session=True, preexec_fn=self._renice)
         out.close()
@@ -165,8 +203,120 @@ def step_period_summary(log: str) -> dict[str, float | int | None] | None:
     return None
 
 
-def serve(address: str, verbose: bool) -> None:
-    """Run one simulated FR3 on `address` until SIGINT/SIGTERM, paced by 1 ms deadlines."""
+class LockstepPacer:
+    """When the lockstep server steps one `FrankaRobotServer`, and what it reports about it.
+
+    It sees each UDP motion command as franky-sim handles it (the command's message id is the
+    id of the state the client answered) and the id of the last state sent; it supplies the
+    state's `control_command_success_rate` (the share of the last SUCCESS_WINDOW ticks that
+    carried a command). franky-sim exposes none of this, so this class reaches into
+    `FrankaServer`'s private attributes, in this one place; a franky-sim that renamed them is
+    refused by name at construction."""
+
+    SUCCESS_WINDOW = 100
+
+    def __init__(self, robot_server: Any) -> None:
+        for name in ("_FrankaServer__message_id", "_FrankaServer__udp_socket",
+                     "_FrankaServer__server_socket", "_handle_udp_command", "_get_state_bytes",
+                     "current_motion_id", "robot_state"):
+            if name not in dir(robot_server):  # dir: a property is not evaluated
+                raise RuntimeError(f"franky-sim's FrankaRobotServer has no {name!r}: this "
+                                   "franky-sim version cannot run in lockstep")
+        self._rs = robot_server
+        self._handle = robot_server._handle_udp_command
+        robot_server._handle_udp_command = self._on_command
+        robot_server._get_state_bytes = self._state_bytes
+        self._answered = False      # a command answering the last state sent was handled
+        self._commands_in_motion = 0
+        self._motion_id = 0
+        self._window: list[bool] = []
+        self.ticks = 0
+        self.command_steps = 0
+        self.stale_commands = 0
+
+    def _on_command(self, data: bytes) -> None:
+        (message_id,) = struct.unpack_from("<Q", data)
+        self._commands_in_motion += 1
+        if message_id == self._last_sent_id():
+            self._answered = True
+        else:
+            self.stale_commands += 1
+        self._handle(data)
+
+    def _last_sent_id(self) -> int:
+        return int(self._rs._FrankaServer__message_id) - 1
+
+    def _state_bytes(self) -> bytes:
+        rate = sum(self._window) / self.SUCCESS_WINDOW
+        return bytes(self._rs.robot_state.replace(control_command_success_rate=rate).pack_state())
+
+    @property
+    def free_running(self) -> bool:
+        """True when no motion command is to be waited for: no motion runs, or the running
+        one has had no command yet (then the robot steps on 1 ms deadlines)."""
+        motion_id = int(self._rs.current_motion_id)
+        if motion_id != self._motion_id:
+            self._motion_id, self._commands_in_motion = motion_id, 0
+        return motion_id == 0 or self._commands_in_motion == 0
+
+    def sockets(self) -> list[Any]:
+        """The sockets a command may arrive on (listening, TCP client, UDP), as far as open."""
+        rs = self._rs
+        return [sock for sock in (rs._FrankaServer__server_socket, rs._tcp_socket,
+                                  rs._FrankaServer__udp_socket) if sock is not None]
+
+    def take_answered(self) -> bool:
+        """Whether a command answering the last state arrived since the last call."""
+        answered, self._answered = self._answered, False
+        return answered
+
+    def ticked(self, commanded: bool) -> None:
+        """Book one tick of the robot clock (`commanded`: it carried a motion command and
+        stepped MuJoCo)."""
+        self.ticks += 1
+        self.command_steps += commanded
+        self._window.append(commanded)
+        if len(self._window) > self.SUCCESS_WINDOW:
+            del self._window[0]
+
+
+def _serve_lockstep(server: Any, pacer: LockstepPacer, stop: list[bool],
+                    periods: PeriodHistogram) -> None:
+    """Lockstep pacing (module docstring) of the one robot of `server` until `stop`."""
+    import select
+
+    (robot_server,) = server.robot_servers
+    deadline = time.monotonic()
+    while not stop:
+        timeout = max(0.0, deadline - time.monotonic()) if pacer.free_running else 0.05
+        with contextlib.suppress(InterruptedError):
+            select.select(pacer.sockets(), [], [], timeout)
+        robot_server.process_commands()
+        commanded = pacer.take_answered()
+        now = time.monotonic()
+        if commanded or (pacer.free_running and now >= deadline):
+            if commanded or pacer.ticks == 0:  # franky-sim has no state before its first step
+                server.sim.step()
+            pacer.ticked(commanded)
+            robot_server.send_state()
+            periods.add(now)
+            deadline = now + 1e-3 if commanded else max(deadline + 1e-3, now - CATCH_UP_LIMIT_S)
+
+
+def lockstep_counts(log: str) -> dict[str, int] | None:
+    """The counts a stopped lockstep simulator printed into its log, if any: `ticks` (states
+    sent), `command_steps` (ticks that answered a motion command: MuJoCo steps), and
+    `stale_commands` (commands taken without a tick, module docstring)."""
+    for line in reversed(log.splitlines()):
+        if line.startswith(LOCKSTEP_MARKER):
+            parsed: dict[str, int] = json.loads(line[len(LOCKSTEP_MARKER):])
+            return parsed
+    return None
+
+
+def serve(address: str, verbose: bool, lockstep: bool = False) -> None:
+    """Run one simulated FR3 on `address` until SIGINT/SIGTERM, paced by 1 ms deadlines or, with
+    `lockstep`, by the motion commands it receives (module docstring)."""
     import logging
 
     import franky_sim
@@ -183,12 +333,18 @@ def serve(address: str, verbose: bool) -> None:
     with MujocoSimulator(enable_visualization=False) as sim:
         robot = sim.add_robot()
         with franky_sim.SimulationServer(sim, hostname_candidates=[address]) as server:
+            pacer = LockstepPacer(server.robot_servers[0]) if lockstep else None
             signal.signal(signal.SIGINT, on_signal)
             signal.signal(signal.SIGTERM, on_signal)
             print(f"{READY_MARKER} '{robot.hostname}' as the robot IP address", flush=True)
-            deadline = time.monotonic()
             periods = PeriodHistogram()
-            while not stop:
+            if pacer is not None:
+                _serve_lockstep(server, pacer, stop, periods)
+                counts = {"ticks": pacer.ticks, "command_steps": pacer.command_steps,
+                          "stale_commands": pacer.stale_commands}
+                print(f"{LOCKSTEP_MARKER} {json.dumps(counts)}", flush=True)
+            deadline = time.monotonic()
+            while not stop and pacer is None:
                 server.run_once(realtime=False)
                 periods.add(time.monotonic())
                 deadline += 1e-3
@@ -202,4 +358,4 @@ def serve(address: str, verbose: bool) -> None:
 
 
 if __name__ == "__main__":
-    serve(sys.argv[1], "--verbose" in sys.argv[2:])
+    serve(sys.argv[1], "--verbose" in sys.argv[2:], "--lockstep" in sys.argv[2:])
