@@ -16,7 +16,7 @@ from exucobot_bridge.errors import ConfigError
 
 
 class SlotReadError(RuntimeError):
-    """The writer kept the slot busy for every retry (it is writing faster than we can read)."""
+    """The slot's writer stopped in the middle of a write (it died or hangs there)."""
 
 
 class SeqlockSlot:
@@ -56,17 +56,25 @@ class SeqlockSlot:
     def read_into(self, out: np.ndarray, timeout_s: float = 0.05) -> int:
         """Copy the latest complete record into `out`; return its version (0 = never written).
 
-        Retries while the writer is mid-write, yielding the CPU between attempts (the writer may
-        be preempted mid-write on a loaded machine); SlotReadError after `timeout_s`.
+        Retries while the writer is mid-write or completed a write during the copy. As long as
+        the sequence moves the writer is alive, and a reader it overtook (one descheduled on a
+        loaded machine, or slow) simply tries again. SlotReadError only when one write stays in
+        progress, the sequence odd and unchanged, for `timeout_s`: the writer stopped mid-write.
+        Yields the CPU between attempts on a write in progress.
         """
-        deadline = time.monotonic() + timeout_s
+        stuck_at = -1
+        stuck_since = 0.0
         while True:
             before = int(self._seq[0])
             if before % 2 == 0:
                 out[:] = self.record[: len(out)]
                 if int(self._seq[0]) == before:
                     return before // 2
-            if time.monotonic() > deadline:
-                raise SlotReadError(f"seqlock slot busy for {timeout_s * 1e3:.0f} ms "
-                                    f"(sequence {int(self._seq[0])}): is its writer stuck?")
+                continue  # overtaken by a complete write: the next copy sees a newer one
+            now = time.monotonic()
+            if before != stuck_at:
+                stuck_at, stuck_since = before, now
+            elif now - stuck_since > timeout_s:
+                raise SlotReadError(f"seqlock slot mid-write for {timeout_s * 1e3:.0f} ms "
+                                    f"(sequence {before}): its writer stopped mid-write")
             time.sleep(0)
