@@ -22,7 +22,13 @@ from dataclasses import replace
 from pathlib import Path
 
 from exucobot_bridge.harness.franky_sim_server import FrankySim, loopback_address
-from exucobot_bridge.harness.session import SessionResult, SessionSpec, run_session
+from exucobot_bridge.harness.session import (
+    NodeExited,
+    SessionResult,
+    SessionSpec,
+    SessionStartMissed,
+    run_session,
+)
 from exucobot_bridge.recording.errors import RecordingError
 from exucobot_bridge.report.cli import write_report
 from exucobot_bridge.report.metrics import format_table
@@ -97,14 +103,20 @@ def main() -> int:
     print(f"demo: pendulum + {robot} + recorder{' + vr_sync' if args.vr else ''} for "
           f"{args.duration:.0f} s; replaying the push of {push} 1 s after the simulation starts "
           f"(logs in {run_dir})", flush=True)
+    # the metrics come from the recording: this process observes only what the session's
+    # start check needs, leaving the CPU to the nodes
     spec = SessionSpec(duration_s=args.duration, push_duration_s=0.0, record_to=session,
-                       replay_file=push, replay_delay_s=1.0)
+                       replay_file=push, replay_delay_s=1.0, observed_topics=())
     with contextlib.ExitStack() as stack:
         if args.vr:
             if not os.environ.get("DISPLAY"):
                 private_display(stack)
             spec = replace(spec, extra_nodes=(vr_node(run_dir),))
-        result = run(args.robot, spec, run_dir)
+        try:
+            result = run(args.robot, spec, run_dir)
+        except (SessionStartMissed, NodeExited) as exc:
+            print(f"demo: the session failed: {exc}\ndemo: node logs in {run_dir}")
+            return 1
     for proc in (result.bridge, result.sim, result.recorder, result.replay, *result.extra):
         if proc is not None and proc.popen.returncode != 0:
             print(f"demo: {proc.name} exited with {proc.popen.returncode}; its log:\n{proc.log()}")

@@ -70,6 +70,12 @@ class Recorded:
     msg: Any
 
 
+RELIABLE_DEPTH = 1000
+"""History of the observer's reliable subscriptions: a few seconds of the fastest topic, so a
+busy observer falls behind without losing what it was sent."""
+BEST_EFFORT_DEPTH = 100
+
+
 @dataclass
 class Observer:
     """A node in the test process recording every message of the topics it is given."""
@@ -85,11 +91,13 @@ class Observer:
         self.executor = SingleThreadedExecutor(context=self.context)
         self.executor.add_node(self.node)
         self._lock = threading.Lock()
+        self._subscriptions: dict[str, Any] = {}
         for topic, msg_type in self.topics.items():
             self.messages[topic] = []
-            qos = QoSProfile(depth=100, reliability=ReliabilityPolicy.BEST_EFFORT
-                             if topic in self.best_effort else ReliabilityPolicy.RELIABLE)
-            self.node.create_subscription(msg_type, topic, self._recorder(topic), qos)
+            qos = (QoSProfile(depth=BEST_EFFORT_DEPTH, reliability=ReliabilityPolicy.BEST_EFFORT)
+                   if topic in self.best_effort else QoSProfile(depth=RELIABLE_DEPTH))
+            self._subscriptions[topic] = self.node.create_subscription(
+                msg_type, topic, self._recorder(topic), qos)
         self._stop = threading.Event()
         self._thread = threading.Thread(target=self._spin, daemon=True)
         self._thread.start()
@@ -103,6 +111,12 @@ class Observer:
     def _spin(self) -> None:
         while not self._stop.is_set():
             self.executor.spin_once(timeout_sec=0.05)
+
+    def matched_publishers(self, topic: str) -> int:
+        """Publishers this observer's subscription of `topic` has matched, on its own (reader)
+        side: only then does it receive what they send. (A publisher counts a subscription as
+        matched earlier, and the graph shows it earlier still.)"""
+        return int(self._subscriptions[topic].get_publisher_count())
 
     def get(self, topic: str) -> list[Recorded]:
         with self._lock:

@@ -8,7 +8,9 @@ from __future__ import annotations
 
 import itertools
 import os
+import re
 import time
+from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -28,7 +30,8 @@ from exucobot_bridge.report.session_data import (
 )
 from exucobot_interfaces.msg import MbsState, ReferenceSample, StreamerStatus
 
-__all__ = ["SessionResult", "SessionSpec", "format_table", "run_session", "summarise"]
+__all__ = ["NodeExited", "SessionResult", "SessionSpec", "SessionStartMissed", "format_table",
+           "run_session", "summarise"]
 
 TOPICS = {"/franka/ee_pose": PoseStamped, "/exucobot/reference": ReferenceSample,
           "/franka/status": StreamerStatus, "/franka/external_wrench": WrenchStamped,
@@ -62,6 +65,10 @@ class SessionSpec:
     the recorder subscribe to it (set push_duration_s=0 for no scripted push besides)."""
     replay_delay_s: float = 1.0
     replay_args: tuple[str, ...] = ()
+    observed_topics: tuple[str, ...] | None = None
+    """The topics this process's observer subscribes to (None: all of TOPICS). It always takes
+    the ones the start check needs (reference, poses, the replayed wrench); a session that is
+    recorded needs no more, and every further subscription is CPU the nodes do not get."""
 
 
 @dataclass
@@ -78,41 +85,50 @@ class SessionResult:
         return (np.array([r.stamp_s for r in recs]), np.array([get(r.msg) for r in recs]))
 
 
-def observed_from_the_start(result: SessionResult) -> str | None:
-    """None if this observer saw the session from its start, else what it missed.
+class SessionStartMissed(RuntimeError):
+    """The observer did not see the session from its start, so it is no valid measurement; the
+    message names what it missed. `result` holds the session as it was observed."""
 
-    DDS discovery between the observer and a node occasionally took 2-3 s here, so the first
-    second of robot state could be missing although the nodes talked to each other from the
-    start; such a session is not a valid measurement."""
+    def __init__(self, message: str, result: SessionResult) -> None:
+        super().__init__(message)
+        self.result = result
+
+
+def observed_from_the_start(result: SessionResult) -> str | None:
+    """None if this observer saw the session from its start, else what it missed: the first
+    reference sample, the robot's state before the simulation started, or any wrench the replay
+    sent."""
     refs = result.observer.get("/exucobot/reference")
     poses = result.observer.get("/franka/ee_pose")
     if not refs or not poses:
         return "no reference samples or no poses at all"
     if refs[0].msg.sequence > 1:
-        return f"first reference sample seen was number {refs[0].msg.sequence}"
+        return (f"reference samples 1 to {refs[0].msg.sequence - 1} (the first it saw was "
+                f"number {refs[0].msg.sequence})")
     if header_s(poses[0].msg) > header_s(refs[0].msg) - 0.2:
-        return "the first pose seen came after the simulation had started"
+        return "the robot's poses before the simulation started (the first pose seen came later)"
+    if result.replay is not None:
+        sent = re.search(r"replayed (\d+) messages", result.replay.log())
+        seen = len(result.observer.get("/franka/user_wrench"))
+        if sent is not None and seen < int(sent[1]):
+            return f"{int(sent[1]) - seen} of the {sent[1]} wrenches effort_replay sent"
     return None
 
 
-def run_session(spec: SessionSpec, log_dir: Path, relay: list[str] | None = None,
-                attempts: int = 3) -> SessionResult:
+def run_session(spec: SessionSpec, log_dir: Path,
+                relay: list[str] | None = None) -> SessionResult:
     """Start mbs_sim and the bridge (mock), wait `duration_s` after the first reference sample,
     stop both with SIGINT. `relay`: optional extra executable + args started in between.
-    A session the observer did not see from its start is run again (up to `attempts`)."""
-    for attempt in range(1, attempts + 1):
-        result = _run_session_once(spec, log_dir, relay, _fresh_domain())
-        missed = observed_from_the_start(result)
-        if missed is None:
-            return result
-        print(f"session attempt {attempt}: {missed} (late DDS discovery of the observer)"
-              + ("; running it again" if attempt < attempts else ""), flush=True)
-    raise RuntimeError(f"no complete session in {attempts} attempts: {missed}")
+    Runs once: a session the observer did not see from its start raises SessionStartMissed,
+    naming what it missed."""
+    result = _run_session_once(spec, log_dir, relay, _fresh_domain())
+    missed = observed_from_the_start(result)
+    if missed is not None:
+        raise SessionStartMissed(f"session in {log_dir}: the observer missed {missed}", result)
+    return result
 
 
 _sessions = itertools.count()
-REFERENCE_MATCH_SETTLE_S = 0.5
-"""After this observer saw mbs_sim's reference publisher: the matching of the other side."""
 
 
 def _fresh_domain() -> int:
@@ -135,6 +151,22 @@ def reference_subscribers(spec: SessionSpec, relay: list[str] | None) -> int:
     return count
 
 
+START_CHECK_TOPICS = ("/exucobot/reference", "/franka/ee_pose", "/franka/user_wrench")
+
+
+def observed_topics(spec: SessionSpec) -> dict[str, type]:
+    """Topic → message type of what the observer subscribes to (`SessionSpec.observed_topics`
+    plus what the start check needs)."""
+    if spec.observed_topics is None:
+        return dict(TOPICS)
+    unknown = sorted(set(spec.observed_topics) - set(TOPICS))
+    if unknown:
+        raise ValueError(f"observed_topics: unknown topic(s) {', '.join(unknown)}; choose from: "
+                         f"{', '.join(TOPICS)}")
+    wanted = set(spec.observed_topics) | set(START_CHECK_TOPICS)
+    return {topic: msg_type for topic, msg_type in TOPICS.items() if topic in wanted}
+
+
 def _run_session_once(spec: SessionSpec, log_dir: Path, relay: list[str] | None,
                       domain: int) -> SessionResult:
     log_dir.mkdir(parents=True, exist_ok=True)
@@ -143,7 +175,7 @@ def _run_session_once(spec: SessionSpec, log_dir: Path, relay: list[str] | None,
     os.environ["ROS_DOMAIN_ID"] = str(domain)
     os.environ.setdefault("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
     try:
-        observer = Observer(dict(TOPICS),
+        observer = Observer(observed_topics(spec),
                             best_effort=("/exucobot/reference", "/exucobot/mbs_state"))
         return _observe(spec, log_dir, relay, observer)
     finally:
@@ -151,6 +183,23 @@ def _run_session_once(spec: SessionSpec, log_dir: Path, relay: list[str] | None,
             os.environ.pop("ROS_DOMAIN_ID", None)
         else:
             os.environ["ROS_DOMAIN_ID"] = previous
+
+
+class NodeExited(RuntimeError):
+    """A node of the session ended while the session waited for something; the message names
+    the node, its exit code, what the session waited for, and ends with the node's log."""
+
+
+def _wait(observer: Observer, running: list[NodeProcess], predicate: Callable[[], bool],
+          timeout_s: float, what: str) -> None:
+    """Wait for `predicate`; NodeExited as soon as one of `running` ends before it holds."""
+    observer.wait_for(lambda: predicate() or any(p.popen.poll() is not None for p in running),
+                      timeout_s, what)
+    if predicate():
+        return
+    node = next(p for p in running if p.popen.poll() is not None)
+    raise NodeExited(f"{node.name} exited with {node.popen.returncode} while the session waited "
+                     f"for {what}; its log ends:\n{node.log()[-3000:]}")
 
 
 def _observe(spec: SessionSpec, log_dir: Path, relay: list[str] | None,
@@ -162,25 +211,21 @@ def _observe(spec: SessionSpec, log_dir: Path, relay: list[str] | None,
         if spec.record_to is not None:
             recorder = start_node("recorder", log_dir, "-p", f"output:={spec.record_to}",
                                   *spec.recorder_args, params_file=None)
-        # Start order: mbs_sim first, until this observer has discovered its reference
-        # publisher — it streams only after the bridge's start pose, a 1 s calibration and
-        # `wait_for_subscribers` matched subscriptions (this observer, the bridge or its relay,
-        # the recorder), so the observer sees it from sample 1 (started after the bridge, the
-        # observer missed the first 146-285 samples in 5 benchmark sessions of 14, and in
-        # one of 8 even with mbs_sim waiting for its subscriptions: a writer-side match is not
-        # yet the reader's); then the bridge, until this observer receives its poses (the
-        # endpoints of the bridge were seen to be discovered up to 2.5 s late).
+        # Start order: mbs_sim first, until this observer's subscription has matched its
+        # reference publisher on the observer's own side (a publisher counts a match before
+        # the subscriber has it, and what it sends in between is lost). mbs_sim streams only
+        # after the bridge's start pose, a 1 s calibration and `wait_for_subscribers` matched
+        # subscriptions (this observer, the bridge or its relay, the recorder), so the
+        # observer sees it from sample 1. Then the bridge, until this observer receives its
+        # poses: it sees the robot at rest before the simulation starts.
+        running = [recorder] if recorder is not None else []
         sim = start_node("mbs_sim", log_dir,
                          "-p", f"wait_for_subscribers:={reference_subscribers(spec, relay)}",
                          *spec.sim_args)
         procs.append(sim)
-        observer.wait_for(
-            lambda: (observer.node.count_publishers("/exucobot/reference") > 0
-                     or sim.popen.poll() is not None),
-            60.0, f"DDS discovery of mbs_sim's reference publisher\n{sim.log()[-2000:]}")
-        if sim.popen.poll() is not None:
-            raise RuntimeError(f"mbs_sim exited with {sim.popen.returncode}:\n{sim.log()}")
-        time.sleep(REFERENCE_MATCH_SETTLE_S)
+        running.append(sim)
+        _wait(observer, running, lambda: observer.matched_publishers("/exucobot/reference") > 0,
+              60.0, "this observer to match mbs_sim's reference publisher")
         bridge = start_node(spec.bridge_executable, log_dir,
                             "-p", f"mock.push_force_n:=[{f[0]}, {f[1]}, {f[2]}]",
                             "-p", f"mock.push_start_s:={spec.push_start_s}",
@@ -188,29 +233,31 @@ def _observe(spec: SessionSpec, log_dir: Path, relay: list[str] | None,
                             "-r", f"/exucobot/reference:={spec.reference_topic}",
                             *spec.bridge_args)
         procs.append(bridge)
-        observer.wait_for(lambda: len(observer.get("/franka/ee_pose")) > 0, 60.0,
-                          "the bridge's first pose (DDS discovery of franka_bridge)")
+        running.append(bridge)
+        _wait(observer, running, lambda: len(observer.get("/franka/ee_pose")) > 0, 60.0,
+              "the bridge's first pose (DDS discovery of franka_bridge)")
         if recorder is not None:
             rec = recorder
-            observer.wait_for(lambda: "recording /franka/" in rec.log(), 30.0,
-                              "the recorder's first subscription to a /franka/ topic")
+            _wait(observer, running, lambda: "recording /franka/" in rec.log(), 30.0,
+                  "the recorder's first subscription to a /franka/ topic")
         extra = [start_node(relay[0], log_dir, *relay[1:], params_file=None)] if relay else []
         procs += extra
+        running += extra
         if relay:
-            observer.wait_for(lambda: observer.node.count_publishers(spec.reference_topic) > 0,
-                              30.0, f"DDS discovery of {relay[0]}")
+            _wait(observer, running,
+                  lambda: observer.node.count_publishers(spec.reference_topic) > 0,
+                  30.0, f"DDS discovery of {relay[0]}")
         for executable, args in spec.extra_nodes:
             node = start_node(executable, log_dir, *args, params_file=None)
             procs.insert(0, node)  # stopped first, while the simulation still streams
             extra.append(node)
+            running.append(node)
         # stop order: the extra nodes, mbs_sim (procs[len(extra_nodes)]), the replay, the
         # bridge, which then ramps down on the stall, the relay
         replay = None
         if spec.replay_file is not None:
             # it plays only once the bridge, this observer and the recorder have matched its
-            # publisher: in a CI run the observer matched it 650 ms after it began to play, and
-            # a bridge matching that late misses the start of the push (that run's two replays
-            # differed by 11 mm); in 5 of 6 sessions here the match came after the 0.5 s delay
+            # publisher: a bridge matching late misses the start of the push
             listeners = 2 + (recorder is not None)
             replay = start_node("effort_replay", log_dir, "-p", f"input:={spec.replay_file}",
                                 "-p", "start_after_topic:=/exucobot/reference",
@@ -219,20 +266,24 @@ def _observe(spec: SessionSpec, log_dir: Path, relay: list[str] | None,
                                 "-p", "exit_when_done:=false", *spec.replay_args,
                                 params_file=None)
             procs.insert(len(spec.extra_nodes) + 1, replay)
+            running.append(replay)
+            _wait(observer, running,
+                  lambda: observer.matched_publishers("/franka/user_wrench") > 0, 60.0,
+                  "this observer to match effort_replay's wrench publisher")
         result = SessionResult(observer, bridge, sim, extra, recorder, replay)
-        observer.wait_for(lambda: len(observer.get("/exucobot/reference")) > 0, 60.0,
-                          "the first reference sample from mbs_sim")
+        _wait(observer, running, lambda: len(observer.get("/exucobot/reference")) > 0, 60.0,
+              "the first reference sample from mbs_sim")
         end_s = observer.get("/exucobot/reference")[0].stamp_s + spec.duration_s
         if replay is not None:
-            # the replay starts on its trigger, its delay and its subscribers' matching (DDS
-            # discovery: seen up to 2.5 s after the first sample): the session runs as long
-            # after the replay's start as it was meant to
-            observer.wait_for(lambda: len(observer.get("/franka/user_wrench")) > 0, 60.0,
-                              "the first replayed wrench from effort_replay")
+            # the replay starts on its trigger, its delay and its subscribers' matching: the
+            # session runs as long after the replay's start as it was meant to
+            _wait(observer, running, lambda: len(observer.get("/franka/user_wrench")) > 0, 60.0,
+                  "the first replayed wrench from effort_replay")
+            running.remove(replay)  # with exit_when_done it ends once it has played
             end_s = max(end_s, observer.get("/franka/user_wrench")[0].stamp_s
                         + spec.duration_s - spec.replay_delay_s)
-        observer.wait_for(lambda: time.time() > end_s, spec.duration_s + 90.0,
-                          f"{spec.duration_s} s of the session")
+        _wait(observer, running, lambda: time.time() > end_s, spec.duration_s + 90.0,
+              f"{spec.duration_s} s of the session")
     finally:
         for proc in procs:
             proc.stop()
