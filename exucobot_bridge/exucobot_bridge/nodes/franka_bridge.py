@@ -10,11 +10,14 @@ exucobot_bridge/README.md.
 from __future__ import annotations
 
 import time
+from collections.abc import Callable
 from dataclasses import replace
+from typing import Any
 
 from geometry_msgs.msg import PoseStamped, TwistStamped, WrenchStamped
 from rclpy.node import Node
 from rclpy.qos import QoSProfile, ReliabilityPolicy
+from rclpy.subscription import Subscription
 from sensor_msgs.msg import JointState
 from std_srvs.srv import Trigger
 
@@ -102,10 +105,13 @@ class FrankaBridge(Node):
         self._twist_pub = self.create_publisher(TwistStamped, "/franka/commanded_twist",
                                                 STATE_QOS)
         self._status_pub = self.create_publisher(StreamerStatus, "/franka/status", STATE_QOS)
-        self.create_subscription(ReferenceSampleMsg, "/exucobot/reference", self._on_reference,
-                                 REFERENCE_QOS)
-        self.create_subscription(WrenchStamped, "/franka/user_wrench", self._on_user_wrench,
-                                 USER_WRENCH_QOS)
+        self._reference_sub = self.create_subscription(
+            ReferenceSampleMsg, "/exucobot/reference",
+            lambda msg: self._drain(self._reference_sub, self._on_reference, msg), REFERENCE_QOS)
+        self._user_wrench_sub = self.create_subscription(
+            WrenchStamped, "/franka/user_wrench",
+            lambda msg: self._drain(self._user_wrench_sub, self._on_user_wrench, msg),
+            USER_WRENCH_QOS)
         self.create_service(Trigger, "/franka/recover", self._on_recover)
         self.create_timer(1.0 / rates["pose_rate_hz"], self._publish_pose)
         self.create_timer(1.0 / rates["joint_state_rate_hz"], self._publish_joint_state)
@@ -128,6 +134,21 @@ class FrankaBridge(Node):
         return profile
 
     # ------------------------------------------------------------------------------ inputs
+    @staticmethod
+    def _drain(sub: Subscription, handle: Callable[[Any], None], first: Any) -> None:
+        """Handle the message the executor took, then every message already queued behind it.
+
+        The executor takes one message per subscription per pass over all its timers and
+        subscriptions; at 250 Hz a pass longer than 4 ms (a busy CPU) would otherwise let a
+        queue build up and every wrench behind it arrive late. Bounded by the queue's depth.
+        """
+        handle(first)
+        with sub.handle:
+            for _ in range(sub.qos_profile.depth):
+                taken = sub.handle.take_message(sub.msg_type, sub.raw)
+                if taken is None:
+                    return
+                handle(taken[0])
     def _on_reference(self, msg: ReferenceSampleMsg) -> None:
         dropped = self._references.offer(msg.sequence, msg.header.frame_id, time.monotonic())
         if dropped is not None:
