@@ -25,6 +25,7 @@ class SceneRenderer:
         vs = system_container.visualizationSettings
         vs.general.autoFitScene = False
         vs.general.graphicsUpdateInterval = 1.0 / fps
+        vs.general.rendererStartupTimeout = round(view.startup_timeout_s * 1000.0)  # ms
         vs.general.useGradientBackground = False
         vs.general.backgroundColor = list(view.background_rgba)
         vs.view0.window.renderWindowSize = list(view.window_size_px)

@@ -32,6 +32,9 @@ class ViewConfig:
     background_rgba: tuple[float, float, float, float] = (1.0, 1.0, 1.0, 1.0)
     stale_background_rgba: tuple[float, float, float, float] = (0.55, 0.55, 0.9, 1.0)
     """Background while no valid state arrives (the last valid state stays drawn)."""
+    startup_timeout_s: float = 30.0
+    """How long the renderer may take to open its window, s, before vr_sync refuses to start
+    (Exudyn's own 2.5 s is too short for software GL on a busy machine)."""
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "window_size_px", tuple(int(v) for v in self.window_size_px))
@@ -46,6 +49,8 @@ class ViewConfig:
             raise VrConfigError(str(exc)) from exc
         if not np.isfinite(self.zoom_m) or self.zoom_m <= 0.0:
             raise VrConfigError(f"view.zoom_m={self.zoom_m!r} must be > 0")
+        if not np.isfinite(self.startup_timeout_s) or self.startup_timeout_s <= 0.0:
+            raise VrConfigError(f"view.startup_timeout_s={self.startup_timeout_s!r} must be > 0 s")
         for name in ("background_rgba", "stale_background_rgba"):
             rgba = getattr(self, name)
             if len(rgba) != 4 or not all(0.0 <= c <= 1.0 for c in rgba):
