@@ -1,7 +1,7 @@
 """Start the control loop in a process of its own and talk to it through shared memory.
 
 The node process never runs the 1 kHz loop: with an rclpy executor in the same interpreter the
-loop's period suffers (issue #5 measured p99.9 6.3 ms against 3.3 ms alone). `LoopProcess` owns
+loop's period suffers (its tail roughly doubles; issue #5). `LoopProcess` owns
 the shared memory block; the child only attaches to it.
 """
 

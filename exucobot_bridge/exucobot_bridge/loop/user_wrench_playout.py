@@ -4,9 +4,9 @@ The node pushes every message with its send time (header stamp, this machine's w
 into a `UserWrenchRing` in shared memory; the loop's `UserWrenchPlayout` applies each wrench
 `delay_s` after it was sent. A wrench that waited in the node's executor for less than the delay
 is therefore applied when it was due, not when the node got to it: a replayed push reaches the
-mock robot with its recorded shape however the node process was scheduled (a node stall of
-30-50 ms during a 0.3 s push took up to 6 % of the push's impulse when wrenches were applied on
-arrival). A wrench later than its due time is applied at once.
+mock robot with its recorded shape however the node process was scheduled (applied on arrival,
+a node stall of a few tens of ms takes a visible share of a short push's impulse). A wrench
+later than its due time is applied at once.
 """
 
 from __future__ import annotations

@@ -16,7 +16,7 @@ in program order, which x86-64 guarantees (TSO); weakly ordered CPUs (ARM) would
 Full ring: the producer's `reserve` returns -1 and counts the drop (the producer cannot drop the
 oldest record without writing `tail`).
 
-Typed rings (trajectory/sample_ring.py, bridge/user_wrench_ring.py) write and read the records
+Typed rings (trajectory/sample_ring.py, loop/user_wrench_playout.py) write and read the records
 through `records` / `record_ints` between `reserve`/`commit` and `peek`/`release`.
 """
 
