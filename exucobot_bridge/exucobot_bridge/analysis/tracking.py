@@ -45,3 +45,39 @@ def tracking(t_ref_s: ArrayLike, ref_m: ArrayLike, t_meas_s: ArrayLike, meas_m: 
 def percentiles(values: ArrayLike, q: tuple[float, ...] = (50.0, 99.0, 100.0)) -> tuple[float, ...]:
     v = np.asarray(values, float)
     return tuple(float(x) for x in np.percentile(v, q)) if len(v) else tuple(np.nan for _ in q)
+
+
+def crossing_delays_s(t_ref_s: ArrayLike, ref_m: ArrayLike, t_meas_s: ArrayLike,
+                      meas_m: ArrayLike, levels_m: ArrayLike) -> np.ndarray:
+    """How long after the 1-D reference the measured signal crosses each of `levels_m`, s.
+
+    The i-th crossing of a level by the reference is paired with the i-th crossing of the same
+    level by the measured signal (both linearly interpolated between their samples); a level
+    crossed a different number of times by the two is paired up to the shorter count. Unlike the
+    cross-correlation of :func:`tracking`, this is exact for a pure delay and does not depend on
+    the window."""
+    def crossings(t: np.ndarray, x: np.ndarray, level: float) -> np.ndarray:
+        above = x > level
+        i = np.flatnonzero(above[:-1] != above[1:])
+        return np.asarray(t[i] + (level - x[i]) * (t[i + 1] - t[i]) / (x[i + 1] - x[i]))
+
+    t_ref, ref = np.asarray(t_ref_s, float), np.asarray(ref_m, float)
+    t_meas, meas = np.asarray(t_meas_s, float), np.asarray(meas_m, float)
+    out: list[np.ndarray] = []
+    for level in np.asarray(levels_m, float):
+        a, b = crossings(t_ref, ref, float(level)), crossings(t_meas, meas, float(level))
+        n = min(len(a), len(b))
+        out.append(b[:n] - a[:n])
+    return np.concatenate(out) if out else np.zeros(0)
+
+
+def rms_after_delay_m(t_ref_s: ArrayLike, ref_m: ArrayLike, t_meas_s: ArrayLike,
+                      meas_m: ArrayLike, delay_s: float) -> float:
+    """RMS of measured(t) − reference(t − delay_s) over the measured samples whose shifted time
+    lies inside the reference, m."""
+    t_ref, ref = np.asarray(t_ref_s, float), np.asarray(ref_m, float)
+    t_meas, meas = np.asarray(t_meas_s, float), np.asarray(meas_m, float)
+    shifted = t_meas - delay_s
+    inside = (shifted >= t_ref[0]) & (shifted <= t_ref[-1])
+    error = meas[inside] - np.interp(shifted[inside], t_ref, ref)
+    return float(np.sqrt(np.mean(error ** 2)))

@@ -89,21 +89,30 @@ def synchronise(backend: Fr3Backend, max_commands: int = SYNC_COMMANDS) -> Robot
 
 
 @contextlib.contextmanager
-def fr3_lockstep(log_path: Path, franka: FrankaConfig | None = None,
-                 limits: LimitProfile = FR3, address: str | None = None,
+def fr3_lockstep(log_path: Path | None = None, *, franka: FrankaConfig | None = None,
+                 limits: LimitProfile = FR3, sim: FrankySim | None = None,
                  start_timeout_s: float = 90.0) -> Iterator[Fr3Lockstep]:
     """franky-sim in lockstep mode (its log at `log_path`) and a started `Fr3Backend` on it.
 
     franka: the backend's config; its robot_ip is replaced by the simulator's address and
     realtime_config by 'ignore' (None: the defaults). limits: the profile the backend's stop
-    ramp keeps to. address: the simulator's loopback address (None: one of this process's own).
-    Raises RobotConnectionError when the simulator does not start or does not enter lockstep.
+    ramp keeps to. sim: instead of a simulator of its own, a running lockstep one to connect to
+    (it keeps running afterwards, and the robot starts where the last client left it).
+    Raises RobotConnectionError when the simulator does not start, is not in lockstep mode or
+    does not enter lockstep; ValueError without `log_path` or `sim`.
     """
-    if address is None:
-        address = next_loopback_address()
-    config = replace(franka if franka is not None else FrankaConfig(),
-                     robot_ip=address, realtime_config="ignore")
-    with FrankySim(address, log_path, start_timeout_s=start_timeout_s, lockstep=True) as sim:
+    with contextlib.ExitStack() as stack:
+        if sim is None:
+            if log_path is None:
+                raise ValueError("fr3_lockstep needs log_path (for a simulator of its own) "
+                                 "or sim (a running lockstep simulator)")
+            sim = stack.enter_context(FrankySim(next_loopback_address(), log_path,
+                                                start_timeout_s=start_timeout_s, lockstep=True))
+        elif not sim.lockstep or not sim.alive:
+            raise RobotConnectionError(f"franky-sim at {sim.address} is not running in "
+                                       "lockstep mode (FrankySim(lockstep=True))")
+        config = replace(franka if franka is not None else FrankaConfig(),
+                         robot_ip=sim.address, realtime_config="ignore")
         backend = Fr3Backend(config, limits)
         try:
             backend.start()

@@ -36,8 +36,9 @@ client's socket when its first command arrives; a command answering an older sta
 last one sent is therefore taken as the current command without a step (the client reads the
 newer state at once and answers it), so from the first stepped command on every command is
 answered by exactly one 1 ms step. In this mode the state's `control_command_success_rate` is
-what a robot reports, the share of the last 100 ticks that carried a command, so a client can
-tell when the exchange has begun (> 0) and that it ran for 100 ms without a free tick (1.0).
+the share of the motion's last 100 ticks that carried a command (0 until its first command),
+so a client can tell when the exchange has begun (> 0) and that it ran for 100 ms without a
+free tick (1.0).
 """
 
 from __future__ import annotations
@@ -60,6 +61,13 @@ from exucobot_bridge.robot.backend import RobotConnectionError
 # how far behind wall-clock time the simulated robot clock may fall and still catch up by
 # stepping back to back (beyond it, the lost time is dropped), s
 CATCH_UP_LIMIT_S = 0.5
+
+# SCHED_FIFO priority of a lockstep simulator, when permitted. libfranka gives up on a state
+# that has not come within 1 s (its UDP receive timeout: a NetworkException ends the motion),
+# and in lockstep the simulator is the one party with a deadline: with the CPU shared among
+# niced real-time loops and test suites it was once descheduled for 1.4 s, a robot error no
+# command caused. It waits in select() between commands, so it never holds a CPU for long.
+LOCKSTEP_RT_PRIORITY = 10
 
 READY_MARKER = "Connect to the server using"
 PERIODS_MARKER = "franky-sim step periods:"
@@ -131,6 +139,9 @@ class FrankySim:
     def _renice(self) -> None:
         with contextlib.suppress(OSError):  # not permitted: run at the inherited niceness
             os.nice(self.nice - os.nice(0))
+        if self.lockstep:  # not permitted: the niceness alone
+            with contextlib.suppress(OSError, AttributeError):
+                os.sched_setscheduler(0, os.SCHED_FIFO, os.sched_param(LOCKSTEP_RT_PRIORITY))
 
     def log(self) -> str:
         return self.log_path.read_text(errors="replace") if self.log_path.exists() else ""
@@ -208,8 +219,8 @@ class LockstepPacer:
 
     It sees each UDP motion command as franky-sim handles it (the command's message id is the
     id of the state the client answered) and the id of the last state sent; it supplies the
-    state's `control_command_success_rate` (the share of the last SUCCESS_WINDOW ticks that
-    carried a command). franky-sim exposes none of this, so this class reaches into
+    state's `control_command_success_rate` (the share of the motion's last SUCCESS_WINDOW ticks
+    that carried a command). franky-sim exposes none of this, so this class reaches into
     `FrankaServer`'s private attributes, in this one place; a franky-sim that renamed them is
     refused by name at construction."""
 
@@ -257,6 +268,7 @@ class LockstepPacer:
         motion_id = int(self._rs.current_motion_id)
         if motion_id != self._motion_id:
             self._motion_id, self._commands_in_motion = motion_id, 0
+            self._window.clear()
         return motion_id == 0 or self._commands_in_motion == 0
 
     def sockets(self) -> list[Any]:

@@ -22,7 +22,7 @@ from __future__ import annotations
 
 import time
 from dataclasses import dataclass, replace
-from typing import Any
+from typing import Any, cast
 
 import numpy as np
 from numpy.typing import NDArray
@@ -37,7 +37,6 @@ from exucobot_bridge.model import InteractiveModel
 from exucobot_bridge.robot.backend import CONTROL_PERIOD_NS
 from exucobot_bridge.robot.mock_panda import MockPanda
 from exucobot_bridge.simulation.sim_session import LogEvent, SimSession
-from exucobot_bridge.trajectory.reference_sample import ReferenceSample
 
 Array = NDArray[np.float64]
 
@@ -113,7 +112,9 @@ def _user_wrenches(scenario: Scenario) -> tuple[NDArray[np.int64], Array]:
         return np.zeros(0, dtype=np.int64), np.zeros((0, 6))
     from exucobot_bridge.nodes.effort_replay import convert_wrenches, load_wrenches
     from exucobot_bridge.recording.replay_schedule import ReplayConfig, plan_replay
-    messages, decoded = load_wrenches(scenario.user_wrench_file, "/franka/external_wrench", False)
+    from exucobot_bridge.recording.session_reader import RecordedMessage
+    loaded, decoded = load_wrenches(scenario.user_wrench_file, "/franka/external_wrench", False)
+    messages = cast("list[RecordedMessage]", loaded)  # load_wrenches returns the messages
     schedule = plan_replay(messages, ReplayConfig())
     convert_wrenches(decoded, -1.0, 0.5)
     by_id = {id(m): d for m, d in zip(messages, decoded, strict=True)}
@@ -235,7 +236,8 @@ def run(scenario: Scenario) -> SystemRun:
     counters = {name: int(ints[word]) for name, word in COUNTERS.items()}
     start_events = [t for t, _, text in events if text.endswith("simulation running")]
     return SystemRun(
-        np.arange(n) * 1e-3, reference, measured, twist, published, force, fill, state,
+        np.asarray(np.arange(n) * 1e-3, dtype=np.float64), reference, measured, twist,
+        published, force, fill, state,
         np.array(sent_s), np.array(sent_pos).reshape(-1, 3), np.array(sent_sim), counters,
         channels.read_text()["last_error"], tuple(events),
         {name: link.stats for name, link in links.items()},

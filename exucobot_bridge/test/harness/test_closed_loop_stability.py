@@ -1,23 +1,24 @@
 """The haptic loop with all three translational axes free: why it oscillated, and that it no
-longer does (docs/stability.md). Deterministic lockstep runs of the real ControlLoop + MockPanda
-against the Exudyn pendulum (6 kg tip), each 8 s of robot time."""
+longer does (docs/stability.md). Deterministic runs of the whole loop in simulated time
+(harness/system_sim.py) with the Exudyn pendulum (6 kg tip), each 6 s of robot time."""
 
 from __future__ import annotations
 
 import math
 
+import numpy as np
 import pytest
 
+from exucobot_bridge.analysis.swing import log_decrement
 from exucobot_bridge.bundled_models.pendulum import theory
+from exucobot_bridge.effort import EffortFilterConfig
 from exucobot_bridge.effort.inertia_compensation import InertiaCompensationConfig
-from exucobot_bridge.harness.closed_loop_sim import (
-    ClosedLoopConfig,
-    ClosedLoopResult,
-    log_decrement,
-    simulate,
-)
+from exucobot_bridge.harness.scenario import Links, Scenario
+from exucobot_bridge.harness.system_sim import SystemRun, run
+from exucobot_bridge.harness.transport import LinkConfig
 from exucobot_bridge.loop.loop_config import LoopConfig, ScriptedPush
 from exucobot_bridge.robot.mock_panda import MockPandaConfig
+from exucobot_bridge.simulation.sim_session import SimSessionConfig
 
 DIAGONAL_PUSH = ScriptedPush((4.0, 4.0, 4.0), start_s=0.5, duration_s=0.3)  # after 1st sample
 SWING_FROM_S = 2.0  # after the push has ended
@@ -26,23 +27,31 @@ UNMODELLED_KG = 12.0  # twice the simulated tip mass
 ROS_DELAY_MS = 25  # each way; with buffer and robot lag about the thesis's measured latency
 
 
-def run(mass_kg: float, compensated_kg: float | None, delay_ms: int = 1) -> ClosedLoopResult:
+def run_with(mass_kg: float, compensated_kg: float | None, delay_ms: int = 1) -> SystemRun:
     loop = LoopConfig(realtime=False, mock=MockPandaConfig(mass_kg=mass_kg))
     if compensated_kg is not None:
         loop = LoopConfig(realtime=False, mock=MockPandaConfig(mass_kg=mass_kg),
                           inertia_compensation=InertiaCompensationConfig.isotropic(compensated_kg))
-    return simulate(ClosedLoopConfig(duration_s=8.0, push=DIAGONAL_PUSH, loop=loop,
-                                     sample_delay_ms=delay_ms, wrench_delay_ms=delay_ms))
+    link = LinkConfig(delay_mean_s=delay_ms * 1e-3)
+    # the rates of the thesis's setup: 100 Hz samples, the wrench at 30 Hz
+    return run(Scenario(duration_s=6.0, push=DIAGONAL_PUSH, loop=loop,
+                        links=Links(reference=link, wrench=link),
+                        session=SimSessionConfig(sample_rate_hz=100.0), wrench_rate_hz=30.0,
+                        effort=EffortFilterConfig(calibration_samples=30)))
 
 
-def horizontal_log_decrements(result: ClosedLoopResult) -> tuple[float, float]:
-    d = result.displacement_m()
+def displacement_m(result: SystemRun) -> np.ndarray:
+    return result.measured_base_m - result.measured_base_m[0]
+
+
+def horizontal_log_decrements(result: SystemRun) -> tuple[float, float]:
+    d = displacement_m(result)
     return (log_decrement(result.t_s, d[:, 0], SWING_FROM_S),
             log_decrement(result.t_s, d[:, 1], SWING_FROM_S))
 
 
 def test_uncompensated_mass_twice_the_simulated_one_makes_the_delayed_loop_swing_grow():
-    result = run(UNMODELLED_KG, compensated_kg=0.0, delay_ms=ROS_DELAY_MS)
+    result = run_with(UNMODELLED_KG, compensated_kg=0.0, delay_ms=ROS_DELAY_MS)
     for decrement in horizontal_log_decrements(result):
         assert decrement < 0.0, f"log decrement {decrement:.3f}: the swing should grow"
     # the model is driven by its own delayed inertia, not by a user: the applied force stays
@@ -52,8 +61,8 @@ def test_uncompensated_mass_twice_the_simulated_one_makes_the_delayed_loop_swing
 
 
 def test_inertia_compensation_of_the_same_mass_makes_the_same_case_decay_as_the_damping_predicts():
-    result = run(UNMODELLED_KG, compensated_kg=UNMODELLED_KG, delay_ms=ROS_DELAY_MS)
-    assert result.errors == 0
+    result = run_with(UNMODELLED_KG, compensated_kg=UNMODELLED_KG, delay_ms=ROS_DELAY_MS)
+    assert result.counters["errors"] == 0
     for decrement in horizontal_log_decrements(result):
         assert decrement == pytest.approx(PREDICTED, rel=0.03)
     after_push = result.t_s > SWING_FROM_S
@@ -61,9 +70,9 @@ def test_inertia_compensation_of_the_same_mass_makes_the_same_case_decay_as_the_
 
 
 def test_a_diagonal_push_swings_all_three_axes_and_decays_at_the_predicted_log_decrement():
-    result = simulate(ClosedLoopConfig(push=DIAGONAL_PUSH))
-    assert result.errors == 0
-    d = result.displacement_m()
+    result = run(Scenario(duration_s=6.0, push=DIAGONAL_PUSH))
+    assert result.counters["errors"] == 0
+    d = displacement_m(result)
     decrement_x, decrement_y = horizontal_log_decrements(result)
     assert decrement_x == pytest.approx(PREDICTED, rel=0.03)
     assert decrement_y == pytest.approx(PREDICTED, rel=0.03)

@@ -1,0 +1,243 @@
+"""Precision claims of the whole loop, asserted in simulated time (harness/system_sim.py).
+
+Every run is deterministic: the real SimSession + Exudyn model + effort filter, the real
+ControlLoop + MockPanda, seeded links. Bounds come from the model and the configuration:
+
+* delay: a sample is played out `target_fill` sample periods after it was sent (the buffer
+  holds target − ½ samples on average, and a sample closes the half period before it), plus the
+  link's mean delay; the measured EE adds the mock's velocity lag τ (first order, unit DC gain:
+  a lag of τ for smooth motion).
+* RMS after removing the delay: a first-order lag on a swing of amplitude A and angular
+  frequency ω leaves A·(1 − 1/√(1 + ω²τ²)) ≈ A·ω²τ²/2 of amplitude error.
+* log decrement: 2πζ/√(1 − ζ²) of the model's damping ratio per axis.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import replace
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from exucobot_bridge.analysis.swing import log_decrement
+from exucobot_bridge.analysis.tracking import crossing_delays_s, rms_after_delay_m
+from exucobot_bridge.bundled_models.pendulum import theory
+from exucobot_bridge.errors import ConfigError
+from exucobot_bridge.harness.scenario import Links, Scenario
+from exucobot_bridge.harness.system_sim import SystemRun, run, runs_identical
+from exucobot_bridge.harness.transport import THESIS_NETWORK, LinkConfig, StallWindow
+from exucobot_bridge.loop.loop_config import LoopConfig, ScriptedPush, envelope_profile
+from exucobot_bridge.robot.mock_panda import MockPandaConfig
+from exucobot_bridge.simulation.sim_session import SimSessionConfig
+from exucobot_bridge.trajectory.limit_guard import backward_euler_peaks, within_limits
+from exucobot_bridge.trajectory.streamer_config import StreamerConfig
+
+PUSH = Path(__file__).parents[2] / "data" / "user_push.mcap"
+TAU_S = MockPandaConfig().velocity_lag_s
+PENDULUM = theory()
+
+
+def delays_ms(r: SystemRun, series: str) -> np.ndarray:
+    """Crossing delays of `series` (reference or measured, x) behind the sent UIP, ms."""
+    x0 = r.sample_position_base_m[0, 0]
+    sent = r.sample_position_base_m[:, 0] - x0
+    levels = np.linspace(-0.5, 0.5, 11) * np.abs(sent).max()
+    return 1e3 * crossing_delays_s(r.sample_sent_s, sent, r.t_s, getattr(r, series)[:, 0] - x0,
+                                   levels)
+
+
+def assert_inside_the_envelope(r: SystemRun, config: LoopConfig) -> None:
+    assert r.fault == "", r.fault
+    peaks = backward_euler_peaks(r.twist_base, 1e-3)
+    assert within_limits(peaks, envelope_profile(config)), peaks
+
+
+@pytest.fixture(scope="module")
+def pushed() -> SystemRun:
+    return run(Scenario(duration_s=8.0))
+
+
+@pytest.mark.parametrize(("rate_hz", "link", "mean_delay_ms"), [
+    (200.0, LinkConfig(), 0.0),
+    (30.0, THESIS_NETWORK, 10.0),  # the thesis's setting: 30 Hz samples, fill 3, its network
+])
+def test_delay_is_the_target_fill_of_sample_periods_plus_the_network_and_the_robot_lag(
+        rate_hz, link, mean_delay_ms, pushed) -> None:
+    r = pushed if rate_hz == 200.0 else run(Scenario(
+        duration_s=4.5, session=SimSessionConfig(sample_rate_hz=rate_hz),
+        links=Links(reference=link)))
+    fill = StreamerConfig().target_fill
+    analytic_ms = fill * 1e3 / rate_hz + mean_delay_ms
+    reference_ms = float(np.median(delays_ms(r, "reference_base_m")))
+    measured_ms = float(np.median(delays_ms(r, "measured_base_m")))
+    print(f"{rate_hz} Hz: reference {reference_ms:.2f} ms, EE {measured_ms:.2f} ms behind "
+          f"(analytic {analytic_ms:.1f} + τ {TAU_S * 1e3:.0f} ms)")
+    assert reference_ms == pytest.approx(analytic_ms, abs=2.0)
+    assert measured_ms - reference_ms == pytest.approx(TAU_S * 1e3, abs=1.5)
+    assert r.counters["underruns"] == 0 and r.fault == ""
+
+
+def test_the_end_effector_follows_the_uip_within_the_robot_lags_residual(pushed) -> None:
+    r = pushed
+    sent = r.sample_position_base_m[:, 0]
+    delay_s = float(np.median(delays_ms(r, "measured_base_m"))) * 1e-3
+    rms = rms_after_delay_m(r.sample_sent_s, sent, r.t_s[r.t_s > 1.2],
+                            r.measured_base_m[r.t_s > 1.2, 0], delay_s)
+    amplitude = np.abs(sent - sent[0]).max()
+    omega = 2 * math.pi / PENDULUM.damped_period_s
+    bound = amplitude * (omega * TAU_S) ** 2 / 2
+    print(f"RMS {rms * 1e3:.3f} mm after {delay_s * 1e3:.1f} ms; bound {bound * 1e3:.3f} mm")
+    assert amplitude > 0.02, "nothing to track"
+    assert rms < bound
+
+
+def test_the_pendulum_swings_along_the_push_and_decays_as_its_damping_predicts(pushed) -> None:
+    r = pushed
+    d = r.sample_position_base_m - r.sample_position_base_m[0]
+    assert 0.02 < d[:, 0].max() < 0.10 and np.abs(d[:, 1]).max() < 1e-4
+    measured = r.measured_base_m - r.measured_base_m[0]
+    decrement = log_decrement(r.t_s, measured[:, 0], 2.5)
+    assert decrement == pytest.approx(PENDULUM.log_decrement, rel=0.05)
+
+
+def test_calibration_keeps_the_untouched_pendulum_at_rest(pushed) -> None:
+    r = pushed
+    before_push = r.sample_sent_s < r.model_start_s + 0.99
+    d = r.sample_position_base_m[before_push] - r.sample_position_base_m[0]
+    assert np.abs(d).max() < 1e-6  # the deadband holds the sensor noise and offsets off
+
+
+def test_a_three_axis_model_decays_at_its_predicted_log_decrement_on_every_axis() -> None:
+    params = {"mass_kg": 6.0, "stiffness_x_n_m": 60.0, "stiffness_y_n_m": 90.0,
+              "stiffness_z_n_m": 120.0, "damping_x_ns_m": 3.8, "damping_y_ns_m": 4.6,
+              "damping_z_ns_m": 5.4}
+    r = run(Scenario(duration_s=5.0, model="mass_spring_damper", model_params=params,
+                     push=ScriptedPush((3.0, 3.0, 3.0), 0.5, 0.3)))
+    assert_inside_the_envelope(r, Scenario().loop)
+    assert r.counters["clamps"] == 0 and r.counters["rejected"] == 0
+    measured = r.measured_base_m - r.measured_base_m[0]
+    for axis, name in enumerate("xyz"):
+        k, c = params[f"stiffness_{name}_n_m"], params[f"damping_{name}_ns_m"]
+        zeta = c / (2 * math.sqrt(k * params["mass_kg"]))
+        predicted = 2 * math.pi * zeta / math.sqrt(1 - zeta ** 2)
+        assert log_decrement(r.t_s, measured[:, axis], 1.7) == pytest.approx(predicted,
+                                                                             rel=0.05), name
+
+
+def test_the_same_scenario_is_bit_identical_and_another_seed_is_not() -> None:
+    lossy = replace(THESIS_NETWORK, loss_probability=0.05)
+    scenario = Scenario(duration_s=2.0, seed=7, push=ScriptedPush((5.0, 0.0, 0.0), 0.3, 0.3),
+                        links=Links(reference=lossy, wrench=lossy))
+    first, second = run(scenario), run(scenario)
+    assert first.links["reference"].lost > 0
+    assert runs_identical(first, second)
+    assert not runs_identical(first, run(replace(scenario, seed=8)))
+
+
+_replays: dict[float, SystemRun] = {}
+
+
+def replayed(delay_s: float, again: bool = False) -> SystemRun:
+    """The bundled push replayed through a user-wrench link of `delay_s`; cached per delay
+    unless `again`."""
+    if again or delay_s not in _replays:
+        _replays[delay_s] = run(Scenario(
+            duration_s=4.2, push=None, user_wrench_file=PUSH, user_wrench_start_s=0.2,
+            links=Links(user_wrench=LinkConfig(delay_mean_s=delay_s, in_order=True))))
+    return _replays[delay_s]
+
+
+def test_the_recorded_push_replayed_twice_moves_the_robot_bit_identically() -> None:
+    first = replayed(0.0)
+    assert first.user_wrench_sent == 695
+    d = first.measured_base_m - first.measured_base_m[0]
+    assert d[:, 0].max() > 0.02 and d[:, 1].max() > 0.005  # the 5 N / 2 N push, x and y
+    assert runs_identical(first, replayed(0.0, again=True))
+
+
+def test_user_wrenches_are_felt_at_their_due_time_whatever_their_transport_delay() -> None:
+    on_time = replayed(0.0)
+    assert runs_identical(on_time, replayed(0.045))  # under user_wrench_delay_s (50 ms)
+    assert not runs_identical(on_time, replayed(0.055))  # past it: felt on arrival, late
+
+
+def test_the_thesis_jitter_never_makes_a_command_leave_the_envelope() -> None:
+    loop = LoopConfig(realtime=False, streamer=StreamerConfig(target_fill=4))
+    r = run(Scenario(duration_s=4.0, loop=loop,
+                     links=Links(reference=THESIS_NETWORK, wrench=THESIS_NETWORK)))
+    assert_inside_the_envelope(r, loop)
+    assert r.counters["rejected"] == 0
+
+
+def test_after_a_100_ms_stall_of_the_simulation_the_delay_returns_to_nominal() -> None:
+    r = run(Scenario(duration_s=4.5, sim_stalls=(StallWindow(3.0, 0.1),)))
+    assert_inside_the_envelope(r, Scenario().loop)
+    nominal_ms = StreamerConfig().target_fill * 5.0
+    after = r.t_s > 3.6  # 0.5 s after the stall ended
+    x = r.sample_position_base_m[:, 0]
+    candidates_ms = np.arange(5.0, 60.0, 1.0)
+    rms = [rms_after_delay_m(r.sample_sent_s, x, r.t_s[after], r.reference_base_m[after, 0],
+                             d * 1e-3) for d in candidates_ms]
+    best_ms = float(candidates_ms[int(np.argmin(rms))])
+    print(f"after the stall: best delay {best_ms:.0f} ms, RMS {min(rms) * 1e3:.3f} mm; "
+          f"{r.counters['skipped']} samples skipped")
+    assert abs(best_ms - nominal_ms) <= 1.0
+    assert min(rms) < 0.2e-3 and r.counters["skipped"] > 0  # caught up by skipping, not lagging
+
+
+@pytest.mark.xfail(strict=True, reason="issue #13: the stop ramp decelerates at about half the "
+                   "envelope's acceleration (261 ms from 0.11 m/s for a 202 ms bound)")
+def test_a_stalled_simulation_brings_the_robot_to_rest_within_limits() -> None:
+    config = Scenario().loop
+    stall_s = 2.25  # mid-swing of the first swing
+    r = run(Scenario(duration_s=3.0, sim_stalls=(StallWindow(stall_s, 10.0),)))
+    assert_inside_the_envelope(r, config)
+    speed = np.linalg.norm(r.twist_base[:, :3], axis=1)
+    at_stall = speed[r.t_s >= stall_s][0]
+    moving = np.flatnonzero(speed > 1e-6)
+    rest_s = r.t_s[moving[-1]] - stall_s
+    env = envelope_profile(config)
+    # the buffer plays out, the streamer holds, then a jerk-limited ramp from the speed at stall
+    bound_s = (StreamerConfig().target_fill * 5e-3 + config.streamer.hold_timeout_s
+               + at_stall / env.translation_acceleration_m_s2
+               + env.translation_acceleration_m_s2 / env.translation_jerk_m_s3 + 0.01)
+    print(f"{at_stall:.3f} m/s at the stall: at rest after {rest_s * 1e3:.0f} ms "
+          f"(bound {bound_s * 1e3:.0f} ms)")
+    assert at_stall > 0.03
+    assert rest_s < bound_s
+
+
+@pytest.mark.parametrize("skew", [-0.005, 0.005])
+def test_a_half_percent_clock_skew_keeps_the_buffer_bounded_without_underrun(skew) -> None:
+    r = run(Scenario(duration_s=8.0, clock_skew=skew, push=None))
+    target = StreamerConfig().target_fill
+    settled = r.t_s > r.model_start_s + 3.0
+    # unregulated, 0.5 % of 200 Hz is one sample a second: 5 samples gained or lost by the end
+    # (the fill read at a tick excludes the sample being played: target − 1 without skew)
+    print(f"skew {skew}: fill {r.fill[settled].min()}..{r.fill[settled].max()}, "
+          f"{r.counters['skipped']} skipped")
+    assert r.counters["underruns"] == 0 and r.counters["dropped"] == 0
+    assert r.fill[settled].min() >= 0 and r.fill[settled].max() <= target
+
+
+def test_a_push_beyond_the_reflex_threshold_is_reported_by_name() -> None:
+    r = run(Scenario(duration_s=2.0, push=ScriptedPush((60.0, 0.0, 0.0), 0.5, 0.3)))
+    assert r.fault.startswith("cartesian_reflex"), r.fault
+
+
+@pytest.mark.parametrize(("build", "message"), [
+    (lambda: Scenario(model="no_such_model"), "scenario model='no_such_model'"),
+    (lambda: Scenario(seed=1.5), "scenario seed=1.5 must be an integer"),
+    (lambda: LinkConfig(delay_mean_s=-0.01), "delay_mean_s=-0.01 must be a finite delay"),
+    (lambda: LinkConfig(loss_probability=1.5), r"loss_probability=1.5 must be a probability"),
+    (lambda: Scenario.from_mapping({"links": {"reference": {"loss_probability": -0.1}}}),
+     r"links.reference: link loss_probability=-0.1"),
+    (lambda: Scenario.from_mapping({"sede": 1}), "unknown scenario field.*sede"),
+    (lambda: Scenario.from_mapping({"links": {"refrence": "thesis"}}),
+     "unknown scenario link.*refrence"),
+])
+def test_a_bad_scenario_refuses_to_start_naming_the_parameter(build, message) -> None:
+    with pytest.raises(ConfigError, match=message):
+        build()
