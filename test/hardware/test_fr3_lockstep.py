@@ -1,0 +1,67 @@
+"""harness/fr3_lockstep.py and franky_sim_server.py's lockstep mode: the real Fr3Backend
+(pylibfranka) against franky-sim stepped once per command."""
+
+from __future__ import annotations
+
+import time
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from exucobot_bridge.harness.fr3_lockstep import fr3_lockstep
+from exucobot_bridge.harness.franky_sim_server import (
+    FrankySim,
+    lockstep_counts,
+    next_loopback_address,
+)
+from exucobot_bridge.robot.backend import RobotConnectionError
+
+COMMANDS = 600
+STALL_EVERY = 100   # commands
+STALL_S = 0.05      # wall-clock s; on 1 ms deadlines the robot clock would run on 50 ms
+
+
+def play_commands(log_path: Path, stall: bool) -> tuple[np.ndarray, np.ndarray, str]:
+    """COMMANDS twists (a half sine along +y, 50 mm/s peak) → robot times (ns) of the states,
+    the final joint positions, franky-sim's log. `stall`: the client sleeps STALL_S of wall
+    time every STALL_EVERY commands."""
+    with fr3_lockstep(log_path) as run:
+        times = []
+        twist = np.zeros(6)
+        for k in range(COMMANDS):
+            twist[1] = 0.05 * np.sin(np.pi * k / COMMANDS)
+            times.append(run.backend.step(twist).time_ns)
+            if stall and k % STALL_EVERY == 0:
+                time.sleep(STALL_S)
+        q = run.backend.state.q_rad.copy()
+        assert run.backend.state.control_command_success_rate == 1.0
+    return np.array(times), q, log_path.read_text()
+
+
+def test_each_command_advances_robot_time_by_one_ms_and_a_stalling_client_changes_nothing(
+        tmp_path: Path) -> None:
+    calm_times, calm_q, calm_log = play_commands(tmp_path / "calm.log", stall=False)
+    stalled_times, stalled_q, stalled_log = play_commands(tmp_path / "stalled.log", stall=True)
+    for times in (calm_times, stalled_times):
+        assert np.all(np.diff(times) == 1_000_000), np.unique(np.diff(times))
+    # the same commands from the same start: bit-identical joints, however the client was late
+    assert np.array_equal(calm_q, stalled_q), np.abs(calm_q - stalled_q).max()
+    for log in (calm_log, stalled_log):
+        counts = lockstep_counts(log)
+        assert counts is not None, log[-2000:]
+        # every command stepped once: the warm-up's, the played ones, motion_finished
+        assert counts["command_steps"] >= COMMANDS + 1, counts
+
+
+def test_a_realtime_simulator_is_refused_for_lockstep_and_named(tmp_path: Path) -> None:
+    sim = FrankySim(next_loopback_address(), tmp_path / "franky-sim.log")
+    with (pytest.raises(RobotConnectionError,
+                        match=rf"franky-sim at {sim.address} is not running in lockstep mode"),
+          fr3_lockstep(sim=sim)):
+        pass
+
+
+def test_without_a_log_path_or_a_simulator_it_refuses_to_start() -> None:
+    with pytest.raises(ValueError, match=r"needs log_path .* or sim"), fr3_lockstep():
+        pass
