@@ -60,7 +60,7 @@ def fresh_domain() -> int:
 @contextlib.contextmanager
 def private_dir(prefix: str) -> Iterator[Path]:
     """A temporary directory of this test only: pytest's numbered basetemp directories are
-    pruned by other pytest runs sharing /tmp (they were seen to vanish under a running test)."""
+    pruned by other pytest runs sharing /tmp, even while a test still uses them."""
     path = Path(tempfile.mkdtemp(prefix=f"exucobot_vr_{prefix}_"))
     try:
         yield path
