@@ -148,7 +148,15 @@ class EffortReplay(Node):
                if self.wait_for_subscribers else ""))
 
     def _arm_trigger(self) -> None:
-        if self._trigger_sub is not None or self._started.is_set():
+        """Subscribe to the trigger topic once it exists; drop the subscription once it fired
+        (the trigger may be a 200 Hz stream this process would otherwise keep taking, in
+        competition with the thread that plays the wrenches on time)."""
+        if self._started.is_set():
+            if self._trigger_sub is not None:
+                self.destroy_subscription(self._trigger_sub)
+                self._trigger_sub = None
+            return
+        if self._trigger_sub is not None:
             return
         types = dict(self.get_topic_names_and_types()).get(self.trigger)
         if not types:
