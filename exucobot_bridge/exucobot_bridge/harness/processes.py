@@ -116,7 +116,14 @@ class Observer:
         """Publishers this observer's subscription of `topic` has matched, on its own (reader)
         side: only then does it receive what they send. (A publisher counts a subscription as
         matched earlier, and the graph shows it earlier still.)"""
-        return int(self._subscriptions[topic].get_publisher_count())
+        sub = self._subscriptions.get(topic)
+        return int(sub.get_publisher_count()) if sub is not None else 0
+
+    def unsubscribe(self, topic: str) -> None:
+        """Stop receiving `topic` (what was received stays in `get`)."""
+        sub = self._subscriptions.pop(topic, None)
+        if sub is not None:
+            self.node.destroy_subscription(sub)
 
     def get(self, topic: str) -> list[Recorded]:
         with self._lock:

@@ -66,9 +66,10 @@ class SessionSpec:
     replay_delay_s: float = 1.0
     replay_args: tuple[str, ...] = ()
     observed_topics: tuple[str, ...] | None = None
-    """The topics this process's observer subscribes to (None: all of TOPICS). It always takes
-    the ones the start check needs (reference, poses, the replayed wrench); a session that is
-    recorded needs no more, and every further subscription is CPU the nodes do not get."""
+    """The topics this process's observer records (None: all of TOPICS). It also takes what the
+    start check needs: the first reference sample and pose (then it unsubscribes from those two
+    unless listed here) and every replayed wrench. A session that is recorded needs no more, and
+    every further subscriber costs each publishing node time in every publish."""
 
 
 @dataclass
@@ -274,6 +275,12 @@ def _observe(spec: SessionSpec, log_dir: Path, relay: list[str] | None,
         _wait(observer, running, lambda: len(observer.get("/exucobot/reference")) > 0, 60.0,
               "the first reference sample from mbs_sim")
         end_s = observer.get("/exucobot/reference")[0].stamp_s + spec.duration_s
+        if spec.observed_topics is not None:
+            # the start check has its first sample and pose: stop taking the streams it alone
+            # needed, so this process no longer costs mbs_sim and the bridge a subscriber
+            for topic in ("/exucobot/reference", "/franka/ee_pose"):
+                if topic not in spec.observed_topics:
+                    observer.unsubscribe(topic)
         if replay is not None:
             # the replay starts on its trigger, its delay and its subscribers' matching: the
             # session runs as long after the replay's start as it was meant to
