@@ -1,6 +1,7 @@
 """The panda backend (panda-py, libfranka 0.9.2 callback) and the callback-driven control loop,
 against a fake robot honouring panda-py's callback contract over the MockPanda (panda_fake.py
-says why no simulator can be used)."""
+says why no simulator can be used). The fake calls back once per robot millisecond and nothing
+reads the wall clock, so the bounds are tight: no load can change a verdict."""
 
 from __future__ import annotations
 
@@ -90,7 +91,9 @@ def test_panda_follows_the_reference_through_the_callback_and_finishes_with_zero
     assert len(log.finished_commands) == 1 and not np.any(log.finished_commands[0])
     assert loop.finished and channels.read_text()["last_error"] == ""
     y = np.array(measured)[:, 1]
-    assert y.max() == pytest.approx(0.03, abs=0.003)  # the 30 mm sine was played out
+    # the 30 mm sine was played out: the mock follows the commanded twist without loss, so only
+    # the playout's interpolation between the 5 ms samples separates it from the sine's peak
+    assert y.max() == pytest.approx(0.03, abs=5e-4)
     assert abs(y[-1]) < 0.03 and np.max(np.abs(log.commands[-1])) == 0.0
 
 
@@ -105,7 +108,8 @@ def test_reference_jump_beyond_the_limits_is_clamped_and_never_aborts_the_motion
     twists = np.array(Robot.log.commands)
     speeds = np.linalg.norm(twists[:, :3], axis=1)
     assert speeds.max() <= PANDA.translation_velocity_m_s
-    assert abs(loop.state.position_base_m[2] - p0[2] - 0.10) < 0.01  # it got there, in limits
+    # it got there, within the limits: the mock loses no travel, so to within 0.1 mm
+    assert abs(loop.state.position_base_m[2] - p0[2] - 0.10) < 1e-4
 
 
 def test_reflex_stops_the_motion_is_named_and_recovers_only_when_asked():
