@@ -151,7 +151,7 @@ def test_vr_sync_applies_the_stream_in_step_order(session: Session) -> None:
     assert np.all(frames[:, 0] >= frames[:, 2]), "a state is rendered after it was received"
     print(f"states applied at {1e9 / np.median(np.diff(frames[:, 0])):.1f} Hz (median), "
           f"published at 60 Hz; {counters['out_of_order']} out of order, "
-          f"{counters['missed_frames']} of {counters['frames']} frames missed")
+          f"{counters['frames']} frames drawn, {counters['missed_frames']} due ones missed")
 
 
 def test_model_is_placed_at_the_end_effector_from_pose_and_from_fk_alike(

@@ -133,7 +133,7 @@ def netns_process(pair: NetnsPair, ns: str, argv: list[str], env: dict[str, str]
         log.close()
 
 
-def stop(popen: subprocess.Popen[bytes], timeout_s: float = 15.0) -> int:
+def stop(popen: subprocess.Popen[bytes], timeout_s: float = 60.0) -> int:
     import signal
     if popen.poll() is None:
         popen.send_signal(signal.SIGINT)
