@@ -31,9 +31,9 @@ class SceneRenderer:
         vs.view0.window.renderWindowSize = list(view.window_size_px)
         vs.view0.scene.drawCoordinateSystem = False
         vs.view0.scene.drawWorldBasis = False
-        vs.window.limitWindowToScreenSize = False
+        vs.general.limitWindowToScreenSize = False
         vs.loads.show = False  # the framework's user-force load at the UIP is not scenery
-        vs.interactive.lockModelView = True
+        vs.view0.window.lockModelView = True
         vs.openGL.advanced.initialModelRotation = view.rotation_matrix().tolist()
         vs.openGL.advanced.initialCenterPoint = list(view.center_m)
         vs.openGL.advanced.initialZoom = view.zoom_m
