@@ -107,3 +107,31 @@ def test_recalibrate_service_restarts_the_wrench_calibration(tmp_path) -> None:
     finally:
         sim.stop()
         observer.close()
+
+
+def test_the_bridge_names_a_sample_in_another_frame_and_ignores_a_wrench_with_nan(tmp_path):
+    from exucobot_interfaces.msg import ReferenceSample
+
+    observer = Observer({})
+    samples = observer.node.create_publisher(ReferenceSample, "/exucobot/reference", 10)
+    wrenches = observer.node.create_publisher(WrenchStamped, "/franka/user_wrench", 10)
+    bridge = start_node("mock_panda", tmp_path)
+    try:
+        sample = ReferenceSample()
+        sample.header.frame_id, sample.sequence = "world", 7
+
+        def named_both() -> bool:  # a stream, as a node sends it, until the bridge has seen it
+            samples.publish(sample)
+            wrenches.publish(wrench(math.nan))
+            log = bridge.log()
+            return (("expected 'panda_link0': dropped" in log and "NaN/inf" in log)
+                    or bridge.popen.poll() is not None)
+
+        observer.wait_for(named_both, 60.0, "the bridge to name both")
+    finally:
+        code = bridge.stop()
+        observer.close()
+    log = bridge.log()
+    assert "reference sample 7 in frame 'world', expected 'panda_link0': dropped" in log, log
+    assert "user wrench with NaN/inf ignored" in log, log
+    assert code == 0, log

@@ -99,6 +99,9 @@ class Observer:
             self._subscriptions[topic] = self.node.create_subscription(
                 msg_type, topic, self._recorder(topic), qos)
         self._stop = threading.Event()
+        self._to_unsubscribe: list[str] = []
+        self.spin_error: BaseException | None = None
+        """What ended the spin thread early (then nothing more is received); wait_for raises it."""
         self._thread = threading.Thread(target=self._spin, daemon=True)
         self._thread.start()
 
@@ -109,8 +112,17 @@ class Observer:
         return record
 
     def _spin(self) -> None:
-        while not self._stop.is_set():
-            self.executor.spin_once(timeout_sec=0.05)
+        try:
+            while not self._stop.is_set():
+                with self._lock:
+                    topics, self._to_unsubscribe = self._to_unsubscribe, []
+                for topic in topics:  # here, between two waits of the executor on them
+                    sub = self._subscriptions.pop(topic, None)
+                    if sub is not None:
+                        self.node.destroy_subscription(sub)
+                self.executor.spin_once(timeout_sec=0.05)
+        except BaseException as exc:  # kept, and raised by wait_for
+            self.spin_error = exc
 
     def matched_publishers(self, topic: str) -> int:
         """Publishers this observer's subscription of `topic` has matched, on its own (reader)
@@ -120,10 +132,10 @@ class Observer:
         return int(sub.get_publisher_count()) if sub is not None else 0
 
     def unsubscribe(self, topic: str) -> None:
-        """Stop receiving `topic` (what was received stays in `get`)."""
-        sub = self._subscriptions.pop(topic, None)
-        if sub is not None:
-            self.node.destroy_subscription(sub)
+        """Stop receiving `topic` soon (the spin thread destroys the subscription between two
+        waits); what was received stays in `get`."""
+        with self._lock:
+            self._to_unsubscribe.append(topic)
 
     def get(self, topic: str) -> list[Recorded]:
         with self._lock:
@@ -134,6 +146,9 @@ class Observer:
         while time.monotonic() < deadline:
             if predicate():
                 return
+            if self.spin_error is not None:
+                raise RuntimeError(f"the observer stopped receiving while waiting for {what}: "
+                                   f"{self.spin_error!r}") from self.spin_error
             time.sleep(0.05)
         raise AssertionError(f"timed out after {timeout_s} s waiting for {what}")
 
