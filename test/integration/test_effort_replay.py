@@ -13,7 +13,6 @@ import pytest
 from geometry_msgs.msg import PoseStamped, WrenchStamped
 from rclpy.serialization import deserialize_message
 
-from exucobot_bridge.analysis.replay_comparison import replay_difference
 from exucobot_bridge.harness.processes import Observer, start_node
 from exucobot_bridge.harness.session import SessionSpec, header_s, run_session
 from exucobot_bridge.recording.session_reader import iter_recording
@@ -26,30 +25,6 @@ PUSH = next(p for p in (
     __import__("pathlib").Path(__file__).resolve().parents[2]
     / "exucobot_bridge/data/user_push.mcap") if p.is_file())
 TOPIC = "/franka/external_wrench"
-COMPARED_AFTER_ONSET_S = 3.5  # the replay-twice test compares this long after the onset
-ALIGN_S = 0.05  # and refines the onsets' alignment within this (analysis/replay_comparison.py)
-# A session in which a replayed wrench reached the bridge more than REPLAY_LATE_WORST_MS after
-# it was due (its stamp + the user-wrench delay; the loop then applies it at once, late) is
-# disturbed. (Before the replay stamped the due times, the replayer's own lateness was judged,
-# at the same 20 ms: starved to a 1.4-core CPU quota, every attempt was 26-31 ms late at worst
-# and the test refused to compare, 2026-12-13.)
-REPLAY_LATE_WORST_MS = 20.0
-# The replay-twice test judges that a replay repeats, not its latency, so its bridge has more
-# slack than the haptic default: a 300 ms user-wrench delay instead of 50 ms (with the whole
-# suite starved to a 1.2-core quota the bridge's node took the wrenches up to 233 ms after their
-# stamps; 300 ms of 250 Hz wrenches fit the 256-slot ring) and a 100 ms jitter buffer instead
-# of 20 ms (starved to 1.4 cores, 12 underruns per session put two replays 5.25 mm apart;
-# with 100 ms: 1-2 underruns, 2.56 and 3.22 mm in two such runs, 0.59 mm idle; 2026-12-14).
-REPLAY_BRIDGE_ARGS = ("-p", "user_wrench_delay_s:=0.3", "-p", "streamer.target_fill:=20",
-                      "-p", "streamer.capacity:=64")
-REPLAY_MISSED_MAX = 5  # the observer or the bridge missing more replayed wrenches: disturbed
-# Both replays meet the same deadband: calibrated, the threshold (max - min) * 10 of each run's
-# 250 noisy calibration samples varied 0.91-1.44 N on y and 1.04-1.24 N on x between six runs,
-# which let 0.6-1.1 N of the push's 2 N on y through: up to 4.5 mm apart on y from that alone.
-# These are the values the calibration gives on average with the mock's default noise.
-SAME_DEADBAND = ("-p", "effort.deadband_threshold:=[1.1, 1.1, 1.1, 0.17, 0.17, 0.17]")
-
-
 def recorded_times_s() -> np.ndarray:
     return np.array([m.publish_time_ns * 1e-9 for m in iter_recording(PUSH, [TOPIC])])
 
@@ -79,10 +54,11 @@ def test_replay_keeps_the_recorded_timing(tmp_path, rate):
     # ... on this machine's wall clock: each message reached the observer after its due time
     # (its send), within seconds however loaded the machine
     assert np.all(received - due > -1e-3) and np.all(received - due < 5.0), received - due
-    # how late the replayer sent them, as it measured itself; bound generous for a loaded
-    # 2-core machine, the benchmark states the measured figure
+    # how late the replayer sent them, as it measured itself, depends on the machine's load:
+    # a benchmark figure (benchmarks/), printed here
     match = re.search(r"timing error p50 ([\d.]+) ms, p99 ([\d.]+) ms", log)
-    assert match and float(match[2]) < 20.0, log
+    assert match, log
+    print(match[0])
 
 
 def test_loop_starts_over_until_stopped(tmp_path):
@@ -181,93 +157,27 @@ def test_bad_recordings_are_named_and_refused(tmp_path, make):
     assert "Traceback" not in log, log
 
 
-def ee_after_replay_start(result) -> tuple[np.ndarray, np.ndarray]:
+def test_a_replayed_push_reaches_the_bridge_complete_and_in_order_and_moves_the_robot(
+        tmp_path):
+    """Every recorded wrench arrives (observer and bridge count all of them), in the recorded
+    order, and the robot swings along the push (+x and +y of the 5 N / 2 N push). That two
+    replays move the robot the same way, and when, is judged in simulated time
+    (test/harness/test_system_sim.py: bit-identical)."""
+    spec = SessionSpec(duration_s=4.0, push_duration_s=0.0, replay_file=PUSH,
+                       replay_delay_s=0.5)
+    result = run_session(spec, tmp_path)
+    assert result.replay is not None and result.replay.popen.returncode == 0, result.replay.log()
+    expected = len(recorded_times_s())
     pushes = result.observer.get("/franka/user_wrench")
-    assert pushes, "no replayed wrench reached the observer"
-    t0 = header_s(pushes[0].msg)
-    poses = result.observer.get("/franka/ee_pose")
-    t = np.array([header_s(r.msg) for r in poses]) - t0
-    p = np.array([(r.msg.pose.position.x, r.msg.pose.position.y) for r in poses])
-    return t, p
-
-
-def undisturbed(result) -> str:
-    """'' if the simulation kept real time, else what disturbed it. Only such sessions can be
-    compared: when mbs_sim falls behind, its pacer drops time and the replayed force meets
-    another simulation state. (Underruns are not excluded: on this 2-core machine most sessions
-    have one to three, and the runs still agree within the bound.)"""
-    if "behind real time 0 times" not in result.sim.log():
-        return "mbs_sim fell behind real time"
-    # the replayer or the bridge's node stalled beyond the user-wrench delay: the push reached
-    # the robot late and bunched (a fresh-clone run: replayer 337 ms late, a 27.7 mm swing
-    # instead of 33 mm, 5.97 mm apart)
-    log = result.bridge.log()
-    late = re.search(r"user wrenches: (\d+) received, (\d+) after they were due .*worst "
-                     r"([0-9.]+) ms late", log)
-    assert late is not None, f"the bridge did not report its user wrenches' arrivals:\n{log}"
-    if (int(late[1]) < len(recorded_times_s()) - REPLAY_MISSED_MAX
-            or float(late[3]) > REPLAY_LATE_WORST_MS):
-        timing = re.search(r"timing error .*ms", result.replay.log())
-        return (f"{late[0]} (effort_replay's own "
-                f"{timing[0] if timing else 'timing not logged'})")
-    # the replay waits until the bridge and this observer matched it (run_session); an observer
-    # that still missed the start says the discovery was late anyway, and then the bridge may
-    # have missed the start of the push too (a CI run: observer 650 ms late, 11 mm apart)
-    seen = len(result.observer.get("/franka/user_wrench"))
-    if seen < len(recorded_times_s()) - REPLAY_MISSED_MAX:
-        return f"the observer saw {seen} of {len(recorded_times_s())} replayed wrenches"
-    return ""
-
-
-def session_figures(result) -> str:
-    """What the bridge reported at the end: underruns and skips distort the path."""
-    status = result.observer.get("/franka/status")
-    last = status[-1].msg if status else None
-    arrivals = re.search(r"user wrenches: .*late\)", result.bridge.log())
-    return (f"{len(result.observer.get('/franka/user_wrench'))} replayed wrenches seen, "
-            + (f"{last.underruns} underruns, {last.skipped_samples} skipped samples, "
-               f"{last.limit_clamps} clamps" if last else "no status")
-            + f"; bridge: {arrivals[0] if arrivals else 'no user wrench arrivals logged'}")
-
-
-@pytest.fixture(scope="module")
-def two_replays(tmp_path_factory):
-    runs = []
-    for i in range(2):
-        for attempt in range(3):
-            run_dir = tmp_path_factory.mktemp(f"replay{i}_{attempt}")
-            spec = SessionSpec(duration_s=6.0, push_duration_s=0.0, replay_file=PUSH,
-                               replay_delay_s=0.5, sim_args=SAME_DEADBAND,
-                               bridge_args=REPLAY_BRIDGE_ARGS)
-            result = run_session(spec, run_dir)
-            assert result.replay is not None and result.replay.popen.returncode == 0, \
-                result.replay.log()
-            t, p = ee_after_replay_start(result)
-            disturbed = undisturbed(result)
-            print(f"replay {i} attempt {attempt}: {session_figures(result)}")
-            if not disturbed:
-                break
-            print(f"replay {i} attempt {attempt}: {disturbed}; running it again")
-        assert not disturbed, f"replay {i}: every attempt was disturbed ({disturbed})"
-        runs.append((t, p))
-    return runs
-
-
-def test_the_same_push_replayed_twice_moves_the_robot_the_same_way(two_replays):
-    """Compared from the motion's onset: the shape of the response, not the start latency
-    (which depends on when each process was scheduled on this loaded 2-core machine)."""
-    (t1, p1), (t2, p2) = two_replays
-    diff = replay_difference(t1, p1, t2, p2, COMPARED_AFTER_ONSET_S, ALIGN_S)
-    assert diff.swing_m > 0.015, diff  # the replayed push swung the pendulum (x, metres)
-    print(f"replay onsets {diff.onsets_s[0] * 1e3:.0f} / {diff.onsets_s[1] * 1e3:.0f} ms after "
-          f"the first replayed wrench; largest EE difference from the onset: "
-          f"{diff.largest_m * 1e3:.2f} mm (x {diff.per_axis_m[0] * 1e3:.2f}, y "
-          f"{diff.per_axis_m[1] * 1e3:.2f}; swing {diff.swing_m * 1e3:.1f} mm)")
-    # measured with the haptic defaults (2026-12-14, same deadband, 50 ms user-wrench delay,
-    # 20 ms buffer; benchmark replay_repeat.json): 0.15-0.45 mm between 6 idle runs; this
-    # test's more lenient bridge (REPLAY_BRIDGE_ARGS): 0.59 mm idle, 2.6-3.2 mm starved to 1.4
-    # cores
-    assert diff.largest_m < 5e-3
+    stamps = np.array([header_s(r.msg) for r in pushes])
+    assert len(pushes) == expected, f"observer saw {len(pushes)} of {expected} wrenches"
+    assert np.all(np.diff(stamps) > 0.0), "replayed wrenches out of order"
+    received = re.search(r"user wrenches: (\d+) received", result.bridge.log())
+    assert received is not None and int(received[1]) == expected, result.bridge.log()[-2000:]
+    poses = [r.msg.pose.position for r in result.observer.get("/franka/ee_pose")]
+    x = np.array([q.x for q in poses]) - poses[0].x
+    y = np.array([q.y for q in poses]) - poses[0].y
+    assert x.max() > 0.01 and y.max() > 0.003, f"EE swing x {x.max():.4f} m, y {y.max():.4f} m"
 
 
 def test_replay_straight_into_mbs_sim_swings_the_pendulum_the_robot_follows(tmp_path):
