@@ -15,6 +15,7 @@ from __future__ import annotations
 
 import signal
 import time
+from collections.abc import Callable
 from pathlib import Path
 
 import numpy as np
@@ -32,6 +33,8 @@ TOPICS = {"/franka/joint_states": JointState, "/franka/status": StreamerStatus}
 # the push's swing moves the end effector tens of mm (test_fr3_precision_lockstep: > 20 mm);
 # judged once it has moved this far
 MOVED_M = 0.005
+# how long the session may take to get there (idle: about 5 s)
+WAIT_S = 180.0
 
 
 def start_bridge(log_dir: Path, sim: FrankySim, *args: str) -> NodeProcess:
@@ -64,14 +67,21 @@ def test_pushed_pendulum_moves_the_robot_along_the_push_and_sigint_ends_with_mot
         bridge = start_bridge(tmp_path, franky_sim, "-p", "franka.simulated_user_wrench:=true",
                               "-p", "mock.push_force_n:=[5.0, 0.0, 0.0]",
                               "-p", "mock.push_start_s:=1.0", "-p", "mock.push_duration_s:=0.3")
-        observer.wait_for(lambda: len(observer.get("/franka/joint_states")) > 5, 60.0,
-                          f"the bridge's joint states\n{bridge.log()}")
-        start = ee_positions(observer, fk)[0]
+        running = bridge
 
-        def moved() -> bool:
-            return bool(np.linalg.norm(ee_positions(observer, fk)[-1] - start) > MOVED_M)
-        observer.wait_for(moved, 60.0, f"the push to move the robot {MOVED_M * 1e3:.0f} mm\n"
-                          f"{sim.log()[-2000:]}\n{bridge.log()[-2000:]}")
+        def wait(predicate: Callable[[], bool], what: str) -> None:
+            """Until `predicate` (a starved machine only takes longer; the logs as they are
+            then name what is missing)."""
+            try:
+                observer.wait_for(predicate, WAIT_S, what)
+            except AssertionError as exc:
+                raise AssertionError(f"{exc}\n--- mbs_sim\n{sim.log()[-3000:]}\n--- bridge\n"
+                                     f"{running.log()[-3000:]}") from None
+
+        wait(lambda: len(observer.get("/franka/joint_states")) > 5, "the bridge's joint states")
+        start = ee_positions(observer, fk)[0]
+        wait(lambda: bool(np.linalg.norm(ee_positions(observer, fk)[-1] - start) > MOVED_M),
+             f"the push to move the robot {MOVED_M * 1e3:.0f} mm")
         code = bridge.stop(signal.SIGINT)
         time.sleep(0.5)  # the last joint states and statuses
     finally:

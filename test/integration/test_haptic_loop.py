@@ -4,7 +4,7 @@ A scripted 5 N push along +x for 0.3 s reaches the mock Panda's force estimate; 
 publishes it; mbs_sim filters it, swings the pendulum, streams the tip; the bridge makes the
 mock robot follow. Checked here: what no load can change — the swing goes along the push, the
 robot moves the same way, no robot error, calibration holds the untouched pendulum, MbsState
-matches the reference. Delay, RMS and decay are asserted in simulated time (test/harness/test_system_sim.py).
+matches the reference. Delay, RMS and decay: simulated time (test/harness/test_system_sim.py).
 """
 
 from __future__ import annotations

@@ -29,7 +29,10 @@ from vr_support.mirror_sim import (
     state_stamps_ns,
 )
 
+from exucobot_bridge.effort import EffortFilter, EffortFilterConfig
 from exucobot_bridge.harness.transport import THESIS_NETWORK, LinkConfig, StallWindow
+from exucobot_bridge.model import InteractiveModel
+from exucobot_bridge.simulation.sim_session import SimSession, SimSessionConfig
 from exucobot_vr.scene.frame_clock import frames_behind
 
 DELAY_NS = 20_000_000
@@ -82,6 +85,31 @@ def _newest_delivered_step(run: MirrorRun, delay_ns: int) -> np.ndarray:
     arrivals = _arrivals_ns(run, delay_ns)[steps]
     index = np.searchsorted(arrivals, run.frames[:, 0], side="right") - 1
     return np.where(index >= 0, steps[np.maximum(index, 0)], NO_STATE)
+
+
+class _VirtualClock:
+    now_ns = 0
+
+    def __call__(self) -> int:
+        return self.now_ns
+
+
+@pytest.mark.parametrize("state_rate_hz", [100.0, 60.0])
+def test_the_states_go_out_when_mbs_sims_session_says_they_are_due(state_rate_hz: float) -> None:
+    """The harness's schedule is SimSession's (mbs_sim's core), paced by the same clock."""
+    clock = _VirtualClock()
+    session = SimSession(InteractiveModel.load("pendulum"),
+                         EffortFilter(EffortFilterConfig(calibration_samples=1)),
+                         SimSessionConfig(state_rate_hz=state_rate_hz), clock)
+    session.on_pose("panda_link0", (0.3, 0.0, 0.5), 0)
+    session.on_wrench("panda_link0", [0.0] * 6, 0)
+    due_ns = []
+    for tick in range(401):  # 2 s
+        clock.now_ns = tick * 5_000_000
+        if session.tick(clock.now_ns).state_due:
+            due_ns.append(clock.now_ns)
+    assert np.array_equal(due_ns, state_stamps_ns(state_rate_hz, 2_000_000_000))
+    assert len(due_ns) == round(2 * state_rate_hz)
 
 
 @pytest.mark.parametrize("state_rate_hz", [100.0, 60.0])

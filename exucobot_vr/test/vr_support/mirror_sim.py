@@ -1,10 +1,11 @@
 """The VR mirror in simulated time: mbs_sim's state schedule, a seeded link, the real FrameClock
 (and its StateGate), one process, a virtual clock in integer ns.
 
-mbs_sim publishes MbsState on its sample ticks (200 Hz): a state goes out on the first tick at or
-after its due time, and due times advance by the state period, so 100 Hz gives a state every
-10 ms and 60 Hz intervals of 20, 15, 15 ms (60 Hz on average). The publish stamp is the tick's
-time. Each state crosses a :class:`~exucobot_bridge.harness.transport.Link` (delay, loss, stalls,
+mbs_sim publishes MbsState on its sample ticks (200 Hz, the first 5 ms after the start): a state
+goes out on the first tick at or after its due time, and due times advance by the state period,
+so 100 Hz gives a state every 10 ms and 60 Hz intervals of 15, 15, 20 ms (60 Hz on average). The
+publish stamp is the tick's time. (``state_stamps_ns`` is SimSession's rule on a model paced to
+the virtual clock; test_frames_behind_in_simulated_time.py checks it against a SimSession.) Each state crosses a :class:`~exucobot_bridge.harness.transport.Link` (delay, loss, stalls,
 reordering from the scenario's seed) and is offered to the frame clock when it arrives; frames
 are drawn every 1 / vr_fps from ``frame_phase_ns`` on, each recording the state it shows.
 
@@ -35,7 +36,7 @@ def state_stamps_ns(state_rate_hz: float, duration_ns: int) -> np.ndarray:
     period_s = 1.0 / state_rate_hz
     due_s = 0.0
     stamps = []
-    for tick in range(duration_ns // SAMPLE_PERIOD_NS + 1):
+    for tick in range(1, duration_ns // SAMPLE_PERIOD_NS + 1):
         t_ns = tick * SAMPLE_PERIOD_NS
         t_s = t_ns * 1e-9
         if t_s >= due_s - 1e-9:
