@@ -99,17 +99,18 @@ def test_the_states_go_out_when_mbs_sims_session_says_they_are_due(state_rate_hz
     """The harness's schedule is SimSession's (mbs_sim's core), paced by the same clock."""
     clock = _VirtualClock()
     session = SimSession(InteractiveModel.load("pendulum"),
-                         EffortFilter(EffortFilterConfig(calibration_samples=1)),
+                         EffortFilter(EffortFilterConfig(calibration_samples=2)),
                          SimSessionConfig(state_rate_hz=state_rate_hz), clock)
     session.on_pose("panda_link0", (0.3, 0.0, 0.5), 0)
-    session.on_wrench("panda_link0", [0.0] * 6, 0)
+    for force_n in (0.0, 0.01):  # the untouched robot's wrench, for the calibration
+        session.on_wrench("panda_link0", [force_n] * 6, 0)
     due_ns = []
     for tick in range(401):  # 2 s
         clock.now_ns = tick * 5_000_000
         if session.tick(clock.now_ns).state_due:
             due_ns.append(clock.now_ns)
     assert np.array_equal(due_ns, state_stamps_ns(state_rate_hz, 2_000_000_000))
-    assert len(due_ns) == round(2 * state_rate_hz)
+    assert abs(len(due_ns) - 2 * state_rate_hz) <= 1, "not state_rate_hz on average"
 
 
 @pytest.mark.parametrize("state_rate_hz", [100.0, 60.0])

@@ -5,7 +5,9 @@ mbs_sim publishes MbsState on its sample ticks (200 Hz, the first 5 ms after the
 goes out on the first tick at or after its due time, and due times advance by the state period,
 so 100 Hz gives a state every 10 ms and 60 Hz intervals of 15, 15, 20 ms (60 Hz on average). The
 publish stamp is the tick's time. (``state_stamps_ns`` is SimSession's rule on a model paced to
-the virtual clock; test_frames_behind_in_simulated_time.py checks it against a SimSession.) Each state crosses a :class:`~exucobot_bridge.harness.transport.Link` (delay, loss, stalls,
+the virtual clock; test_frames_behind_in_simulated_time.py checks it against a SimSession.)
+
+Each state crosses a :class:`~exucobot_bridge.harness.transport.Link` (delay, loss, stalls,
 reordering from the scenario's seed) and is offered to the frame clock when it arrives; frames
 are drawn every 1 / vr_fps from ``frame_phase_ns`` on, each recording the state it shows.
 
