@@ -1,6 +1,8 @@
 """The mock Panda's user input `/franka/user_wrench` between real processes: a stamped wrench is
-felt `user_wrench_delay_s` after it was sent; an unstamped one is felt on arrival, with one
-warning that names it."""
+never felt before `user_wrench_delay_s` after it was sent; an unstamped one is felt (on arrival),
+with one warning that names it. Judged by the loop's own stamps, so a loaded machine can delay
+the feel but not break the verdict. (How soon after its due time a wrench is felt is the
+user-wrench timing of the simulated-time harness.)"""
 
 from __future__ import annotations
 
@@ -31,6 +33,13 @@ def push(observer: Observer, pub, stamped: bool, force_n: float = 5.0) -> float:
     return first
 
 
+def wait_for_loop_time(observer: Observer, after_s: float) -> None:
+    """Until the bridge has published a wrench stamped after `after_s` (loop time, s)."""
+    observer.wait_for(lambda: any(header_s(r.msg) > after_s
+                                  for r in observer.get("/franka/external_wrench")[-50:]),
+                      120.0, f"the loop's wrench stamped after {after_s:.3f}")
+
+
 def felt_from(observer: Observer, since_s: float) -> float:
     """Loop time (s) at which the published wrench first moved 2.5 N off its rest after `since_s`
     (Franka's convention: the robot reports minus the user's push)."""
@@ -43,7 +52,8 @@ def felt_from(observer: Observer, since_s: float) -> float:
     return float(t[moved[0]])
 
 
-def test_a_stamped_wrench_is_felt_after_the_delay_an_unstamped_one_on_arrival(tmp_path):
+def test_a_stamped_wrench_is_never_felt_before_its_delay_an_unstamped_one_is_felt_and_named(
+        tmp_path):
     observer = Observer({"/franka/external_wrench": WrenchStamped})
     bridge = start_node("mock_panda", tmp_path)
     try:
@@ -51,18 +61,16 @@ def test_a_stamped_wrench_is_felt_after_the_delay_an_unstamped_one_on_arrival(tm
         observer.wait_for(lambda: pub.get_subscription_count() > 0
                           and len(observer.get("/franka/external_wrench")) > 100, 60.0,
                           "DDS discovery of the bridge")
-        time.sleep(0.5)
+        wait_for_loop_time(observer, time.time() + 0.3)  # a rest before the push
         sent = push(observer, pub, stamped=True)
-        time.sleep(0.6)  # released: the timeout (0.2 s) ends it
+        wait_for_loop_time(observer, sent + 1.0)  # released: the timeout (0.2 s) ends it
         felt = felt_from(observer, sent)
-        # not before its due time; the upper bound leaves room for this machine's DDS latency
-        assert sent + DELAY_S - 0.002 <= felt < sent + DELAY_S + 0.1, felt - sent
+        assert felt >= sent + DELAY_S - 0.002, felt - sent  # never before its due time
         assert "header stamp" not in bridge.log()
 
         sent = push(observer, pub, stamped=False)
-        time.sleep(0.6)
-        felt = felt_from(observer, sent)
-        assert felt < sent + 0.1, felt - sent
+        wait_for_loop_time(observer, sent + 1.0)
+        felt_from(observer, sent)  # felt, by arrival
         log = bridge.log()
         assert log.count("user wrench without a header stamp: applied by arrival time") == 1, log
     finally:
