@@ -35,6 +35,7 @@ setup(
             f"recorder = {PACKAGE}.nodes.recorder:main",
             f"effort_replay = {PACKAGE}.nodes.effort_replay:main",
             f"exucobot-report = {PACKAGE}.report.cli:main",
+            f"exucobot-scenario = {PACKAGE}.harness.scenario_cli:main",
         ],
     },
 )

@@ -21,6 +21,7 @@ Nothing reads a clock: the same scenario gives bit-identical series.
 from __future__ import annotations
 
 import time
+from collections.abc import Callable
 from dataclasses import dataclass, replace
 from typing import Any, cast
 
@@ -37,6 +38,7 @@ from exucobot_bridge.model import InteractiveModel
 from exucobot_bridge.robot.backend import CONTROL_PERIOD_NS
 from exucobot_bridge.robot.mock_panda import MockPanda
 from exucobot_bridge.simulation.sim_session import LogEvent, SimSession
+from exucobot_bridge.trajectory.reference_sample import ReferenceSample
 
 Array = NDArray[np.float64]
 
@@ -78,6 +80,11 @@ class SystemRun:
     model_start_s: float
     user_wrench_sent: int
     wall_s: float
+    samples: tuple[ReferenceSample, ...] = ()
+    """every sample sent, in order (kept when `keep_messages`)"""
+    bridge_published: tuple[tuple[str, Array, str], ...] = ()
+    """(topic, the loop's state record at that tick, last error) of every pose, wrench and
+    status the bridge node published (kept when `keep_messages`)"""
 
     @property
     def fault(self) -> str:
@@ -124,9 +131,14 @@ def _user_wrenches(scenario: Scenario) -> tuple[NDArray[np.int64], Array]:
     return np.round(schedule.due_s * 1e9).astype(np.int64), values
 
 
-def run(scenario: Scenario) -> SystemRun:
+def run(scenario: Scenario, keep_messages: bool = False,
+        on_second: Callable[[int], None] | None = None) -> SystemRun:
     """Run `scenario`; see the module docstring. A robot fault ends nothing: it is counted and
-    named in the result (`fault`), and the run goes on as the system would."""
+    named in the result (`fault`), and the run goes on as the system would.
+
+    keep_messages: keep every sample and every message the bridge published, for a recording
+    (harness/run_recording.py). on_second: called with the robot second after each simulated
+    second (progress, memory sampling in a soak)."""
     started = time.perf_counter()
     sc = scenario
     loop_config = replace(sc.loop, realtime=False, scripted_push=sc.push,
@@ -157,6 +169,10 @@ def run(scenario: Scenario) -> SystemRun:
     sent_pos: list[tuple[float, float, float]] = []
     sent_sim: list[float] = []
     events: list[tuple[float, str, str]] = []
+    samples: list[ReferenceSample] = []
+    published_rows: list[tuple[str, Array, str]] = []
+    topics = {"pose": "/franka/ee_pose", "wrench": "/franka/external_wrench",
+              "status": "/franka/status"}
     record = np.zeros(L.STATE_WORDS)
     ints = record.view(np.int64)
     periods = {"sample": round(1e9 / sc.session.sample_rate_hz),
@@ -202,6 +218,8 @@ def run(scenario: Scenario) -> SystemRun:
                 sent_s.append(now_s)
                 sent_pos.append(tick.sample.position_base_m)
                 sent_sim.append(tick.sample.sim_time_s)
+                if keep_messages:
+                    samples.append(tick.sample)
                 if user_start_ns is None and len(user_due_ns):
                     user_start_ns = now_ns + round(sc.user_wrench_start_s * 1e9)
         # --- the replayer
@@ -217,6 +235,9 @@ def run(scenario: Scenario) -> SystemRun:
         for name in ("pose", "wrench", "status"):
             if now_ns >= next_pub[name]:
                 next_pub[name] += periods[name]
+                if keep_messages:
+                    published_rows.append((topics[name], record.copy(),
+                                           channels.read_text()["last_error"]))
                 if name == "pose":
                     links["pose"].send(now_ns, ("panda_link0",
                                                 record[L.S_POS:L.S_POS + 3].copy()))
@@ -232,6 +253,8 @@ def run(scenario: Scenario) -> SystemRun:
         published[k] = record[L.S_WRENCH:L.S_WRENCH + 6]
         fill[k], state[k] = ints[L.S_FILL], ints[L.S_STATE]
         force[k] = rotation @ model.applied_force_mbs_n
+        if on_second is not None and (k + 1) % 1000 == 0:
+            on_second((k + 1) // 1000)
     model.close()
     counters = {name: int(ints[word]) for name, word in COUNTERS.items()}
     start_events = [t for t, _, text in events if text.endswith("simulation running")]
@@ -242,7 +265,7 @@ def run(scenario: Scenario) -> SystemRun:
         channels.read_text()["last_error"], tuple(events),
         {name: link.stats for name, link in links.items()},
         start_events[0] if start_events else float("nan"), user_next,
-        time.perf_counter() - started)
+        time.perf_counter() - started, tuple(samples), tuple(published_rows))
 
 
 def runs_identical(a: SystemRun, b: SystemRun) -> bool:

@@ -1,0 +1,76 @@
+"""A simulated-time run as the MCAP the recorder writes, so `exucobot-report` reads it.
+
+The same topics, types, schemas and offered QoS as a recording of the real nodes:
+/exucobot/reference (mbs_sim's samples), /franka/ee_pose, /franka/external_wrench and
+/franka/status (the bridge node's messages, built by the node's own conversions from the loop's
+state record of that tick). Log and publish times are the senders' clocks in the run (robot
+time for the bridge, the simulation PC's for mbs_sim).
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+from geometry_msgs.msg import PoseStamped, WrenchStamped
+from rclpy.serialization import serialize_message
+
+from exucobot_bridge.harness.system_sim import SystemRun
+from exucobot_bridge.loop import loop_layout as L
+from exucobot_bridge.loop.loop_process import LoopSnapshot
+from exucobot_bridge.nodes import conversions as conv
+from exucobot_bridge.nodes.franka_bridge import STATE_QOS
+from exucobot_bridge.nodes.mbs_sim import REFERENCE_QOS
+from exucobot_bridge.nodes.recorder import offered_qos
+from exucobot_bridge.recording.qos_yaml import offered_qos_yaml
+from exucobot_bridge.recording.session_writer import ChannelSpec, SessionWriter
+from exucobot_interfaces.msg import StreamerStatus
+
+FRAME = "panda_link0"
+CHANNELS = (("/exucobot/reference", "exucobot_interfaces/msg/ReferenceSample", REFERENCE_QOS),
+            ("/franka/ee_pose", "geometry_msgs/msg/PoseStamped", STATE_QOS),
+            ("/franka/external_wrench", "geometry_msgs/msg/WrenchStamped", STATE_QOS),
+            ("/franka/status", "exucobot_interfaces/msg/StreamerStatus", STATE_QOS))
+
+
+def _status_msg(snap: LoopSnapshot, last_error: str) -> StreamerStatus:
+    msg = StreamerStatus()
+    msg.header.stamp = conv.time_msg(snap.int(L.S_WALL_TIME_NS))
+    msg.header.frame_id = FRAME
+    msg.state = L.STATE_NAMES[snap.int(L.S_STATE)]
+    msg.buffer_fill, msg.buffer_target = snap.int(L.S_FILL), snap.int(L.S_TARGET)
+    msg.underruns, msg.late_samples = snap.int(L.S_UNDERRUNS), snap.int(L.S_LATE)
+    msg.duplicate_samples = snap.int(L.S_DUPLICATES)
+    msg.dropped_samples = snap.int(L.S_DROPPED)
+    msg.skipped_samples = snap.int(L.S_SKIPPED)
+    msg.rejected_samples = snap.int(L.S_REJECTED)
+    msg.limit_clamps = snap.int(L.S_CLAMPS)
+    msg.drift, msg.skew_factor = float(snap.record[L.S_DRIFT]), float(snap.record[L.S_SKEW])
+    msg.robot_mode = L.ROBOT_MODES[snap.int(L.S_MODE)]
+    msg.command_success_rate = float(snap.record[L.S_SUCCESS])
+    msg.last_error = last_error
+    return msg
+
+
+def write_mcap(run: SystemRun, path: Path) -> int:
+    """Write `run` (made with keep_messages=True) to `path`; returns the messages written."""
+    if not run.samples:
+        raise ValueError("the run kept no messages: run it with keep_messages=True")
+    writer = SessionWriter(Path(path))
+    for topic, type_name, qos in CHANNELS:
+        writer.add_channel(ChannelSpec(topic, type_name, offered_qos_yaml([offered_qos(qos)])))
+    rows: list[tuple[int, str, Any]] = [
+        (s.stamp_ns, "/exucobot/reference", conv.reference_to_msg(s, FRAME)) for s in run.samples]
+    for topic, record, last_error in run.bridge_published:
+        snap = LoopSnapshot(0, record, record.view(np.int64))
+        msg: PoseStamped | WrenchStamped | StreamerStatus = (
+            conv.pose_msg(snap, FRAME) if topic == "/franka/ee_pose" else
+            conv.wrench_msg(snap, FRAME) if topic == "/franka/external_wrench" else
+            _status_msg(snap, last_error))
+        rows.append((snap.int(L.S_WALL_TIME_NS), topic, msg))
+    rows.sort(key=lambda row: row[0])
+    for stamp_ns, topic, msg in rows:
+        writer.write(topic, stamp_ns, stamp_ns, serialize_message(msg))
+    writer.close({"exucobot_harness": {"description": "simulated-time run (harness/system_sim)"}})
+    return len(rows)
