@@ -29,6 +29,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from exucobot_bridge.effort import EffortFilter
+from exucobot_bridge.errors import ConfigError
 from exucobot_bridge.harness.scenario import LINK_NAMES, Scenario
 from exucobot_bridge.harness.transport import Link, LinkStats, link_rng
 from exucobot_bridge.loop import loop_layout as L
@@ -132,13 +133,19 @@ def _user_wrenches(scenario: Scenario) -> tuple[NDArray[np.int64], Array]:
 
 
 def run(scenario: Scenario, keep_messages: bool = False,
-        on_second: Callable[[int], None] | None = None) -> SystemRun:
+        on_second: Callable[[int], None] | None = None, tick_every: int = 1,
+        on_tick: Callable[[int, Array], None] | None = None) -> SystemRun:
     """Run `scenario`; see the module docstring. A robot fault ends nothing: it is counted and
     named in the result (`fault`), and the run goes on as the system would.
 
     keep_messages: keep every sample and every message the bridge published, for a recording
     (harness/run_recording.py). on_second: called with the robot second after each simulated
-    second (progress, memory sampling in a soak)."""
+    second (progress, memory sampling in a soak). tick_every: keep every n-th tick's row of
+    the per-tick series (a long soak need not keep 1 kHz series). on_tick: called after every
+    loop tick with the robot time since the start (ns) and the loop's state record (read it,
+    do not keep it: it is rewritten every tick)."""
+    if not isinstance(tick_every, int) or tick_every < 1:
+        raise ConfigError(f"tick_every={tick_every!r} must be a whole number >= 1")
     started = time.perf_counter()
     sc = scenario
     loop_config = replace(sc.loop, realtime=False, scripted_push=sc.push,
@@ -161,10 +168,11 @@ def run(scenario: Scenario, keep_messages: bool = False,
     user_next = 0
 
     n = round(sc.duration_s * 1000.0)
-    reference, measured = np.zeros((n, 3)), np.zeros((n, 3))
-    twist, published = np.zeros((n, 6)), np.zeros((n, 6))
-    force = np.zeros((n, 3))
-    fill, state = np.zeros(n, dtype=np.int64), np.zeros(n, dtype=np.int64)
+    rows = -(-n // tick_every)
+    reference, measured = np.zeros((rows, 3)), np.zeros((rows, 3))
+    twist, published = np.zeros((rows, 6)), np.zeros((rows, 6))
+    force = np.zeros((rows, 3))
+    fill, state = np.zeros(rows, dtype=np.int64), np.zeros(rows, dtype=np.int64)
     sent_s: list[float] = []
     sent_pos: list[tuple[float, float, float]] = []
     sent_sim: list[float] = []
@@ -247,19 +255,24 @@ def run(scenario: Scenario, keep_messages: bool = False,
                 else:
                     links["status"].send(now_ns, (L.ROBOT_MODES[int(ints[L.S_MODE])],
                                                   channels.read_text()["last_error"]))
-        reference[k] = record[L.S_REF_POS:L.S_REF_POS + 3]
-        measured[k] = record[L.S_POS:L.S_POS + 3]
-        twist[k] = record[L.S_TWIST:L.S_TWIST + 6]
-        published[k] = record[L.S_WRENCH:L.S_WRENCH + 6]
-        fill[k], state[k] = ints[L.S_FILL], ints[L.S_STATE]
-        force[k] = rotation @ model.applied_force_mbs_n
+        if on_tick is not None:
+            on_tick(now_ns, record)
+        if k % tick_every == 0:
+            row = k // tick_every
+            reference[row] = record[L.S_REF_POS:L.S_REF_POS + 3]
+            measured[row] = record[L.S_POS:L.S_POS + 3]
+            twist[row] = record[L.S_TWIST:L.S_TWIST + 6]
+            published[row] = record[L.S_WRENCH:L.S_WRENCH + 6]
+            fill[row], state[row] = ints[L.S_FILL], ints[L.S_STATE]
+            force[row] = rotation @ model.applied_force_mbs_n
         if on_second is not None and (k + 1) % 1000 == 0:
             on_second((k + 1) // 1000)
     model.close()
     counters = {name: int(ints[word]) for name, word in COUNTERS.items()}
     start_events = [t for t, _, text in events if text.endswith("simulation running")]
     return SystemRun(
-        np.asarray(np.arange(n) * 1e-3, dtype=np.float64), reference, measured, twist,
+        np.asarray(np.arange(0, n, tick_every) * 1e-3, dtype=np.float64), reference, measured,
+        twist,
         published, force, fill, state,
         np.array(sent_s), np.array(sent_pos).reshape(-1, 3), np.array(sent_sim), counters,
         channels.read_text()["last_error"], tuple(events),
