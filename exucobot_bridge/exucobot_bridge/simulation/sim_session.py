@@ -9,8 +9,7 @@ One session of an interactive model driven by the robot:
 * **running** — on each sample tick the filtered wrench (base → MBS) is applied at the UIP, the
   model is paced to real time (:class:`RealtimePacer`; falling behind by more than `max_lag_s`
   is reported, at most once a second), and the UIP motion, mapped into the base frame, is the
-  next :class:`ReferenceSample`; states are due every 1/`state_rate_hz` of simulation time,
-  on sample ticks (60 of 200 Hz: intervals of 15 and 20 ms, 60 Hz on average);
+  next :class:`ReferenceSample`; states are due by :class:`StateSchedule`;
 * **paused** — while the robot reports a reflex; after recovery the session waits for a new
   start pose and re-anchors the mapping there (the model continues where it was).
 
@@ -35,6 +34,7 @@ from exucobot_bridge.errors import ConfigError
 from exucobot_bridge.frames.mbs_base_mapping import MbsBaseMapping
 from exucobot_bridge.model import InteractiveModel
 from exucobot_bridge.simulation.realtime_pacer import ClockNs, RealtimePacer
+from exucobot_bridge.simulation.state_schedule import StateSchedule
 from exucobot_bridge.trajectory.reference_sample import ReferenceSample
 
 LOG_REPEAT_NS = 1_000_000_000
@@ -132,7 +132,7 @@ class SimSession:
         self.rejected_wrenches = 0
         self._robot_mode = ""
         self._last_sample_sim_s = 0.0
-        self._next_state_sim_s = 0.0
+        self.state_schedule = StateSchedule(config.state_rate_hz)
         self._matched_since_ns: int | None = None
         self._waiting_since_ns: int | None = None
         self._waiting_reported_ns: int | None = None
@@ -287,18 +287,7 @@ class SimSession:
         sample = ReferenceSample.from_arrays(
             self.sequence, uip.sim_time_s, duration_s, now_ns, motion.position_base_m,
             motion.velocity_base_m_s, motion.acceleration_base_m_s2)
-        return sample, self._state_due(uip.sim_time_s)
-
-    def _state_due(self, sim_time_s: float) -> bool:
-        """Due times advance by the state period, so the average rate is state_rate_hz even when
-        it does not divide sample_rate_hz; a simulation time far before the due time (a
-        restarted model) is due at once."""
-        period_s = 1.0 / self.config.state_rate_hz
-        due_s = self._next_state_sim_s
-        if sim_time_s >= due_s - 1e-9 or sim_time_s < due_s - 2.0 * period_s:
-            self._next_state_sim_s = max(due_s + period_s, sim_time_s + 0.5 * period_s)
-            return True
-        return False
+        return sample, self.state_schedule.due(uip.sim_time_s)
 
     def waiting_summary(self) -> str:
         """Why a session that never ran did not (for the exit line)."""

@@ -4,8 +4,8 @@
 mbs_sim publishes MbsState on its sample ticks (200 Hz, the first 5 ms after the start): a state
 goes out on the first tick at or after its due time, and due times advance by the state period,
 so 100 Hz gives a state every 10 ms and 60 Hz intervals of 15, 15, 20 ms (60 Hz on average). The
-publish stamp is the tick's time. (``state_stamps_ns`` is SimSession's rule on a model paced to
-the virtual clock; test_frames_behind_in_simulated_time.py checks it against a SimSession.)
+publish stamp is the tick's time. (``state_stamps_ns`` applies SimSession's StateSchedule on a model
+paced to the virtual clock; test_frames_behind_in_simulated_time.py checks it against a SimSession.)
 
 Each state crosses a :class:`~exucobot_bridge.harness.transport.Link` (delay, loss, stalls,
 reordering from the scenario's seed) and is offered to the frame clock when it arrives; frames
@@ -24,6 +24,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from exucobot_bridge.harness.transport import Link, LinkConfig, link_rng
+from exucobot_bridge.simulation.state_schedule import StateSchedule
 from exucobot_vr.scene.frame_clock import Arrival, FrameClock, FrameClockConfig, FrameCounters
 from exucobot_vr.scene.state_gate import GateCounters
 
@@ -35,16 +36,9 @@ NO_STATE = -1
 
 def state_stamps_ns(state_rate_hz: float, duration_ns: int) -> np.ndarray:
     """Publish stamps (ns) of mbs_sim's states over ``duration_ns``: its rule, on its ticks."""
-    period_s = 1.0 / state_rate_hz
-    due_s = 0.0
-    stamps = []
-    for tick in range(1, duration_ns // SAMPLE_PERIOD_NS + 1):
-        t_ns = tick * SAMPLE_PERIOD_NS
-        t_s = t_ns * 1e-9
-        if t_s >= due_s - 1e-9:
-            due_s = max(due_s + period_s, t_s + 0.5 * period_s)
-            stamps.append(t_ns)
-    return np.array(stamps, dtype=np.int64)
+    schedule = StateSchedule(state_rate_hz)
+    ticks_ns = np.arange(1, duration_ns // SAMPLE_PERIOD_NS + 1) * SAMPLE_PERIOD_NS
+    return np.array([t for t in ticks_ns if schedule.due(t * 1e-9)], dtype=np.int64)
 
 
 @dataclass(frozen=True)
