@@ -64,9 +64,9 @@ CATCH_UP_LIMIT_S = 0.5
 
 # SCHED_FIFO priority of a lockstep simulator, when permitted. libfranka gives up on a state
 # that has not come within 1 s (its UDP receive timeout: a NetworkException ends the motion),
-# and in lockstep the simulator is the one party with a deadline: with the CPU shared among
-# niced real-time loops and test suites it was once descheduled for 1.4 s, a robot error no
-# command caused. It waits in select() between commands, so it never holds a CPU for long.
+# and in lockstep the simulator is the one party with a deadline: on a CPU shared with other
+# niced loops and test suites a niced process can be descheduled for longer than that, a robot
+# error no command caused. It waits in select() between commands, so it holds no CPU for long.
 LOCKSTEP_RT_PRIORITY = 10
 
 READY_MARKER = "Connect to the server using"
