@@ -221,15 +221,15 @@ def run(scenario: Scenario, keep_messages: bool = False,
             tick = session.tick(sim_clock.now_ns, 0)
             for event in tick.events:
                 log(now_s, event)
-            if tick.sample is not None:
-                links["reference"].send(now_ns, tick.sample)
+            for sample in tick.samples:
+                links["reference"].send(now_ns, sample)
                 sent_s.append(now_s)
-                sent_pos.append(tick.sample.position_base_m)
-                sent_sim.append(tick.sample.sim_time_s)
+                sent_pos.append(sample.position_base_m)
+                sent_sim.append(sample.sim_time_s)
                 if keep_messages:
-                    samples.append(tick.sample)
-                if user_start_ns is None and len(user_due_ns):
-                    user_start_ns = now_ns + round(sc.user_wrench_start_s * 1e9)
+                    samples.append(sample)
+            if tick.samples and user_start_ns is None and len(user_due_ns):
+                user_start_ns = now_ns + round(sc.user_wrench_start_s * 1e9)
         # --- the replayer
         while (user_start_ns is not None and user_next < len(user_due_ns)
                and user_start_ns + user_due_ns[user_next] <= now_ns):

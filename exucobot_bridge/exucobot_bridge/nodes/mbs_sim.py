@@ -148,8 +148,8 @@ class MbsSim(Node):
         tick = self.session.tick(time.time_ns(), self._ref_pub.get_subscription_count())
         for event in tick.events:
             self._log(event)
-        if tick.sample is not None:
-            self._ref_pub.publish(conv.reference_to_msg(tick.sample, self.base_frame))
+        for sample in tick.samples:
+            self._ref_pub.publish(conv.reference_to_msg(sample, self.base_frame))
         if tick.state_due:
             self._state_pub.publish(conv.mbs_state_to_msg(
                 self.model.system_state(), self.model.steps_taken, time.time_ns(),

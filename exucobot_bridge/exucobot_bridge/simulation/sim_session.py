@@ -32,7 +32,7 @@ from numpy.typing import ArrayLike, NDArray
 from exucobot_bridge.effort import EffortFilter
 from exucobot_bridge.errors import ConfigError
 from exucobot_bridge.frames.mbs_base_mapping import MbsBaseMapping
-from exucobot_bridge.model import InteractiveModel
+from exucobot_bridge.model import InteractiveModel, UipState
 from exucobot_bridge.simulation.realtime_pacer import ClockNs, RealtimePacer
 from exucobot_bridge.simulation.state_schedule import StateSchedule
 from exucobot_bridge.trajectory.reference_sample import ReferenceSample
@@ -106,12 +106,49 @@ class LogEvent:
 
 @dataclass(frozen=True)
 class SessionTick:
-    """What one sample tick produced: the sample to send (None while waiting or paused, or
-    when no simulation time passed), whether a state is due, and what to log."""
+    """What one sample tick produced: the samples to send, in order (none while waiting or
+    paused or when no simulation time passed; one normally; one per sample period after a
+    stall of the timer), whether a state is due, and what to log."""
 
-    sample: ReferenceSample | None
+    samples: tuple[ReferenceSample, ...]
     state_due: bool
     events: tuple[LogEvent, ...]
+
+    @property
+    def sample(self) -> ReferenceSample | None:
+        """The last sample of the tick (None if none)."""
+        return self.samples[-1] if self.samples else None
+
+
+class _SampledAdvance:
+    """What the pacer drives: the model, advanced in chunks of one sample period when it has
+    to catch up by more than 1.5 periods, the UIP motion kept after each chunk. After a stall
+    the simulation then sends one sample per period (a burst the bridge's lag recovery takes)
+    instead of one sample spanning the stall, which the bridge refuses beyond
+    `streamer.max_duration_s`."""
+
+    def __init__(self, model: InteractiveModel, period_s: float) -> None:
+        self.model = model
+        self.period_s = period_s
+        self.points: list[UipState] = []
+
+    @property
+    def sim_time_s(self) -> float:
+        return self.model.sim_time_s
+
+    def advance_to(self, sim_time_s: float) -> int:
+        steps = 0
+        while sim_time_s - self.model.sim_time_s > 1.5 * self.period_s:
+            taken = self.model.advance_to(self.model.sim_time_s + self.period_s)
+            if taken == 0:
+                break
+            steps += taken
+            self.points.append(self.model.uip_state())
+        taken = self.model.advance_to(sim_time_s)
+        if taken:
+            steps += taken
+            self.points.append(self.model.uip_state())
+        return steps
 
 
 class SimSession:
@@ -212,11 +249,11 @@ class SimSession:
         subscriptions; see the module docstring."""
         events: list[LogEvent] = []
         if self.phase is Phase.PAUSED:
-            return SessionTick(None, False, ())
+            return SessionTick((), False, ())
         if self.mapping is None and not self._try_start(now_ns, subscribers, events):
-            return SessionTick(None, False, tuple(events))
-        sample, state_due = self._advance(now_ns, events)
-        return SessionTick(sample, state_due, tuple(events))
+            return SessionTick((), False, tuple(events))
+        samples, state_due = self._advance(now_ns, events)
+        return SessionTick(samples, state_due, tuple(events))
 
     def _subscribers_settled(self, now_ns: int, subscribers: int) -> bool:
         if self.config.wait_for_subscribers == 0 or self.sequence > 0:
@@ -266,28 +303,32 @@ class SimSession:
                                        " m: simulation running"))
         return True
 
-    def _advance(self, now_ns: int, events: list[LogEvent]) -> tuple[ReferenceSample | None, bool]:
+    def _advance(self, now_ns: int,
+                 events: list[LogEvent]) -> tuple[tuple[ReferenceSample, ...], bool]:
         assert self.mapping is not None
         wrench = self.effort.output(now_ns)
         self.model.set_wrench(self.mapping.vector_to_mbs(wrench.force_base_n))
-        report = self.pacer.advance(self.model)
+        advance = _SampledAdvance(self.model, 1.0 / self.config.sample_rate_hz)
+        report = self.pacer.advance(advance)
         if report.behind:
             self.behind_reports += 1
             if not self._rate_limited("behind", now_ns):
                 events.append(LogEvent("warn", "simulation behind real time by "
                                                f"{report.lag_s * 1e3:.1f} ms"))
-        uip = self.model.uip_state()
-        duration_s = uip.sim_time_s - self._last_sample_sim_s
-        if duration_s <= 0.0:
-            return None, False
-        self._last_sample_sim_s = uip.sim_time_s
-        motion = self.mapping.motion_to_base(uip.position_m, uip.velocity_m_s,
-                                             uip.acceleration_m_s2)
-        self.sequence += 1
-        sample = ReferenceSample.from_arrays(
-            self.sequence, uip.sim_time_s, duration_s, now_ns, motion.position_base_m,
-            motion.velocity_base_m_s, motion.acceleration_base_m_s2)
-        return sample, self.state_schedule.due(uip.sim_time_s)
+        samples: list[ReferenceSample] = []
+        for uip in advance.points:
+            duration_s = uip.sim_time_s - self._last_sample_sim_s
+            if duration_s <= 0.0:
+                continue
+            self._last_sample_sim_s = uip.sim_time_s
+            motion = self.mapping.motion_to_base(uip.position_m, uip.velocity_m_s,
+                                                 uip.acceleration_m_s2)
+            self.sequence += 1
+            samples.append(ReferenceSample.from_arrays(
+                self.sequence, uip.sim_time_s, duration_s, now_ns, motion.position_base_m,
+                motion.velocity_base_m_s, motion.acceleration_base_m_s2))
+        state_due = bool(samples) and self.state_schedule.due(samples[-1].sim_time_s)
+        return tuple(samples), state_due
 
     def waiting_summary(self) -> str:
         """Why a session that never ran did not (for the exit line)."""

@@ -133,6 +133,19 @@ def test_falling_behind_real_time_is_counted_and_reported_at_most_once_a_second(
     assert sum("behind real time" in e.text for e in events) == 1
 
 
+def test_after_a_stalled_timer_one_sample_per_period_covers_the_stall(clock) -> None:
+    session = make_session(clock)
+    session.on_pose(FRAME, START_M, clock.now_ns)
+    calibrate(session, clock)
+    for _ in range(3):
+        tick(session, clock)
+    clock.now_ns += 300_000_000  # 0.3 s without a tick: more than streamer.max_duration_s
+    samples = session.tick(clock.now_ns, 0).samples
+    assert len(samples) == 60
+    assert [s.sequence for s in samples] == list(range(3, 63))
+    assert all(s.duration_s == pytest.approx(0.005, abs=1e-9) for s in samples)
+
+
 @pytest.mark.parametrize(("field", "value", "message"), [
     ("sample_rate_hz", 0.0, "sample_rate_hz=0.0 must be in"),
     ("wait_for_subscribers", -1, r"wait_for_subscribers=-1 must be in \[0, 100\]"),
