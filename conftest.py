@@ -1,8 +1,8 @@
 """Settings for every test of the workspace.
 
 Property-based tests run a fixed set of examples: Hypothesis draws new examples on every run
-unless told otherwise, so a CI run could fail on an example no earlier run tried (it did,
-2026-12-13, in test_mock_panda). `derandomize` makes the examples a function of the test alone.
+unless told otherwise, so a CI run could fail on an example no earlier run tried (it did once,
+in test_mock_panda). `derandomize` makes the examples a function of the test alone.
 Explore with new examples: `HYPOTHESIS_PROFILE=explore make test`.
 
 Stale Fast DDS shared-memory segments are removed before the session: every process the tests

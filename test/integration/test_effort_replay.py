@@ -203,8 +203,8 @@ def test_replay_straight_into_mbs_sim_swings_the_pendulum_the_robot_follows(tmp_
                             "-p", f"output_topic:={TOPIC}", "-p", "sign:=1.0",
                             "-p", "zero_from_first_s:=0.0",
                             "-p", "start_after_topic:=/franka/ee_pose", "-p", "delay_s:=1.0",
-                            # mbs_sim and this observer: matched late, mbs_sim calibrated on
-                            # the push itself once (fresh-clone run, 2026-12-13)
+                            # mbs_sim and this observer: matched late, mbs_sim calibrates on
+                            # the push itself
                             "-p", "wait_for_subscribers:=2", params_file=None)
         procs.append(replay)
         assert replay.popen.wait(90) == 0, replay.log()

@@ -63,9 +63,9 @@ _W, _P, _H, _R, _S = (
 
 # A late tick (the robot held the last command) re-plans the blend from where the robot went
 # only when no blend is running or the loop stalled this long, s. Re-planned at every late tick,
-# a blend never played out: with the loop late at most ticks (a non-real-time kernel, no
-# niceness, a loaded machine) its offset grew to ±37 mm around a ±35 mm swing on the mock
-# Panda, to 0.4 m in the unit test (2026-12-13). With drift_policy 'measured' no late tick
+# a blend never plays out: with the loop late at most ticks (a non-real-time kernel, no
+# niceness, a loaded machine) its offset grows without bound (CHANGELOG: the late-tick blend
+# re-plan; test_streamer's late-loop regression test). With drift_policy 'measured' no late tick
 # re-plans: the bounded correction brings the position back (a re-plan there also reset the
 # blend's position offset to zero and the velocity grew without bound).
 _REPLAN_STALL_S = 0.02

@@ -211,9 +211,8 @@ def test_a_loop_late_at_most_ticks_keeps_the_robot_on_the_simulations_path(drift
     4.7 / 2.3 mm, 0.32 / 0.34 m/s without). Before the fix every late tick re-planned the
     blend, which so never played out: 395 mm off and 0.67 m/s with 'reference', 662 mm and
     1.6 m/s with 'measured' (there the blend's position offset was also reset to zero and the
-    drift correction counted as a wish). Seen 2026-12-13 with the loop at niceness 0 on a
-    loaded machine: franky-sim swung ±130 mm around a ±5 mm reference, the mock Panda carried
-    ±37 mm of blend around a ±35 mm swing."""
+    drift correction counted as a wish). On a loaded machine with the loop at niceness 0 this
+    made franky-sim swing far around a small reference (CHANGELOG)."""
     peak_speed, off_path = _late_loop_run(drift, misses)
     swing_peak_m_s = 2 * math.pi * 1.2 * 0.03
     assert peak_speed < 2.0 * swing_peak_m_s, peak_speed
