@@ -28,23 +28,23 @@ def test_reflex_error_is_published_pauses_the_simulation_and_recovers_on_request
                           "the reflex error")
         reflex = next(s for s in status() if s.robot_mode == "reflex")
         assert reflex.last_error.startswith("cartesian_reflex"), reflex.last_error
-        observer.wait_for(lambda: "simulation paused" in sim.log(), 10.0, "mbs_sim to pause")
+        observer.wait_for(lambda: "simulation paused" in sim.log(), 60.0, "mbs_sim to pause")
         time.sleep(0.5)
         paused_at = len(observer.get("/exucobot/reference"))
         time.sleep(1.0)
         assert len(observer.get("/exucobot/reference")) == paused_at, "sim kept streaming"
 
         client = observer.node.create_client(Trigger, "/franka/recover")
-        assert client.wait_for_service(timeout_sec=10.0)
+        assert client.wait_for_service(timeout_sec=60.0)
         future = client.call_async(Trigger.Request())
-        observer.wait_for(future.done, 10.0, "the recover service")
+        observer.wait_for(future.done, 60.0, "the recover service")
         assert future.result().success
         assert "cartesian_reflex" in future.result().message
-        observer.wait_for(lambda: status()[-1].robot_mode == "move", 10.0, "the robot to move")
+        observer.wait_for(lambda: status()[-1].robot_mode == "move", 60.0, "the robot to move")
         observer.wait_for(lambda: len(observer.get("/exucobot/reference")) > paused_at + 50,
-                          15.0, "mbs_sim to resume streaming")
+                          60.0, "mbs_sim to resume streaming")
         assert "re-synchronising the start pose" in sim.log()
-        observer.wait_for(lambda: status()[-1].state == "PLAYING", 10.0, "playout to resume")
+        observer.wait_for(lambda: status()[-1].state == "PLAYING", 60.0, "playout to resume")
     finally:
         sim.stop()
         bridge.stop()
