@@ -262,9 +262,8 @@ def test_pendulum_push_swings_the_reference_and_the_simulated_robot_meets_its_pe
                     loop.channels.state.read_into(record)
                     session.on_wrench("panda_link0", record[L.S_WRENCH:L.S_WRENCH + 6], now_ns)
                 if now_ns % sample_period_ns == 0:
-                    tick = session.tick(now_ns)
-                    if tick.sample is not None:
-                        in_flight.append((now_ns + CONTROL_PERIOD_NS, tick.sample))
+                    for sample in session.tick(now_ns).samples:
+                        in_flight.append((now_ns + CONTROL_PERIOD_NS, sample))
                 loop.tick()
             loop.finish()
     finally:
