@@ -4,6 +4,7 @@
 from __future__ import annotations
 
 import time
+from concurrent.futures import ThreadPoolExecutor
 from pathlib import Path
 
 import numpy as np
@@ -22,11 +23,11 @@ STALL_EVERY = 100   # commands
 STALL_S = 0.05      # wall-clock s; on 1 ms deadlines the robot clock would run on 50 ms
 
 
-def play_commands(log_path: Path, stall: bool) -> tuple[np.ndarray, np.ndarray, str]:
-    """COMMANDS twists (a half sine along +y, 50 mm/s peak) → robot times (ns) of the states,
-    the final joint positions, franky-sim's log. `stall`: the client sleeps STALL_S of wall
-    time every STALL_EVERY commands."""
-    with fr3_lockstep(log_path) as run:
+def play_commands(sim: FrankySim, stall: bool) -> tuple[np.ndarray, np.ndarray]:
+    """COMMANDS twists (a half sine along +y, 50 mm/s peak) on a fresh lockstep `sim` → robot
+    times (ns) of the states, the final joint positions. `stall`: the client sleeps STALL_S of
+    wall time every STALL_EVERY commands."""
+    with fr3_lockstep(sim=sim) as run:
         times = []
         twist = np.zeros(6)
         for k in range(COMMANDS):
@@ -36,13 +37,22 @@ def play_commands(log_path: Path, stall: bool) -> tuple[np.ndarray, np.ndarray, 
                 time.sleep(STALL_S)
         q = run.backend.state.q_rad.copy()
         assert run.backend.state.control_command_success_rate == 1.0
-    return np.array(times), q, log_path.read_text()
+    return np.array(times), q
 
 
 def test_each_command_advances_robot_time_by_one_ms_and_a_stalling_client_changes_nothing(
         tmp_path: Path) -> None:
-    calm_times, calm_q, calm_log = play_commands(tmp_path / "calm.log", stall=False)
-    stalled_times, stalled_q, stalled_log = play_commands(tmp_path / "stalled.log", stall=True)
+    sims = [FrankySim(next_loopback_address(), tmp_path / f"{name}.log", lockstep=True)
+            for name in ("calm", "stalled")]
+    try:
+        with ThreadPoolExecutor(len(sims)) as pool:  # both start at once: MuJoCo's load is slow
+            list(pool.map(FrankySim.start, sims))
+        calm_times, calm_q = play_commands(sims[0], stall=False)
+        stalled_times, stalled_q = play_commands(sims[1], stall=True)
+    finally:
+        for sim in sims:
+            sim.stop()
+    calm_log, stalled_log = (sim.log() for sim in sims)
     for times in (calm_times, stalled_times):
         assert np.all(np.diff(times) == 1_000_000), np.unique(np.diff(times))
     # the same commands from the same start: bit-identical joints, however the client was late
