@@ -33,3 +33,21 @@ def write_result(name: str, payload: dict[str, object]) -> Path:
     path.write_text(json.dumps(payload, indent=2, default=float) + "\n")
     print(f"wrote {path}")
     return path
+
+
+def failure_reason(exc: BaseException) -> str:
+    """One line naming why a session failed: the exception's type and its message's first
+    line (a NodeExited message ends with the node's log, which stays in the session's logs)."""
+    text = str(exc).strip().splitlines()
+    return f"{type(exc).__name__}: {text[0] if text else '(no message)'}"
+
+
+def failed_sessions_note(reasons: list[str], sessions: int) -> str:
+    """'n of m sessions failed: reason; reason' ('' if none failed), for BENCHMARKS.md."""
+    if not reasons:
+        return ""
+    counted: dict[str, int] = {}
+    for reason in reasons:
+        counted[reason] = counted.get(reason, 0) + 1
+    why = "; ".join(f"{r} (×{n})" if n > 1 else r for r, n in counted.items())
+    return f"{len(reasons)} of {sessions} sessions failed: {why}"
