@@ -103,9 +103,10 @@ def observed_from_the_start(result: SessionResult) -> str | None:
     poses = result.observer.get("/franka/ee_pose")
     if not refs or not poses:
         return "no reference samples or no poses at all"
-    if refs[0].msg.sequence > 1:
-        return (f"reference samples 1 to {refs[0].msg.sequence - 1} (the first it saw was "
-                f"number {refs[0].msg.sequence})")
+    first = refs[0].msg.sequence
+    if first > 1:
+        missed = "reference sample 1" if first == 2 else f"reference samples 1 to {first - 1}"
+        return f"{missed} (the first it saw was number {first})"
     if header_s(poses[0].msg) > header_s(refs[0].msg) - 0.2:
         return "the robot's poses before the simulation started (the first pose seen came later)"
     if result.replay is not None:
