@@ -17,6 +17,7 @@ from pathlib import Path
 
 import numpy as np
 
+from exucobot_bridge.analysis.tracking import crossing_delays_s
 from exucobot_bridge.harness.session import SessionSpec, header_s, run_session, summarise
 
 ROOT = Path(__file__).resolve().parent.parent
@@ -78,6 +79,20 @@ def force_to_motion_ms(result, threshold_n: float = 0.5, threshold_m: float = 2e
     return float((p[moved[0], 0] - t_force) * 1e3) if len(moved) else float("nan")
 
 
+def crossing_delay_ms(result) -> float:
+    """Median delay of the EE's x behind the reference's x at level crossings (±50 % of the
+    reference's peak around its first sample), both on their publishers' wall clocks, ms: the
+    estimator bench_system_sim.py uses in simulated time."""
+    _, ref = result.stamps_and("/exucobot/reference", lambda m: (header_s(m), m.position.x))
+    _, ee = result.stamps_and("/franka/ee_pose", lambda m: (header_s(m), m.pose.position.x))
+    if len(ref) < 2 or len(ee) < 2:
+        return float("nan")
+    x0 = ref[0, 1]
+    levels = np.linspace(-0.5, 0.5, 11) * np.abs(ref[:, 1] - x0).max()
+    d = crossing_delays_s(ref[:, 0], ref[:, 1] - x0, ee[:, 0], ee[:, 1] - x0, levels)
+    return float(np.median(d) * 1e3) if len(d) else float("nan")
+
+
 MAX_LAG_MS = 400.0  # report/metrics.py's lag search (max_lag_s=0.4)
 HEADLINE = ("delay_ms", "rms_tracking_error_mm", "force_to_first_command_ms",
             "force_to_first_motion_ms")
@@ -131,8 +146,11 @@ def one_session(name: str, repeat: int, spec: SessionSpec, jitter: bool,
                              relay=["jitter_relay", "-p", f"seed:={repeat}"] if jitter else None)
     except Exception as exc:  # SessionStartMissed, NodeExited, a timeout...: a failed session
         return {"failed": failure_reason(exc)}
+    if not result.observer.get("/franka/status"):
+        return {"failed": "no data: no /franka/status received"}
     try:
         metrics: dict[str, object] = dict(summarise(result))
+        metrics["crossing_delay_ms"] = crossing_delay_ms(result)
         metrics["force_to_first_motion_ms"] = force_to_motion_ms(result)
         metrics["force_to_first_command_ms"] = force_to_command_ms(result)
     except Exception as exc:  # no data to analyse

@@ -22,7 +22,7 @@ from pathlib import Path
 
 ROOT = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(Path(__file__).parent))
-from bench_common import machine_info, write_result  # noqa: E402
+from bench_common import failure_reason, machine_info, write_result  # noqa: E402
 
 from exucobot_bridge.harness.processes import BIN, start_node  # noqa: E402
 from exucobot_bridge.harness.session import SessionSpec, run_session  # noqa: E402
@@ -52,6 +52,19 @@ def main() -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--duration", type=float, default=30.0)
     args = parser.parse_args()
+    try:
+        return measure(args)
+    except Exception as exc:  # a session that raised or left nothing to measure: failed
+        reason = failure_reason(exc)
+        print(f"recording benchmark failed: {reason}", file=sys.stderr)
+        write_result("recording", {
+            "failed": reason, "machine": machine_info(),
+            "table": [["recorder at full load (every topic, bridge pose at 1 kHz requested), "
+                       "effort_replay timing, exucobot-report", f"failed ({reason})", ""]]})
+        return 1
+
+
+def measure(args: argparse.Namespace) -> int:
     os.environ.setdefault("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
     load_before = os.getloadavg()
     with tempfile.TemporaryDirectory() as tmp:

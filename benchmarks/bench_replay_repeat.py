@@ -22,20 +22,42 @@ import numpy as np
 
 ROOT = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(Path(__file__).parent))
-from bench_common import machine_info, write_result  # noqa: E402
+from bench_common import failed_sessions_note, failure_reason, machine_info, write_result  # noqa: E402
 
 from exucobot_bridge.analysis.replay_comparison import replay_difference  # noqa: E402
 from exucobot_bridge.harness.session import SessionSpec, header_s, run_session  # noqa: E402
 
 PUSH = ROOT / "exucobot_bridge" / "data" / "user_push.mcap"
 COMPARED_S = 3.5
+REPLAYED = 695  # wrenches in the bundled push
 FIXED = ("-p", "effort.deadband_threshold:=[1.1, 1.1, 1.1, 0.17, 0.17, 0.17]")
 
 
 def one_run(run_dir: Path, sim_args: tuple[str, ...]) -> dict[str, object]:
+    """One replayed session's series and counts, or {"failed": reason} if the session raised
+    (missed its start, a node exited), left no data or its analysis failed."""
     spec = SessionSpec(duration_s=6.0, push_duration_s=0.0, replay_file=PUSH,
                        replay_delay_s=0.5, sim_args=sim_args)
-    r = run_session(spec, run_dir)
+    try:
+        r = run_session(spec, run_dir)
+    except Exception as exc:  # SessionStartMissed, NodeExited, a timeout: a failed session
+        return {"failed": failure_reason(exc)}
+    missing = [t for t in ("/franka/user_wrench", "/franka/ee_pose", "/exucobot/reference",
+                           "/franka/external_wrench", "/franka/status")
+               if not r.observer.get(t)]
+    if missing:
+        return {"failed": f"no data: nothing received on {', '.join(missing)}"}
+    try:
+        out = analyse(r)
+    except Exception as exc:
+        return {"failed": f"analysis failed: {failure_reason(exc)}"}
+    got = out["user_wrenches_received"]
+    if got is not None and got < REPLAYED:  # type: ignore[operator]
+        out["failed"] = f"incomplete: the bridge received {got} of {REPLAYED} user wrenches"
+    return out
+
+
+def analyse(r) -> dict[str, object]:
     wrenches = r.observer.get("/franka/user_wrench")
     t0 = header_s(wrenches[0].msg)
     poses = r.observer.get("/franka/ee_pose")
@@ -91,9 +113,19 @@ def main() -> int:
     results: dict[str, dict[str, object]] = {}
     for name, sim_args in (("calibrated_deadband", ()), ("fixed_deadband", FIXED)):
         with tempfile.TemporaryDirectory() as tmp:
-            runs = [one_run(Path(tmp) / f"run{i}", sim_args) for i in range(args.runs)]
+            every = [one_run(Path(tmp) / f"run{i}", sim_args) for i in range(args.runs)]
+        runs = [r for r in every if not r.get("failed")]
+        reasons = [str(r["failed"]) for r in every if r.get("failed")]
+        note = failed_sessions_note(reasons, args.runs)
+        if len(runs) < 2:  # no pair to compare: no figure
+            results[name] = {"sessions": args.runs, "sessions_failed": len(reasons),
+                             "failure_reasons": reasons, "failed_note": note, "pairs": 0}
+            print(name, f"failed ({note})", flush=True)
+            continue
         ee, ref = pairwise_mm(runs, "ee_t_s", "ee_xy_m"), pairwise_mm(runs, "ref_t_s", "ref_xy_m")
         results[name] = {
+            "sessions": args.runs, "sessions_failed": len(reasons), "failure_reasons": reasons,
+            "failed_note": note,
             "pairs": len(ee),
             "ee_difference_mm_min_median_max": [min(ee), float(np.median(ee)), max(ee)],
             "reference_difference_mm_min_median_max": [min(ref), float(np.median(ref)),
@@ -116,15 +148,21 @@ def main() -> int:
 
     table = []
     for name, r in results.items():
+        label = name.replace("_", " ")
+        what = (f"same push replayed {args.runs}× into the mock loop, {label}:"
+                " EE / reference difference from the onset, min / median / max of "
+                f"{r['pairs']} pairs (x, y; {COMPARED_S} s)")
+        if not r["pairs"]:
+            table.append([what, f"failed (fewer than 2 complete sessions; {r['failed_note']})",
+                          "< 5 mm (test bound)" if name == "fixed_deadband" else ""])
+            continue
         ee = r["ee_difference_mm_min_median_max"]
         ref = r["reference_difference_mm_min_median_max"]
         assert isinstance(ee, list) and isinstance(ref, list)
-        label = name.replace("_", " ")
-        table.append([f"same push replayed {args.runs}× into the mock loop, {label}:"
-                      " EE / reference difference from the onset, min / median / max of "
-                      f"{r['pairs']} pairs (x, y; {COMPARED_S} s)",
+        table.append([what,
                       f"EE {ee[0]:.2f} / {ee[1]:.2f} / {ee[2]:.2f} mm; reference {ref[0]:.2f} / "
-                      f"{ref[1]:.2f} / {ref[2]:.2f} mm",
+                      f"{ref[1]:.2f} / {ref[2]:.2f} mm"
+                      + (f"; {r['failed_note']}" if r["failed_note"] else ""),
                       "< 5 mm (test bound)" if name == "fixed_deadband" else ""])
         felt = r["impulse_felt_n_s"]
         sent = r["impulse_replayed_n_s"]
@@ -137,7 +175,8 @@ def main() -> int:
         worst = max((m for _, m in filter(None, lateness)), default=float("nan"))
         table.append([f"{label}: user wrenches the bridge received / of them after they were "
                       "due (stamp + 50 ms), per run; replayer's own lateness, worst",
-                      f"{', '.join(map(str, got))} of 695 / {', '.join(map(str, late))}; "
+                      f"{', '.join('n/a' if g is None else str(g) for g in got)} of {REPLAYED} / "
+                      f"{', '.join('n/a' if n is None else str(n) for n in late)}; "
                       f"{worst:.1f} ms", ""])
     write_result("replay_repeat", {
         "table": table,

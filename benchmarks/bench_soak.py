@@ -53,7 +53,8 @@ def skew_key(skew: float) -> str:
 def update_result(key: str, entry: dict[str, object], duration_s: float) -> None:
     """Merge one skew's entry into results/soak.json (locked: two processes may share it)."""
     RESULTS.mkdir(parents=True, exist_ok=True)
-    with open(RESULTS / "soak.lock", "w") as lock:
+    lock = os.open(RESULTS, os.O_RDONLY)  # the results folder itself: no lock file left
+    try:
         fcntl.flock(lock, fcntl.LOCK_EX)
         path = RESULTS / "soak.json"
         results = json.loads(path.read_text()).get("results", {}) if path.exists() else {}
@@ -67,6 +68,8 @@ def update_result(key: str, entry: dict[str, object], duration_s: float) -> None
                       "*_mb_per_h": "MB per simulated hour", "fill*": "samples",
                       "speed": "simulated s per wall s"},
             "machine": machine_info(), "results": dict(sorted(results.items()))})
+    finally:
+        os.close(lock)  # releases the lock
 
 
 def soak(skew: float, duration_s: float) -> dict[str, object]:

@@ -20,10 +20,85 @@ def fmt(value: float, digits: int = 1) -> str:
     return "n/a" if value is None or value != value else f"{value:.{digits}f}"
 
 
+def with_unit(value: float | None, digits: int, unit: str) -> str:
+    text = fmt(value, digits)
+    return text if text == "n/a" else f"{text} {unit}"
+
+
+def failed_note(entry: dict) -> str:
+    """'n of m sessions failed: reasons' of a repeated real-process configuration ('' if none;
+    results written before failures were recorded count every repeat as complete)."""
+    note = entry.get("failed_note")
+    if note is not None:
+        return str(note)
+    reasons = [str(r["failed"]) for r in entry.get("repeats", []) if r.get("failed")]
+    return f"{len(reasons)} of {len(entry['repeats'])} sessions failed: {'; '.join(reasons)}" \
+        if reasons else ""
+
+
 def machine_of(d: dict) -> str:
     m = d.get("machine", {})
     cpu = m.get("cpu") or m.get("cpu_model", "?")
     return f"{cpu}, {m.get('cores', 2)} cores, Python {m.get('python', '?')}"
+
+
+def paired_table(real: dict | None, sim: dict | None) -> list[str]:
+    """The haptic-loop configurations in real processes beside simulated time: the machine's
+    share of the delay is the real-process crossing delay minus the simulated one."""
+    if sim is None:
+        return []
+    real_results = real["results"] if real else {}
+    lines = [
+        "## Haptic loop: real processes beside simulated time",
+        "",
+        f"Simulated: `benchmarks/bench_system_sim.py` ({sim['date'][:10]}), one run of each "
+        "configuration in `harness/system_sim` on a virtual clock (the real mbs_sim core, model, "
+        "control loop and mock Panda; the thesis network as a seeded link), delays on the "
+        "robot's simulated clock: the algorithm's delay. Real: `bench_haptic_loop.py`"
+        + (f" ({real['date'][:10]}, {real.get('repeats', '?')} session(s) per configuration)"
+           if real else " (no result)")
+        + ", publishers' wall clocks. Crossing delay = median delay of the EE's x behind the "
+        "reference's x at level crossings (the same estimator in both); machine's share = real "
+        "− simulated crossing delay. Cross-correlation = the real-process delay of the table "
+        "above.",
+        "",
+        "| configuration | simulated EE / reference delay | real crossing delay | machine's "
+        "share | real cross-correlation delay | RMS after delay simulated / real | simulated "
+        "underruns / skipped / clamps / errors | real underruns (max) / errors (max) | "
+        "harness speed |",
+        "|---|---|---|---|---|---|---|---|---|",
+    ]
+    for key, s in sim["results"].items():
+        r = real_results.get(key)
+        summary = r.get("median_of_repeats", r) if r else None
+        note = failed_note(r) if r else ""
+        if s.get("status") != "complete":
+            simulated = [f"failed ({s.get('reason')})", "", ""]
+        else:
+            c = s["counters"]
+            simulated = [f"{fmt(s['ee_delay_ms'], 1)} / {fmt(s['reference_delay_ms'], 1)} ms",
+                         f"{c['underruns']} / {c['skipped']} / {c['clamps']} / {c['errors']}",
+                         f"{fmt(s['speed'], 2)}×"]
+        if r is None:
+            real_cells = ["no result", "", "", "", ""]
+        elif summary is None:
+            real_cells = [f"failed ({note})", "", "", "", ""]
+        else:
+            crossing = summary.get("crossing_delay_ms")
+            share = (crossing - s["ee_delay_ms"]) if crossing is not None and \
+                s.get("status") == "complete" else None
+            real_cells = [with_unit(crossing, 0, "ms") + (f"; {note}" if note else ""),
+                          with_unit(share, 0, "ms"),
+                          f"{fmt(summary['delay_ms'], 0)} ms",
+                          f"{fmt(summary['rms_tracking_error_mm'], 2)} mm",
+                          f"{fmt(summary.get('underruns_while_playing_max'), 0)} / "
+                          f"{fmt(summary.get('robot_errors_max'), 0)}"]
+        rms_sim = fmt(s.get("rms_after_delay_mm"), 2) if s.get("status") == "complete" else "—"
+        lines.append(f"| {key} | {simulated[0]} | {real_cells[0]} | {real_cells[1]} | "
+                     f"{real_cells[2]} | {rms_sim} / {real_cells[3] or '—'} | {simulated[1]} | "
+                     f"{real_cells[4]} | {simulated[2]} |")
+    lines.append("")
+    return lines
 
 
 def main() -> int:
@@ -68,8 +143,13 @@ def main() -> int:
                  "100hz_fill3_adaptive10_jitter": "≤ 60 ms"}
         for key, r in d["results"].items():
             s = r.get("median_of_repeats", r)
+            note = failed_note(r)
+            if s is None:  # every session failed: no figure, the reason
+                rows.append(("haptic_loop", f"{key}: reference → measured delay, force → motion,"
+                             " RMS, underruns", f"failed ({note})", goals.get(key, ""), date))
+                continue
             delay = (f"{fmt(s['delay_ms'], 0)} ms ({fmt(s.get('delay_ms_min'), 0)}–"
-                     f"{fmt(s.get('delay_ms_max'), 0)})")
+                     f"{fmt(s.get('delay_ms_max'), 0)})" + (f"; {note}" if note else ""))
             rows.append(("haptic_loop", f"{key}: reference → measured delay (median, range)",
                          delay, goals.get(key, ""), date))
             rows.append(("haptic_loop", f"{key}: force → first command / first motion",
@@ -117,8 +197,32 @@ def main() -> int:
                          if r["link"] == "loopback" and r["state_rate_hz"] == 90.0 else "",
                          date))
     # any other result that carries its own summary rows: "table": [[figure, value, goal], ...]
+    if d := load("soak"):
+        machines.add(machine_of(d))
+        date = d["date"][:10]
+        for r in d["results"].values():
+            c = r.get("configuration", {})
+            what = (f"soak {fmt(c.get('duration_s', float('nan')) / 60.0, 0)} min simulated, "
+                    f"clock skew {c.get('clock_skew', 0.0) * 100:+.1f} %, at rest: fill after "
+                    "settling min–max (last minute); underruns after settling; skipped; RSS "
+                    "first / last / max, slope; wall, speed")
+            if r.get("status") != "complete":
+                why = (f"incomplete: {r.get('reason')}" if r.get("status") == "running"
+                       else r.get("reason"))
+                rows.append(("soak", what, f"failed ({why})",
+                             "no drift, no underrun, memory flat", date))
+                continue
+            rows.append(("soak", what,
+                         f"{r['fill_min_settled']}–{r['fill_max_settled']} "
+                         f"({r['fill_min_last_minute']}–{r['fill_max_last_minute']}) samples; "
+                         f"{r['underruns_after_settling']}; {r['skipped_total']}; "
+                         f"{fmt(r['rss_first_mb'], 1)} / {fmt(r['rss_last_mb'], 1)} / "
+                         f"{fmt(r['rss_max_mb'], 1)} MB, {fmt(r['rss_slope_mb_per_h'], 2)} MB/h; "
+                         f"{fmt(r['wall_s'] / 60.0, 0)} min, {fmt(r['speed'], 2)}× real time",
+                         "no drift, no underrun, memory flat", date))
+    paired = paired_table(load("haptic_loop"), load("system_sim"))
     handled = {"trajectory_tick", "control_loop_tick", "mbs_realtime", "haptic_loop", "setup",
-               "hardware_loop", "vr_sync"}
+               "hardware_loop", "vr_sync", "soak", "system_sim"}
     for path in sorted(RESULTS.glob("*.json")):
         if path.stem in handled:
             continue
@@ -135,12 +239,14 @@ def main() -> int:
         " from `benchmarks/results/*.json`, which hold every figure with its configuration.",
         "Machine: " + "; ".join(sorted(machines)) + " — a shared 2-core sandbox, not isolated:"
         " timings vary between runs, which is why the haptic-loop figures are medians of"
-        " repeated runs with their range.",
+        " repeated runs with their range. A session that raised, missed its start, ended early"
+        " or left nothing to analyse is not a figure: it is counted as failed with its reason.",
         "",
         "| benchmark | figure | value | goal | date |",
         "|---|---|---|---|---|",
         *[f"| {b} | {f} | {v} | {g} | {dt} |" for b, f, v, g, dt in rows],
         "",
+        *paired,
         "Notes: the mock Panda's velocity lag (15 ms, an assumption, `robot/mock_panda.py`) is"
         " part of every delay. Delay = lag of the measured end-effector x behind the reference"
         " x by cross-correlation, both stamped by their publishers' wall clocks. Jitter runs put"
