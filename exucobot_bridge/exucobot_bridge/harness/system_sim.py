@@ -6,7 +6,9 @@ robot's 1 ms clock with the real parts of every node:
 * **mbs_sim** — the real :class:`~exucobot_bridge.simulation.sim_session.SimSession` around the
   real Exudyn model and effort filter, ticked by its sample timer on the simulation PC's
   clock (the robot's, skewed by `clock_skew`; silent during `sim_stalls`);
-* **franka_bridge** — the real :class:`~exucobot_bridge.loop.control_loop.ControlLoop`
+* **franka_bridge** — its node's intake (``loop/reference_intake.py``,
+  ``loop/user_wrench_intake.py``) and the real
+  :class:`~exucobot_bridge.loop.control_loop.ControlLoop`
   (streamer, limit guard, user-wrench playout, inertia compensation) with the real
   :class:`~exucobot_bridge.robot.mock_panda.MockPanda` (noise, offsets, reflexes, joint
   limits), ticked once per ms; the node's publishing (pose, wrench, status) at its rates;
@@ -35,6 +37,8 @@ from exucobot_bridge.harness.transport import Link, LinkStats, link_rng
 from exucobot_bridge.loop import loop_layout as L
 from exucobot_bridge.loop.control_loop import ControlLoop
 from exucobot_bridge.loop.loop_layout import LoopChannels, regions
+from exucobot_bridge.loop.reference_intake import ReferenceIntake
+from exucobot_bridge.loop.user_wrench_intake import UserWrenchIntake
 from exucobot_bridge.model import InteractiveModel
 from exucobot_bridge.robot.backend import CONTROL_PERIOD_NS
 from exucobot_bridge.robot.mock_panda import MockPanda
@@ -42,6 +46,7 @@ from exucobot_bridge.simulation.sim_session import LogEvent, SimSession
 from exucobot_bridge.trajectory.reference_sample import ReferenceSample
 
 Array = NDArray[np.float64]
+FRAME = "panda_link0"
 
 
 @dataclass(frozen=True)
@@ -86,6 +91,8 @@ class SystemRun:
     bridge_published: tuple[tuple[str, Array, str], ...] = ()
     """(topic, the loop's state record at that tick, last error) of every pose, wrench and
     status the bridge node published (kept when `keep_messages`)"""
+    user_wrench_late: int = 0
+    """user wrenches that reached the bridge after they were due (stamp + user_wrench_delay_s)"""
 
     @property
     def fault(self) -> str:
@@ -163,6 +170,8 @@ def run(scenario: Scenario, keep_messages: bool = False,
     rotation = model.rotation_base_from_mbs
     links: dict[str, Link[Any]] = {name: Link(getattr(sc.links, name), link_rng(sc.seed, i), name)
                                    for i, name in enumerate(LINK_NAMES)}
+    reference_intake = ReferenceIntake(FRAME)
+    user_wrench_intake = UserWrenchIntake.from_config(loop_config)
     user_due_ns, user_values = _user_wrenches(sc)
     user_start_ns: int | None = None
     user_next = 0
@@ -201,11 +210,15 @@ def run(scenario: Scenario, keep_messages: bool = False,
         sim_ns = round(now_ns * (1.0 + sc.clock_skew))
         sim_clock.now_ns = t0_ns + sim_ns
         now_s = now_ns * 1e-9
-        # --- deliveries into the bridge (its node pushes into the loop's rings)
+        # --- deliveries into the bridge: its node's intake decides, then the loop's rings
         for sample in links["reference"].deliver(now_ns):
-            channels.ring.push(sample)
-        for sent_at_ns, wrench in links["user_wrench"].deliver(now_ns):
-            channels.user_wrench.push(t0_ns + sent_at_ns, wrench)
+            if (reference_intake.offer(sample.sequence, FRAME, now_s) is None
+                    and not channels.ring.push(sample)):
+                reference_intake.refused_by_ring()
+        for due_ns, wrench in links["user_wrench"].deliver(now_ns):
+            decision = user_wrench_intake.offer(wrench, t0_ns + due_ns, robot_clock.now_ns)
+            if decision.send_ns is not None:
+                channels.user_wrench.push(decision.send_ns, wrench)
         # --- deliveries into mbs_sim
         for frame, position in links["pose"].deliver(now_ns):
             if session.needs_start_pose:
@@ -247,10 +260,10 @@ def run(scenario: Scenario, keep_messages: bool = False,
                     published_rows.append((topics[name], record.copy(),
                                            channels.read_text()["last_error"]))
                 if name == "pose":
-                    links["pose"].send(now_ns, ("panda_link0",
+                    links["pose"].send(now_ns, (FRAME,
                                                 record[L.S_POS:L.S_POS + 3].copy()))
                 elif name == "wrench":
-                    links["wrench"].send(now_ns, ("panda_link0",
+                    links["wrench"].send(now_ns, (FRAME,
                                                   record[L.S_WRENCH:L.S_WRENCH + 6].copy()))
                 else:
                     links["status"].send(now_ns, (L.ROBOT_MODES[int(ints[L.S_MODE])],
@@ -278,7 +291,8 @@ def run(scenario: Scenario, keep_messages: bool = False,
         channels.read_text()["last_error"], tuple(events),
         {name: link.stats for name, link in links.items()},
         start_events[0] if start_events else float("nan"), user_next,
-        time.perf_counter() - started, tuple(samples), tuple(published_rows))
+        time.perf_counter() - started, tuple(samples), tuple(published_rows),
+        user_wrench_intake.arrivals.late)
 
 
 def runs_identical(a: SystemRun, b: SystemRun) -> bool:

@@ -160,7 +160,9 @@ def test_the_recorded_push_replayed_twice_moves_the_robot_bit_identically() -> N
 def test_user_wrenches_are_felt_at_their_due_time_whatever_their_transport_delay() -> None:
     on_time = replayed(0.0)
     assert runs_identical(on_time, replayed(0.045))  # under user_wrench_delay_s (50 ms)
+    assert on_time.user_wrench_late == replayed(0.045).user_wrench_late == 0
     assert not runs_identical(on_time, replayed(0.055))  # past it: felt on arrival, late
+    assert replayed(0.055).user_wrench_late == 695
 
 
 def test_the_thesis_jitter_never_makes_a_command_leave_the_envelope() -> None:
