@@ -19,15 +19,14 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from exucobot_bridge.effort import EffortFilter, EffortFilterConfig
+from exucobot_bridge.effort import EffortFilterConfig
 from exucobot_bridge.harness.fr3_lockstep import fr3_lockstep
 from exucobot_bridge.harness.franky_sim_server import FrankySim, next_loopback_address
-from exucobot_bridge.loop import loop_layout as L
+from exucobot_bridge.harness.scenario import Scenario
+from exucobot_bridge.harness.system_sim import run
 from exucobot_bridge.loop.loop_config import ScriptedPush, envelope_profile
-from exucobot_bridge.model import InteractiveModel
 from exucobot_bridge.robot.backend import CONTROL_PERIOD_NS
 from exucobot_bridge.robot.franka_config import FrankaConfig
-from exucobot_bridge.simulation.sim_session import SimSession, SimSessionConfig
 from exucobot_bridge.trajectory.delay_policy import stop_time_bound_s
 from hardware.lockstep_run import (
     SAMPLE_PERIOD_TICKS,
@@ -234,54 +233,30 @@ def test_stop_request_at_full_speed_ramps_to_rest_within_the_limits_and_ends_wit
 
 def test_pendulum_push_swings_the_reference_and_the_simulated_robot_meets_its_peak(
         lockstep_sim: FrankySim) -> None:
-    """The haptic loop on franky-sim, all on robot time: mbs_sim's core (SimSession: the
-    pendulum, the effort filter) takes the wrench the loop publishes at 250 Hz — franky-sim
+    """The haptic loop on franky-sim, all on robot time, through the system harness
+    (harness/system_sim.py with the lockstep FR3 as its robot rig): mbs_sim's core (SimSession:
+    the pendulum, the effort filter) takes the wrench the loop publishes at 250 Hz — franky-sim
     estimates none, so the loop subtracts a scripted 5 N push along +x
-    (franka.simulated_user_wrench) — and streams the pendulum tip at 200 Hz, each sample in
-    the loop's ring 1 ms after it was sent; the simulated FR3 follows it."""
+    (franka.simulated_user_wrench) — and streams the pendulum tip at 200 Hz; the simulated FR3
+    follows it."""
     push = ScriptedPush((5.0, 0.0, 0.0), 0.3, 0.3)
-    config = loop_config(franka=FrankaConfig(simulated_user_wrench=True), scripted_push=push)
-    model = InteractiveModel.load("pendulum", {})
-    effort = EffortFilter(EffortFilterConfig(calibration_samples=50))
-    duration_s = 1.8
-    try:
-        with fr3_lockstep(franka=config.franka, sim=lockstep_sim) as run:
-            loop = LockstepLoop(run, config)
-            session = SimSession(model, effort, SimSessionConfig(), lambda: loop.now_ns)
-            record = np.zeros(L.STATE_WORDS)
-            in_flight: list[tuple[int, object]] = []
-            wrench_period_ns, sample_period_ns = 4 * CONTROL_PERIOD_NS, 5 * CONTROL_PERIOD_NS
-            while loop.now_ns < duration_s * 1e9:
-                now_ns = loop.now_ns
-                for due_ns, sample in [s for s in in_flight if s[0] <= now_ns]:
-                    loop.push(sample, due_ns * 1e-9)  # type: ignore[arg-type]
-                in_flight = [s for s in in_flight if s[0] > now_ns]
-                if session.needs_start_pose:
-                    session.on_pose("panda_link0", loop.loop.state.position_base_m, now_ns)
-                if now_ns % wrench_period_ns == 0:
-                    loop.channels.state.read_into(record)
-                    session.on_wrench("panda_link0", record[L.S_WRENCH:L.S_WRENCH + 6], now_ns)
-                if now_ns % sample_period_ns == 0:
-                    for sample in session.tick(now_ns).samples:
-                        in_flight.append((now_ns + CONTROL_PERIOD_NS, sample))
-                loop.tick()
-            loop.finish()
-    finally:
-        model.close()
-    trace = loop.trace
-    assert_clean_motion(trace)
-    a = trace.arrays()
-    sent, fk = a["sent_base_m"], a["fk_base_m"]
+    config = loop_config(franka=FrankaConfig(simulated_user_wrench=True))
+    scenario = Scenario(duration_s=1.8, push=push, loop=config,
+                        effort=EffortFilterConfig(calibration_samples=50))
+    with fr3_lockstep(franka=config.franka, sim=lockstep_sim) as rig:
+        r = run(scenario, rig=rig)
+    assert r.counters["missed_ticks"] == 0 and r.fault == "", (r.counters, r.fault)
+    sent = r.sample_position_base_m
     assert len(sent) > 200, f"mbs_sim's core sent {len(sent)} samples"
     swing = sent[:, 0] - sent[0, 0]
     assert swing.max() > 0.02, f"the push moved the reference {swing.max() * 1e3:.2f} mm"
     peak = int(np.argmax(swing))
     assert peak < len(swing) - 20, "the swing had not turned back within the run"
-    moved = fk[:, 0] - sent[0, 0]
+    moved = r.measured_base_m[:, 0] - sent[0, 0]
     tube_bound = FRANKY_SIM_TRAVEL_LOSS * swing.max() + FRANKY_SIM_SAG_M
     assert moved.max() > swing.max() - tube_bound, (
         f"the robot reached {moved.max() * 1e3:.2f} mm of the {swing.max() * 1e3:.2f} mm peak")
-    tube = distance_to_polyline(fk[a["t_s"] >= a["sent_s"][0]], sent)
+    tube = distance_to_polyline(r.measured_base_m[r.t_s >= r.sample_sent_s[0]], sent)
     assert tube.max() < tube_bound, f"left the reference path by {tube.max() * 1e3:.2f} mm"
-    speeds = np.linalg.norm(a["twist_base"][:, :3], axis=1)
+    speeds = np.linalg.norm(r.twist_base[:, :3], axis=1)
     assert speeds.max() <= ENVELOPE.translation_velocity_m_s

@@ -57,7 +57,8 @@ class Scenario:
     (its executor stalls; it fires once at the end). push: the user's scripted push (robot
     time since the first sample). user_wrench_file: an MCAP recording whose /franka/user_wrench
     is replayed, as effort_replay does, `user_wrench_start_s` after the first sample.
-    loop: the bridge's loop (backend mock; `realtime` and `scripted_push` are set here).
+    loop: the bridge's loop (`realtime` and `scripted_push` are set here; a backend other than
+    the mock needs a robot rig, `system_sim.run(..., rig=)`).
     effort: mbs_sim's effort filter.
     """
 
@@ -97,9 +98,6 @@ class Scenario:
         if not (isinstance(self.clock_skew, int | float) and abs(self.clock_skew) <= 0.05):
             raise ConfigError(f"scenario clock_skew={self.clock_skew!r} must be in "
                               "[-0.05, 0.05] (relative rate difference)")
-        if self.loop.backend != "mock":
-            raise ConfigError(f"scenario loop.backend={self.loop.backend!r}: the harness runs "
-                              "the mock backend (fr3 in lockstep: harness/fr3_lockstep.py)")
         if self.user_wrench_file is not None and not Path(self.user_wrench_file).is_file():
             raise ConfigError(f"scenario user_wrench_file={str(self.user_wrench_file)!r} is not "
                               "a file")

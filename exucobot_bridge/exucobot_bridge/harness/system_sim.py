@@ -25,7 +25,7 @@ from __future__ import annotations
 import time
 from collections.abc import Callable
 from dataclasses import dataclass, replace
-from typing import Any, cast
+from typing import Any, Protocol, cast
 
 import numpy as np
 from numpy.typing import NDArray
@@ -40,7 +40,7 @@ from exucobot_bridge.loop.loop_layout import LoopChannels, regions
 from exucobot_bridge.loop.reference_intake import ReferenceIntake
 from exucobot_bridge.loop.user_wrench_intake import UserWrenchIntake
 from exucobot_bridge.model import InteractiveModel
-from exucobot_bridge.robot.backend import CONTROL_PERIOD_NS
+from exucobot_bridge.robot.backend import CONTROL_PERIOD_NS, RobotBackend
 from exucobot_bridge.robot.mock_panda import MockPanda
 from exucobot_bridge.simulation.sim_session import LogEvent, SimSession
 from exucobot_bridge.trajectory.reference_sample import ReferenceSample
@@ -109,7 +109,19 @@ class SystemRun:
 
 COUNTERS = {"underruns": L.S_UNDERRUNS, "late": L.S_LATE, "duplicates": L.S_DUPLICATES,
             "dropped": L.S_DROPPED, "rejected": L.S_REJECTED, "clamps": L.S_CLAMPS,
-            "skipped": L.S_SKIPPED, "errors": L.S_ERRORS, "ring_dropped": L.S_RING_DROPPED}
+            "skipped": L.S_SKIPPED, "errors": L.S_ERRORS, "ring_dropped": L.S_RING_DROPPED,
+            "missed_ticks": L.S_MISSED_TICKS}
+
+
+class RobotRig(Protocol):
+    """A robot other than the mock for :func:`run`: a started stepped backend whose clock
+    advances 1 ms per command (franky-sim in lockstep: ``harness/fr3_lockstep.py``)."""
+
+    @property
+    def backend(self) -> RobotBackend: ...
+
+    @property
+    def clock(self) -> Callable[[], int]: ...
 
 
 class _Clock:
@@ -141,7 +153,8 @@ def _user_wrenches(scenario: Scenario) -> tuple[NDArray[np.int64], Array]:
 
 def run(scenario: Scenario, keep_messages: bool = False,
         on_second: Callable[[int], None] | None = None, tick_every: int = 1,
-        on_tick: Callable[[int, Array], None] | None = None) -> SystemRun:
+        on_tick: Callable[[int, Array], None] | None = None,
+        rig: RobotRig | None = None) -> SystemRun:
     """Run `scenario`; see the module docstring. A robot fault ends nothing: it is counted and
     named in the result (`fault`), and the run goes on as the system would.
 
@@ -150,7 +163,9 @@ def run(scenario: Scenario, keep_messages: bool = False,
     second (progress, memory sampling in a soak). tick_every: keep every n-th tick's row of
     the per-tick series (a long soak need not keep 1 kHz series). on_tick: called after every
     loop tick with the robot time since the start (ns) and the loop's state record (read it,
-    do not keep it: it is rewritten every tick)."""
+    do not keep it: it is rewritten every tick). rig: drive this robot instead of the mock
+    (the scenario's loop backend must be the rig's, e.g. fr3); its clock must advance 1 ms per
+    tick — a tick it did not is counted in `counters['missed_ticks']`."""
     if not isinstance(tick_every, int) or tick_every < 1:
         raise ConfigError(f"tick_every={tick_every!r} must be a whole number >= 1")
     started = time.perf_counter()
@@ -158,10 +173,15 @@ def run(scenario: Scenario, keep_messages: bool = False,
     loop_config = replace(sc.loop, realtime=False, scripted_push=sc.push,
                           mock=sc.loop.mock if sc.loop.mock.seed else
                           replace(sc.loop.mock, seed=int(sc.seed)))
+    if (rig is None) != (sc.loop.backend == "mock"):
+        raise ConfigError(f"scenario loop.backend={sc.loop.backend!r} "
+                          + ("needs a robot rig (harness/fr3_lockstep.py)" if rig is None else
+                             "with a robot rig: set the rig's backend (e.g. fr3)"))
     robot_clock = _Clock()
     channels = LoopChannels(memoryview(bytearray(regions().total)))
-    loop = ControlLoop(loop_config, MockPanda(loop_config.mock), channels,
-                       wall_ns=robot_clock, monotonic_ns=robot_clock, sleep=lambda _s: None)
+    clock: Callable[[], int] = robot_clock if rig is None else rig.clock
+    loop = ControlLoop(loop_config, MockPanda(loop_config.mock) if rig is None else rig.backend,
+                       channels, wall_ns=clock, monotonic_ns=clock, sleep=lambda _s: None)
     t0_ns = loop.state.time_ns
     robot_clock.now_ns = t0_ns
     sim_clock = _Clock(t0_ns)
@@ -206,7 +226,7 @@ def run(scenario: Scenario, keep_messages: bool = False,
 
     for k in range(n):
         now_ns = k * CONTROL_PERIOD_NS  # robot time since the start
-        robot_clock.now_ns = t0_ns + now_ns
+        robot_clock.now_ns = t0_ns + now_ns  # the mock's; a rig's robot keeps its own
         sim_ns = round(now_ns * (1.0 + sc.clock_skew))
         sim_clock.now_ns = t0_ns + sim_ns
         now_s = now_ns * 1e-9
