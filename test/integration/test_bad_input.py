@@ -135,3 +135,40 @@ def test_the_bridge_names_a_sample_in_another_frame_and_ignores_a_wrench_with_na
     assert "reference sample 7 in frame 'world', expected 'panda_link0': dropped" in log, log
     assert "user wrench with NaN/inf ignored" in log, log
     assert code == 0, log
+
+
+MISSPELLED = [  # (executable, the misspelled override, the name it should have been)
+    ("mbs_sim", "sample_rate_hzz:=100.0", "sample_rate_hz"),
+    ("mbs_sim", "effort.calibraton_samples:=50", "effort.calibration_samples"),
+    ("mock_panda", "streamer.target_fil:=3", "streamer.target_fill"),
+    ("mock_panda", "mock.push_force:=[5.0, 0.0, 0.0]", "mock.push_force_n"),
+]
+
+
+@pytest.mark.parametrize(("executable", "override", "meant"), MISSPELLED)
+def test_a_misspelled_parameter_is_named_with_the_one_meant(tmp_path, executable, override,
+                                                            meant) -> None:
+    """Warned and ignored by default (with the haptic params file: nothing else is named);
+    with strict_parameters the node refuses to start on it."""
+    name = override.split(":=")[0]
+    proc = start_node(executable, tmp_path, "-p", override)
+    try:
+        deadline = time.monotonic() + 120.0
+        while f"parameter '{name}'" not in proc.log() and proc.popen.poll() is None \
+                and time.monotonic() < deadline:
+            time.sleep(0.2)
+    finally:
+        proc.stop()
+    log = proc.log()
+    assert (f"parameter '{name}' is not a parameter of this node (did you mean '{meant}'?)"
+            in log), log
+    assert log.count("is not a parameter of this node") == 1, log  # the params file is clean
+    (tmp_path / "strict").mkdir()
+    strict = start_node(executable, tmp_path / "strict", "-p", override,
+                        "-p", "strict_parameters:=true")
+    try:
+        code = strict.popen.wait(timeout=120)
+    finally:
+        strict.stop()
+    assert code == 2 and "refusing to start: strict_parameters" in strict.log(), strict.log()
+    assert f"'{name}'" in strict.log() and "Traceback" not in strict.log(), strict.log()

@@ -17,7 +17,8 @@ from rclpy.impl.implementation_singleton import rclpy_implementation as _rclpy
 from rclpy.node import Node
 from rclpy.signals import SignalHandlerOptions
 
-from exucobot_bridge.errors import ExucobotBridgeError
+from exucobot_bridge.errors import ConfigError, ExucobotBridgeError
+from exucobot_bridge.nodes.params import check_parameters
 
 # how often the spin loop looks at the stop request (the longest a SIGINT waits to be seen)
 STOP_POLL_S = 0.05
@@ -68,6 +69,10 @@ def run_node(make_node: Callable[[], Node], args: list[str] | None = None) -> in
     node is closed as on a stop (the bridge ramps the robot to rest) and the process exits 1.
     A signal during the constructor (connecting to the robot, building the model) is acted on
     once the constructor returns: the node then closes without spinning.
+
+    A parameter given in a params file or by `-p` that the node does not declare is named in a
+    warning (with the closest declared name); with `-p strict_parameters:=true` the node
+    refuses to start on it (exit 2).
     """
     # discovery stays on this machine unless the user asks for more (two-PC setup: README)
     os.environ.setdefault("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
@@ -89,6 +94,14 @@ def run_node(make_node: Callable[[], Node], args: list[str] | None = None) -> in
         return node
     code = 0
     executor = SingleThreadedExecutor()
+    try:
+        for problem in check_parameters(node):
+            node.get_logger().warning(problem)
+    except ConfigError as exc:  # strict_parameters: refuse, after closing what the node started
+        print(f"refusing to start: {exc}", file=sys.stderr)
+        _close(node, executor)
+        rclpy.try_shutdown()
+        return 2
     try:
         executor.add_node(node)
         code = _spin(node, executor, stop)

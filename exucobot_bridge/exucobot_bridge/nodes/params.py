@@ -8,7 +8,9 @@ dataclass; a bad value raises ConfigError (a ValueError) naming `streamer.<field
 from __future__ import annotations
 
 import dataclasses
+import difflib
 import typing
+from collections.abc import Iterable
 from typing import Any, TypeVar
 
 from rclpy.node import Node
@@ -58,3 +60,31 @@ def declare_str_list(node: Node, name: str, default: list[str]) -> list[str]:
     """A string-array parameter (an empty default would otherwise be typed as a byte array)."""
     value = node.declare_parameter(name, Parameter.Type.STRING_ARRAY).value
     return list(default) if value is None else list(value)
+
+
+STRICT_PARAMETERS = "strict_parameters"
+"""Every node's bool parameter: refuse to start (exit 2) on a parameter it does not declare."""
+
+
+def undeclared_parameters(given: Iterable[str], declared: Iterable[str]) -> list[str]:
+    """One message per name in `given` (a params file's or `-p` overrides for this node) that is
+    not in `declared`, naming the closest declared name when there is one. Sorted by name."""
+    known = sorted(set(declared))
+    out = []
+    for name in sorted(set(given) - set(known)):
+        close = difflib.get_close_matches(name, known, n=1, cutoff=0.75)
+        hint = f" (did you mean '{close[0]}'?)" if close else ""
+        out.append(f"parameter '{name}' is not a parameter of this node{hint}: ignored")
+    return out
+
+
+def check_parameters(node: Node) -> list[str]:
+    """Declare `strict_parameters` on `node` and return the messages of `undeclared_parameters`
+    for what its parameter overrides (params file, `-p`) name that it did not declare; with
+    strict_parameters true, raise ConfigError listing them instead."""
+    strict = bool(node.declare_parameter(STRICT_PARAMETERS, False).value)
+    given = node._parameter_overrides.keys()  # rclpy keeps this node's overrides there
+    problems = undeclared_parameters(given, node._parameters.keys())
+    if problems and strict:
+        raise ConfigError(f"{STRICT_PARAMETERS}: " + "; ".join(problems))
+    return problems
