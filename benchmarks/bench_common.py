@@ -6,6 +6,7 @@ import datetime as dt
 import json
 import os
 import platform
+import re
 import sys
 from pathlib import Path
 
@@ -39,7 +40,12 @@ def failure_reason(exc: BaseException) -> str:
     """One line naming why a session failed: the exception's type and its message's first
     line (a NodeExited message ends with the node's log, which stays in the session's logs)."""
     text = str(exc).strip().splitlines()
-    return f"{type(exc).__name__}: {text[0] if text else '(no message)'}"
+    first = text[0] if text else "(no message)"
+    if first.endswith("its log ends:"):  # NodeExited: name the error the node's log ends with
+        errors = [ln.strip() for ln in text[1:] if re.search(r"\w(Error|Exception): ", ln)]
+        first = first.removesuffix(" its log ends:").rstrip(";") + (
+            f"; its log ends with {errors[-1][:200]}" if errors else "")
+    return f"{type(exc).__name__}: {first}"
 
 
 def failed_sessions_note(reasons: list[str], sessions: int) -> str:

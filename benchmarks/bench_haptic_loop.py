@@ -194,14 +194,17 @@ def main() -> int:
     parser.add_argument("--duration", type=float, default=12.0)
     parser.add_argument("--only", nargs="*", default=None)
     parser.add_argument("--repeats", type=int, default=3)
+    parser.add_argument("--name", default="haptic_loop",
+                        help="results/<name>.json (another name keeps the main result)")
     parser.add_argument("--revalidate", action="store_true",
                         help="only judge the stored results' repeats again (no sessions)")
     args = parser.parse_args()
-    path = ROOT / "benchmarks" / "results" / "haptic_loop.json"
+    path = ROOT / "benchmarks" / "results" / f"{args.name}.json"
     if args.revalidate:
         return revalidate(path)
     os.environ.setdefault("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
     results = json.loads(path.read_text())["results"] if args.only and path.exists() else {}
+    load_before = os.getloadavg()
     for name, (rate, fill, jitter, extra) in CONFIGS.items():
         if args.only and name not in args.only:
             continue
@@ -226,7 +229,7 @@ def main() -> int:
               f"{summary['rms_tracking_error_mm']:.2f} mm, underruns max "
               f"{summary['underruns_while_playing_max']:.0f}, errors max "
               f"{summary['robot_errors_max']:.0f}; {entry['failed_note']}", flush=True)
-    write_result("haptic_loop", {
+    write_result(args.name, {
         "description": __doc__.strip().splitlines()[0],
         "units": {"*_ms": "ms", "*_mm": "mm", "*_n": "N", "*_hz": "Hz"},
         "duration_s": args.duration, "repeats": args.repeats,
@@ -234,6 +237,7 @@ def main() -> int:
                  "delay; stamps are the publishers' wall clocks; a session that raised, missed "
                  "its start, ended early or whose analysis found nothing is listed with "
                  "'failed': reason and left out of median_of_repeats"),
+        "load_average_1_5_15_before_after": [list(load_before), list(os.getloadavg())],
         "machine": machine_info(), "results": results})
     return 0
 

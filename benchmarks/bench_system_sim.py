@@ -8,8 +8,9 @@ virtual clock: the real mbs_sim core, Exudyn model, control loop and mock Panda)
 algorithm's delay can be told apart from the share a loaded machine adds in the real-process
 runs. Figures: the EE's and the streamer reference's delay behind the UIP mbs_sim sent (median
 of level-crossing delays, as test/harness/test_system_sim.py measures them), the RMS of the EE
-against the sent UIP shifted by that delay, the loop's counters, and the harness's speed
-(simulated s per wall s). Writes benchmarks/results/system_sim.json.
+against the sent UIP shifted by that delay, the EE's delay and RMS by the real-process
+benchmark's cross-correlation (report/metrics.py) on the same signals, the loop's counters,
+and the harness's speed (simulated s per wall s). Writes benchmarks/results/system_sim.json.
 """
 
 from __future__ import annotations
@@ -21,7 +22,7 @@ from pathlib import Path
 
 import numpy as np
 
-from exucobot_bridge.analysis.tracking import crossing_delays_s, rms_after_delay_m
+from exucobot_bridge.analysis.tracking import crossing_delays_s, rms_after_delay_m, tracking
 from exucobot_bridge.harness.scenario import Links, Scenario
 from exucobot_bridge.harness.session import SessionSpec
 from exucobot_bridge.harness.system_sim import SystemRun, run
@@ -80,12 +81,18 @@ def figures(r: SystemRun) -> dict[str, object]:
     x0 = r.sample_position_base_m[0, 0]
     rms = rms_after_delay_m(r.sample_sent_s, r.sample_position_base_m[:, 0] - x0, r.t_s,
                             r.measured_base_m[:, 0] - x0, float(np.median(ee)) * 1e-3)
+    # the real-process benchmark's estimator (report/metrics.py: cross-correlation, lag ≤ 0.4 s)
+    # on the same pair of signals: the UIP as sent, the measured EE
+    xcorr = tracking(r.sample_sent_s, r.sample_position_base_m[:, 0], r.t_s,
+                     r.measured_base_m[:, 0], max_lag_s=0.4)
     sim_s = float(r.t_s[-1] + 1e-3)
     return {
         "ee_delay_ms": float(np.median(ee)), "ee_delay_ms_min": float(ee.min()),
         "ee_delay_ms_max": float(ee.max()), "crossings": len(ee),
         "reference_delay_ms": float(np.median(ref)),
         "rms_after_delay_mm": rms * 1e3,
+        "ee_delay_xcorr_ms": xcorr.delay_s * 1e3,
+        "rms_after_xcorr_delay_mm": xcorr.rms_error_m * 1e3,
         "peak_uip_excursion_mm": float(np.abs(r.sample_position_base_m[:, 0] - x0).max() * 1e3),
         "model_start_s": r.model_start_s, "samples_sent": len(r.sample_sent_s),
         "counters": r.counters, "fault": r.fault,

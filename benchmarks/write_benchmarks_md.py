@@ -44,7 +44,8 @@ def machine_of(d: dict) -> str:
 
 def paired_table(real: dict | None, sim: dict | None) -> list[str]:
     """The haptic-loop configurations in real processes beside simulated time: the machine's
-    share of the delay is the real-process crossing delay minus the simulated one."""
+    share of the delay is the real-process delay minus the simulated one, both by the same
+    cross-correlation (report/metrics.py)."""
     if sim is None:
         return []
     real_results = real["results"] if real else {}
@@ -53,50 +54,55 @@ def paired_table(real: dict | None, sim: dict | None) -> list[str]:
         "",
         f"Simulated: `benchmarks/bench_system_sim.py` ({sim['date'][:10]}), one run of each "
         "configuration in `harness/system_sim` on a virtual clock (the real mbs_sim core, model, "
-        "control loop and mock Panda; the thesis network as a seeded link), delays on the "
-        "robot's simulated clock: the algorithm's delay. Real: `bench_haptic_loop.py`"
-        + (f" ({real['date'][:10]}, {real.get('repeats', '?')} session(s) per configuration)"
-           if real else " (no result)")
-        + ", publishers' wall clocks. Crossing delay = median delay of the EE's x behind the "
-        "reference's x at level crossings (the same estimator in both); machine's share = real "
-        "− simulated crossing delay. Cross-correlation = the real-process delay of the table "
-        "above.",
+        "control loop and mock Panda; the thesis network as a seeded link), on the robot's "
+        "simulated clock: the algorithm's delay. Real: `benchmarks/bench_haptic_loop.py`"
+        + (f" ({real['date'][:10]}, median of {real.get('repeats', '?')} session(s) per "
+           "configuration, failed ones left out)" if real else " (no result)")
+        + ", on the publishers' wall clocks. Delays of the EE's x behind the UIP's x as mbs_sim "
+        "sent it, by cross-correlation (report/metrics.py, as the real-process table above) and "
+        "by level crossings (median, ±50 % of the peak; test/harness/test_system_sim.py). "
+        "Machine's share = real − simulated cross-correlation delay. Simulated jitter runs put "
+        "the thesis network (log-normal, mean 10 ms, σ 8 ms, max 71 ms, in order) on the "
+        "mbs_sim → bridge link, where `jitter_relay` draws a clipped normal with the same "
+        "figures. RMS after removing the cross-correlation delay.",
         "",
-        "| configuration | simulated EE / reference delay | real crossing delay | machine's "
-        "share | real cross-correlation delay | RMS after delay simulated / real | simulated "
-        "underruns / skipped / clamps / errors | real underruns (max) / errors (max) | "
-        "harness speed |",
-        "|---|---|---|---|---|---|---|---|---|",
+        "| configuration | simulated EE delay: cross-correlation / crossings; reference "
+        "(crossings) | real EE delay: cross-correlation (crossings) | machine's share | RMS "
+        "simulated / real | simulated underruns / skipped / clamps / errors | real underruns "
+        "while playing / errors (max) | harness speed |",
+        "|---|---|---|---|---|---|---|---|",
     ]
     for key, s in sim["results"].items():
         r = real_results.get(key)
         summary = r.get("median_of_repeats", r) if r else None
         note = failed_note(r) if r else ""
-        if s.get("status") != "complete":
-            simulated = [f"failed ({s.get('reason')})", "", ""]
-        else:
+        ok = s.get("status") == "complete"
+        if ok:
             c = s["counters"]
-            simulated = [f"{fmt(s['ee_delay_ms'], 1)} / {fmt(s['reference_delay_ms'], 1)} ms",
+            simulated = [f"{fmt(s.get('ee_delay_xcorr_ms'), 0)} / {fmt(s['ee_delay_ms'], 1)} ms;"
+                         f" {fmt(s['reference_delay_ms'], 1)} ms",
                          f"{c['underruns']} / {c['skipped']} / {c['clamps']} / {c['errors']}",
-                         f"{fmt(s['speed'], 2)}×"]
-        if r is None:
-            real_cells = ["no result", "", "", "", ""]
-        elif summary is None:
-            real_cells = [f"failed ({note})", "", "", "", ""]
+                         f"{fmt(s['speed'], 2)}×", fmt(s.get("rms_after_xcorr_delay_mm"), 2)]
         else:
+            simulated = [f"failed ({s.get('reason')})", "", "", "—"]
+        if r is None:
+            real_cells = ["no result", "", "—", ""]
+        elif summary is None:
+            real_cells = [f"failed ({note})", "", "—", ""]
+        else:
+            share = summary["delay_ms"] - s["ee_delay_xcorr_ms"] \
+                if ok and "ee_delay_xcorr_ms" in s else None
             crossing = summary.get("crossing_delay_ms")
-            share = (crossing - s["ee_delay_ms"]) if crossing is not None and \
-                s.get("status") == "complete" else None
-            real_cells = [with_unit(crossing, 0, "ms") + (f"; {note}" if note else ""),
+            real_cells = [f"{fmt(summary['delay_ms'], 0)} ms"
+                          + (f" ({fmt(crossing, 0)} ms)" if crossing is not None else "")
+                          + (f"; {note}" if note else ""),
                           with_unit(share, 0, "ms"),
-                          f"{fmt(summary['delay_ms'], 0)} ms",
-                          f"{fmt(summary['rms_tracking_error_mm'], 2)} mm",
+                          fmt(summary["rms_tracking_error_mm"], 2),
                           f"{fmt(summary.get('underruns_while_playing_max'), 0)} / "
                           f"{fmt(summary.get('robot_errors_max'), 0)}"]
-        rms_sim = fmt(s.get("rms_after_delay_mm"), 2) if s.get("status") == "complete" else "—"
         lines.append(f"| {key} | {simulated[0]} | {real_cells[0]} | {real_cells[1]} | "
-                     f"{real_cells[2]} | {rms_sim} / {real_cells[3] or '—'} | {simulated[1]} | "
-                     f"{real_cells[4]} | {simulated[2]} |")
+                     f"{simulated[3]} / {real_cells[2]} mm | {simulated[1]} | {real_cells[3]} | "
+                     f"{simulated[2]} |")
     lines.append("")
     return lines
 
@@ -135,9 +141,12 @@ def main() -> int:
                          "(CPU / wall); raw Exudyn",
                          f"{fmt(r['realtime_factor_cpu'])}× / {fmt(r['realtime_factor_wall'])}×;"
                          f" {fmt(r['raw_exudyn_factor_same_chunks'], 0)}×", "≥ 50×", date))
-    if d := load("haptic_loop"):
+    for stem in sorted(p.stem for p in RESULTS.glob("haptic_loop*.json")):
+        d = load(stem)
+        assert d is not None
         machines.add(machine_of(d))
         date = d["date"][:10]
+        sessions = f"{d.get('repeats', '?')} session(s) each"
         goals = {"thesis_30hz_fill3": "thesis: 115 ms (hardware)",
                  "default_200hz_fill4": "≤ 30 ms", "default_200hz_fill4_jitter": "≤ 60 ms",
                  "100hz_fill3_adaptive10_jitter": "≤ 60 ms"}
@@ -145,18 +154,18 @@ def main() -> int:
             s = r.get("median_of_repeats", r)
             note = failed_note(r)
             if s is None:  # every session failed: no figure, the reason
-                rows.append(("haptic_loop", f"{key}: reference → measured delay, force → motion,"
+                rows.append((stem, f"{key}: reference → measured delay, force → motion,"
                              " RMS, underruns", f"failed ({note})", goals.get(key, ""), date))
                 continue
             delay = (f"{fmt(s['delay_ms'], 0)} ms ({fmt(s.get('delay_ms_min'), 0)}–"
                      f"{fmt(s.get('delay_ms_max'), 0)})" + (f"; {note}" if note else ""))
-            rows.append(("haptic_loop", f"{key}: reference → measured delay (median, range)",
+            rows.append((stem, f"{key}: reference → measured delay (median, range; {sessions})",
                          delay, goals.get(key, ""), date))
-            rows.append(("haptic_loop", f"{key}: force → first command / first motion",
+            rows.append((stem, f"{key}: force → first command / first motion",
                          f"{fmt(s['force_to_first_command_ms'], 0)} / "
                          f"{fmt(s['force_to_first_motion_ms'], 0)} ms",
                          "≤ 40 ms (thesis ≈ 170 ms)" if key.startswith("default") else "", date))
-            rows.append(("haptic_loop", f"{key}: RMS tracking error after delay; underruns "
+            rows.append((stem, f"{key}: RMS tracking error after delay; underruns "
                          "while playing (max); robot errors (max)",
                          f"{fmt(s['rms_tracking_error_mm'], 2)} mm; "
                          f"{fmt(s.get('underruns_while_playing_max'), 0)}; "
@@ -221,10 +230,13 @@ def main() -> int:
                          f"{fmt(r['wall_s'] / 60.0, 0)} min, {fmt(r['speed'], 2)}× real time",
                          "no drift, no underrun, memory flat", date))
     paired = paired_table(load("haptic_loop"), load("system_sim"))
-    handled = {"trajectory_tick", "control_loop_tick", "mbs_realtime", "haptic_loop", "setup",
+    circumstances = [(p.stem, json.loads(p.read_text())["circumstances"])
+                     for p in sorted(RESULTS.glob("*.json"))
+                     if "circumstances" in json.loads(p.read_text())]
+    handled = {"trajectory_tick", "control_loop_tick", "mbs_realtime", "setup",
                "hardware_loop", "vr_sync", "soak", "system_sim"}
     for path in sorted(RESULTS.glob("*.json")):
-        if path.stem in handled:
+        if path.stem in handled or path.stem.startswith("haptic_loop"):
             continue
         d = json.loads(path.read_text())
         if not d.get("table"):
@@ -246,6 +258,7 @@ def main() -> int:
         "|---|---|---|---|---|",
         *[f"| {b} | {f} | {v} | {g} | {dt} |" for b, f, v, g, dt in rows],
         "",
+        *[f"`{stem}`: {text}" + "\n" for stem, text in circumstances],
         *paired,
         "Notes: the mock Panda's velocity lag (15 ms, an assumption, `robot/mock_panda.py`) is"
         " part of every delay. Delay = lag of the measured end-effector x behind the reference"
