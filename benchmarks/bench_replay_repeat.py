@@ -24,7 +24,7 @@ ROOT = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(Path(__file__).parent))
 from bench_common import failed_sessions_note, failure_reason, machine_info, write_result  # noqa: E402
 
-from exucobot_bridge.analysis.replay_comparison import replay_difference  # noqa: E402
+from exucobot_bridge.analysis.replay_comparison import onset_s, replay_difference  # noqa: E402
 from exucobot_bridge.harness.session import SessionSpec, header_s, run_session  # noqa: E402
 
 PUSH = ROOT / "exucobot_bridge" / "data" / "user_push.mcap"
@@ -51,6 +51,17 @@ def one_run(run_dir: Path, sim_args: tuple[str, ...]) -> dict[str, object]:
         out = analyse(r)
     except Exception as exc:
         return {"failed": f"analysis failed: {failure_reason(exc)}"}
+    for t_key, p_key, what in (("ee_t_s", "ee_xy_m", "EE"), ("ref_t_s", "ref_xy_m", "reference")):
+        t = np.asarray(out[t_key])
+        try:  # what replay_difference compares: an onset, and the span after it
+            onset = onset_s(t, np.asarray(out[p_key]).reshape(len(t), -1)[:, 0])
+        except ValueError as exc:
+            out["failed"] = f"nothing to compare: {what}: {exc}"
+            return out
+        if t[-1] < onset + COMPARED_S:
+            out["failed"] = (f"incomplete: the {what} ends {t[-1] - onset:.2f} s after its onset "
+                             f"(compared over {COMPARED_S} s)")
+            return out
     got = out["user_wrenches_received"]
     if got is not None and got < REPLAYED:  # type: ignore[operator]
         out["failed"] = f"incomplete: the bridge received {got} of {REPLAYED} user wrenches"
