@@ -23,6 +23,7 @@ import argparse
 import fcntl
 import json
 import os
+import signal
 import sys
 import time
 import traceback
@@ -72,6 +73,14 @@ def update_result(key: str, entry: dict[str, object], duration_s: float) -> None
         os.close(lock)  # releases the lock
 
 
+class Stopped(Exception):
+    """SIGTERM or SIGINT during a soak: it ends as incomplete, with what it reached."""
+
+
+def _stop(signum: int, _frame: object) -> None:
+    raise Stopped(signal.Signals(signum).name)
+
+
 def soak(skew: float, duration_s: float) -> dict[str, object]:
     key = skew_key(skew)
     scenario = Scenario(duration_s=duration_s, clock_skew=skew, push=None)
@@ -80,24 +89,59 @@ def soak(skew: float, duration_s: float) -> dict[str, object]:
                      "sample_rate_hz": scenario.session.sample_rate_hz,
                      "target_fill": scenario.loop.streamer.target_fill, "links": "ideal",
                      "tick_every": 1000, "settled": f"{SETTLE_AFTER_START_S} s after the "
-                     "model started"}
+                     "buffer first held a sample"}
     n_s = round(duration_s)
     fill_min = np.full(n_s, np.iinfo(np.int64).max, dtype=np.int64)
     fill_max = np.full(n_s, np.iinfo(np.int64).min, dtype=np.int64)
     underruns = np.zeros(n_s, dtype=np.int64)
     skipped = np.zeros(n_s, dtype=np.int64)
-    rss: list[tuple[float, float]] = [(0.0, rss_mb())]
-    state = {"ints": None, "record": None, "lo": np.iinfo(np.int64).max,
-             "hi": np.iinfo(np.int64).min}
+    rss: list[tuple[float, float, float]] = [(0.0, rss_mb(), 0.0)]  # simulated s, MB, wall s
+    state: dict[str, object] = {"ints": None, "record": None, "lo": np.iinfo(np.int64).max,
+                                "hi": np.iinfo(np.int64).min, "second": 0}
     started = time.perf_counter()
+
+    def figures(upto_s: int) -> dict[str, object]:
+        """Over the simulated seconds before `upto_s`: fill after settling, per minute too;
+        underruns after settling; skipped; memory (first, last, max, slope after minute 1)."""
+        out: dict[str, object] = {"simulated_s": upto_s,
+                                  "wall_s": time.perf_counter() - started}
+        held = np.flatnonzero(fill_max[:upto_s] > 0)
+        t_rss = np.array([t for t, _, _ in rss])
+        mb = np.array([m for _, m, _ in rss])
+        fit = t_rss >= 60.0  # from the first simulated minute on: loading is not a leak
+        out.update({
+            "rss_first_mb": float(mb[0]), "rss_last_mb": float(mb[-1]),
+            "rss_max_mb": float(mb.max()),
+            "rss_slope_mb_per_h": float(np.polyfit(t_rss[fit] / 3600.0, mb[fit], 1)[0])
+            if fit.sum() >= 2 else float("nan"),
+            "rss_samples_s_mb_wall_s": [list(x) for x in rss],
+            "skipped_total": int(skipped[upto_s - 1]) if upto_s else 0,
+            "speed": upto_s / max(float(out["wall_s"]), 1e-9)})  # type: ignore[arg-type]
+        if not len(held) or held[0] + SETTLE_AFTER_START_S >= upto_s:
+            out["settled"] = False
+            return out
+        settled_from = int(held[0] + SETTLE_AFTER_START_S)
+        settled = slice(settled_from, upto_s)
+        out.update({
+            "settled": True, "settled_from_s": float(settled_from),
+            "fill_min_settled": int(fill_min[settled].min()),
+            "fill_max_settled": int(fill_max[settled].max()),
+            "fill_min_last_minute": int(fill_min[max(settled_from, upto_s - 60):upto_s].min()),
+            "fill_max_last_minute": int(fill_max[max(settled_from, upto_s - 60):upto_s].max()),
+            "fill_min_per_minute": [int(fill_min[max(settled_from, m):min(m + 60, upto_s)].min())
+                                    for m in range(0, upto_s, 60) if m + 60 > settled_from],
+            "fill_max_per_minute": [int(fill_max[max(settled_from, m):min(m + 60, upto_s)].max())
+                                    for m in range(0, upto_s, 60) if m + 60 > settled_from],
+            "underruns_after_settling": int(underruns[upto_s - 1] - underruns[settled_from - 1])})
+        return out
 
     def on_tick(_now_ns: int, record: np.ndarray) -> None:
         if state["record"] is not record:
             state["record"], state["ints"] = record, record.view(np.int64)
-        fill = int(state["ints"][L.S_FILL])
-        if fill < state["lo"]:
+        fill = int(state["ints"][L.S_FILL])  # type: ignore[index]
+        if fill < state["lo"]:  # type: ignore[operator]
             state["lo"] = fill
-        if fill > state["hi"]:
+        if fill > state["hi"]:  # type: ignore[operator]
             state["hi"] = fill
 
     def on_second(second: int) -> None:
@@ -105,53 +149,38 @@ def soak(skew: float, duration_s: float) -> dict[str, object]:
         fill_min[i], fill_max[i] = state["lo"], state["hi"]
         state["lo"], state["hi"] = np.iinfo(np.int64).max, np.iinfo(np.int64).min
         ints = state["ints"]
-        underruns[i], skipped[i] = ints[L.S_UNDERRUNS], ints[L.S_SKIPPED]
+        underruns[i], skipped[i] = ints[L.S_UNDERRUNS], ints[L.S_SKIPPED]  # type: ignore[index]
+        state["second"] = second
         if second % 60 == 0:
-            rss.append((float(second), rss_mb()))
             wall = time.perf_counter() - started
+            rss.append((float(second), rss_mb(), wall))
             print(f"{key}: {second} s simulated, {wall:.0f} s wall, RSS {rss[-1][1]:.1f} MB, "
                   f"fill {fill_min[max(0, i - 59):i + 1].min()}.."
                   f"{fill_max[max(0, i - 59):i + 1].max()} in the last minute, underruns "
                   f"{underruns[i]}", flush=True)
             update_result(key, {"status": "running",
                                 "reason": f"{second} of {n_s} s simulated when last written",
-                                "configuration": configuration}, duration_s)
+                                "configuration": configuration, "so_far": figures(second)},
+                          duration_s)
 
     update_result(key, {"status": "running", "reason": f"0 of {n_s} s simulated",
                         "configuration": configuration}, duration_s)
-    result = run(scenario, tick_every=1000, on_tick=on_tick, on_second=on_second)
-    wall_s = time.perf_counter() - started
-    settled_from = int(np.ceil(result.model_start_s + SETTLE_AFTER_START_S))
-    if not np.isfinite(result.model_start_s) or settled_from >= n_s:
-        return {"status": "failed", "reason": "the model never started" if not
-                np.isfinite(result.model_start_s) else "never settled",
-                "configuration": configuration, "wall_s": wall_s}
-    settled = slice(settled_from, n_s)
-    t_rss = np.array([t for t, _ in rss])
-    mb = np.array([m for _, m in rss])
-    fit = t_rss >= 60.0  # from the first simulated minute on: loading the model is not a leak
-    slope = float(np.polyfit(t_rss[fit] / 3600.0, mb[fit], 1)[0]) if fit.sum() >= 2 else \
-        float("nan")
-    base_underruns = int(underruns[settled_from - 1]) if settled_from else 0
-    minute_min = [int(fill_min[max(settled_from, m):m + 60].min())
-                  for m in range(0, n_s, 60) if m + 60 > settled_from]
-    minute_max = [int(fill_max[max(settled_from, m):m + 60].max())
-                  for m in range(0, n_s, 60) if m + 60 > settled_from]
-    return {
-        "status": "complete", "configuration": configuration,
-        "model_start_s": result.model_start_s, "settled_from_s": float(settled_from),
-        "fill_min_settled": int(fill_min[settled].min()),
-        "fill_max_settled": int(fill_max[settled].max()),
-        "fill_min_last_minute": int(fill_min[n_s - 60:].min()),
-        "fill_max_last_minute": int(fill_max[n_s - 60:].max()),
-        "fill_min_per_minute": minute_min, "fill_max_per_minute": minute_max,
-        "underruns_after_settling": int(underruns[-1]) - base_underruns,
-        "underruns_total": int(result.counters["underruns"]),
-        "skipped_total": int(result.counters["skipped"]),
-        "counters": result.counters, "fault": result.fault,
-        "rss_first_mb": float(mb[0]), "rss_last_mb": float(mb[-1]), "rss_max_mb": float(mb.max()),
-        "rss_slope_mb_per_h": slope, "rss_samples": [[t, m] for t, m in rss],
-        "wall_s": wall_s, "speed": duration_s / wall_s}
+    try:
+        result = run(scenario, tick_every=1000, on_tick=on_tick, on_second=on_second)
+    except Stopped as why:
+        reached = int(state["second"])  # type: ignore[call-overload]
+        return {"status": "incomplete", "configuration": configuration,
+                "reason": f"stopped by {why} at {reached} of {n_s} s simulated",
+                "so_far": figures(reached)}
+    rss.append((float(n_s), rss_mb(), time.perf_counter() - started))
+    out = figures(n_s)
+    if not out["settled"]:
+        return {"status": "failed", "reason": "the buffer never held a sample for "
+                f"{SETTLE_AFTER_START_S} s", "configuration": configuration, "so_far": out}
+    return {"status": "complete", "configuration": configuration,
+            "model_start_s": result.model_start_s, **out,
+            "underruns_total": int(result.counters["underruns"]),
+            "counters": result.counters, "fault": result.fault}
 
 
 def main() -> int:
@@ -159,6 +188,8 @@ def main() -> int:
     parser.add_argument("--duration", type=float, default=1800.0, help="simulated s per skew")
     parser.add_argument("--skews", type=float, nargs="*", default=[0.005, -0.005])
     args = parser.parse_args()
+    signal.signal(signal.SIGTERM, _stop)
+    signal.signal(signal.SIGINT, _stop)
     failed = 0
     for skew in args.skews:
         key = skew_key(skew)
@@ -170,7 +201,15 @@ def main() -> int:
                      "configuration": {"duration_s": args.duration, "clock_skew": skew}}
         failed += entry["status"] != "complete"
         update_result(key, entry, args.duration)
-        print(f"{key}: {json.dumps({k: v for k, v in entry.items() if not isinstance(v, list)})}",
+        if entry["status"] == "incomplete":  # stopped: the other skews are not run
+            for rest in args.skews[args.skews.index(skew) + 1:]:
+                update_result(skew_key(rest), {
+                    "status": "failed", "reason": "not run: the soak was stopped before",
+                    "configuration": {"duration_s": args.duration, "clock_skew": rest}},
+                    args.duration)
+            break
+        print(f"{key}: {entry['status']}: "
+              f"{json.dumps({k: v for k, v in entry.items() if not isinstance(v, dict)})}",
               flush=True)
     return 1 if failed else 0
 
