@@ -16,6 +16,7 @@ and the harness's speed (simulated s per wall s). Writes benchmarks/results/syst
 from __future__ import annotations
 
 import argparse
+import os
 import sys
 from dataclasses import replace
 from pathlib import Path
@@ -108,6 +109,7 @@ def main() -> int:
     args = parser.parse_args()
     results: dict[str, dict[str, object]] = {}
     failed = 0
+    load_before = os.getloadavg()
     for name, (rate, fill, jitter, extra) in CONFIGS.items():
         if args.only and name not in args.only:
             continue
@@ -144,6 +146,7 @@ def main() -> int:
                  "interpolation, the mock's 15 ms velocity lag, the link) without the machine's "
                  "share; twist_rate_hz of the real-process runs does not apply (the harness "
                  "takes the commanded twist every 1 ms tick)"),
+        "load_average_1_5_15_before_after": [list(load_before), list(os.getloadavg())],
         "machine": machine_info(), "results": results})
     return 1 if failed else 0
 

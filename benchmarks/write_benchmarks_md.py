@@ -64,12 +64,15 @@ def paired_table(real: dict | None, sim: dict | None) -> list[str]:
         "Machine's share = real − simulated cross-correlation delay. Simulated jitter runs put "
         "the thesis network (log-normal, mean 10 ms, σ 8 ms, max 71 ms, in order) on the "
         "mbs_sim → bridge link, where `jitter_relay` draws a clipped normal with the same "
-        "figures. RMS after removing the cross-correlation delay.",
+        "figures. RMS after removing the cross-correlation delay. A negative share says the "
+        "two runs differ in more than the machine (the jitter's draws and distribution, the "
+        "code between the two dates). Harness speed: simulated s per wall s on this machine at "
+        "the time (nice 19, shared).",
         "",
         "| configuration | simulated EE delay: cross-correlation / crossings; reference "
-        "(crossings) | real EE delay: cross-correlation (crossings) | machine's share | RMS "
-        "simulated / real | simulated underruns / skipped / clamps / errors | real underruns "
-        "while playing / errors (max) | harness speed |",
+        "(crossings) | real EE delay: cross-correlation (crossings, if measured) | machine's "
+        "share | RMS simulated / real | simulated underruns / skipped / clamps / errors | "
+        "real underruns while playing / errors (max) | harness speed |",
         "|---|---|---|---|---|---|---|---|",
     ]
     for key, s in sim["results"].items():
@@ -216,8 +219,10 @@ def main() -> int:
                     "settling min–max (last minute); underruns after settling; skipped; RSS "
                     "first / last / max, slope; wall, speed")
             if r.get("status") != "complete":
-                why = (f"incomplete: {r.get('reason')}" if r.get("status") == "running"
-                       else r.get("reason"))
+                why = (f"incomplete: {r.get('reason')}" if r.get("status") in
+                       ("running", "incomplete") else r.get("reason"))
+                if "so_far" in r:
+                    why += "; what it reached is in results/soak.json, not a figure"
                 rows.append(("soak", what, f"failed ({why})",
                              "no drift, no underrun, memory flat", date))
                 continue
