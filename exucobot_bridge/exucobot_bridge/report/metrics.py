@@ -52,10 +52,11 @@ def session_metrics(data: SessionData, axis: int | None = None) -> dict[str, flo
     under = s.fields["underruns"]
     p99s = s.fields["loop_period_p99"][s.fields["loop_period_p99"] > 0]
     maxes = s.fields["loop_period_max"][s.fields["loop_period_max"] > 0]
-    durations = np.diff(ref_t)
+    span_s = float(ref_t[-1] - ref_t[0]) if len(ref_t) > 1 else 0.0
     return {
         "reference_samples": float(len(ref)),
-        "sample_rate_hz": float(1.0 / np.median(durations)) if len(durations) else 0.0,
+        # the average over the session: samples a late timer sends together share one stamp
+        "sample_rate_hz": (len(ref_t) - 1) / span_s if span_s > 0.0 else 0.0,
         "tracked_axis": float(axis),
         "delay_ms": delay,
         "rms_tracking_error_mm": rms,
