@@ -77,8 +77,13 @@ class Stopped(Exception):
     """SIGTERM or SIGINT during a soak: it ends as incomplete, with what it reached."""
 
 
+_STOP: list[str] = []  # the signal's name once one arrived
+
+
 def _stop(signum: int, _frame: object) -> None:
-    raise Stopped(signal.Signals(signum).name)
+    # only noted here: raised inside Exudyn's solver, an exception comes out as a SolverError;
+    # on_second raises Stopped between two loop ticks
+    _STOP.append(signal.Signals(signum).name)
 
 
 def soak(skew: float, duration_s: float) -> dict[str, object]:
@@ -151,6 +156,8 @@ def soak(skew: float, duration_s: float) -> dict[str, object]:
         ints = state["ints"]
         underruns[i], skipped[i] = ints[L.S_UNDERRUNS], ints[L.S_SKIPPED]  # type: ignore[index]
         state["second"] = second
+        if _STOP:
+            raise Stopped(_STOP[0])
         if second % 60 == 0:
             wall = time.perf_counter() - started
             rss.append((float(second), rss_mb(), wall))
