@@ -1,8 +1,9 @@
 """A load for the recorder: numbered PoseStamped at ~1 kHz and WrenchStamped at ~250 Hz.
 
 Each message carries its sequence number in header.frame_id, so a test can tell whether every
-one of them reached the recording. Starts when a subscriber is matched on both topics, publishes
-for --duration seconds, prints `published pose=N wrench=M`, then idles until SIGINT.
+one of them reached the recording; reliable, keep all, so nothing is lost on this side. Starts
+when a subscriber is matched on both topics, publishes for --duration seconds, waits until the
+readers acknowledged everything, prints `published pose=N wrench=M`, then idles until SIGINT.
 """
 
 from __future__ import annotations
@@ -13,7 +14,8 @@ import time
 
 import rclpy
 from geometry_msgs.msg import PoseStamped, WrenchStamped
-from rclpy.qos import QoSProfile
+from rclpy.duration import Duration
+from rclpy.qos import HistoryPolicy, QoSProfile
 
 
 def main() -> int:
@@ -28,7 +30,10 @@ def main() -> int:
     args = parser.parse_args()
     rclpy.init()
     node = rclpy.create_node("sequenced_publisher")
-    qos = QoSProfile(depth=100)
+    # reliable, keep all: the writer never drops a sample its reader has not acknowledged, so a
+    # message missing from the recording is the recorder's loss, not this load's history (with
+    # keep-last 100 a recorder stalled for 100 ms under load lost 28 of 4997 here)
+    qos = QoSProfile(history=HistoryPolicy.KEEP_ALL, depth=1)
     pose_pub = node.create_publisher(PoseStamped, args.pose_topic, qos)
     wrench_pub = node.create_publisher(WrenchStamped, args.wrench_topic, qos)
     try:
@@ -62,6 +67,10 @@ def main() -> int:
             pause = target - time.monotonic()
             if pause > 0:
                 time.sleep(pause)
+        # every message acknowledged by the (reliable) readers before saying so: a test stops
+        # this process only then, so nothing is left unsent in its history
+        for pub in (pose_pub, wrench_pub):
+            pub.wait_for_all_acked(Duration(seconds=120))
         print(f"published pose={n_pose} wrench={n_wrench}", flush=True)
         while True:
             time.sleep(0.1)

@@ -19,6 +19,7 @@ from pathlib import Path
 from typing import Any
 
 import rclpy
+from rclpy.executors import SingleThreadedExecutor
 from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 
@@ -35,6 +36,12 @@ DEFAULT_EXCLUDE = ["/rosout", "/parameter_events"]
 def _duration_ns(d: Any) -> int | None:
     ns = int(d.nanoseconds)
     return None if ns <= 0 or ns >= 9223372036854775807 else ns
+
+
+DRAIN_QUIET_S = 0.2
+"""On a stop, messages are taken until none came for this long, s ..."""
+DRAIN_MAX_S = 5.0
+"""... or for this long at most, s."""
 
 
 def offered_qos(profile: QoSProfile) -> OfferedQos:
@@ -66,7 +73,7 @@ class Recorder(Node):
         self.topics = declare_str_list(self, "topics", [])
         self.exclude = declare_str_list(self, "exclude_topics", DEFAULT_EXCLUDE)
         discovery_s = float(self.declare_parameter("discovery_period_s", 0.5).value)
-        self.queue_depth = int(self.declare_parameter("queue_depth", 1000).value)
+        self.queue_depth = int(self.declare_parameter("queue_depth", 10000).value)
         config_values = dict(
             compression=str(self.declare_parameter("compression", "zstd").value),
             chunk_size_bytes=int(self.declare_parameter("chunk_size_kb", 256).value) * 1024,
@@ -201,8 +208,30 @@ class Recorder(Node):
             self.get_logger().error(f"recording stopped: {self.failure}")
             rclpy.try_shutdown()
 
+    def _drain(self) -> None:
+        """Take what DDS already delivered to the subscriptions (a stop must not drop it): spin
+        until no message came for DRAIN_QUIET_S, at most DRAIN_MAX_S."""
+        executor = SingleThreadedExecutor()
+        try:
+            executor.add_node(self)
+            started = last = time.monotonic()
+            count = sum(self.received.values())
+            while time.monotonic() - last < DRAIN_QUIET_S and \
+                    time.monotonic() - started < DRAIN_MAX_S:
+                executor.spin_once(timeout_sec=DRAIN_QUIET_S / 4)
+                now_count = sum(self.received.values())
+                if now_count != count:
+                    count, last = now_count, time.monotonic()
+        finally:
+            executor.shutdown(timeout_sec=1.0)
+
     def close(self) -> None:
-        """Finish the file: stop taking messages, write what is queued, write the summary."""
+        """Finish the file: take what was delivered, stop taking messages, write what is
+        queued, write the summary."""
+        try:
+            self._drain()
+        except Exception as exc:  # the context may already be down (a crash, a second signal)
+            self.get_logger().warning(f"could not take the last delivered messages: {exc}")
         self._accepting = False
         self._stop.set()
         self._wake.set()
