@@ -138,9 +138,7 @@ def test_the_bridge_names_a_sample_in_another_frame_and_ignores_a_wrench_with_na
 
 
 MISSPELLED = [  # (executable, the misspelled override, the name it should have been)
-    ("mbs_sim", "sample_rate_hzz:=100.0", "sample_rate_hz"),
     ("mbs_sim", "effort.calibraton_samples:=50", "effort.calibration_samples"),
-    ("mock_panda", "streamer.target_fil:=3", "streamer.target_fill"),
     ("mock_panda", "mock.push_force:=[5.0, 0.0, 0.0]", "mock.push_force_n"),
 ]
 

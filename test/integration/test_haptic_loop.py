@@ -58,18 +58,28 @@ def test_push_swings_the_pendulum_along_the_push(pushed_loop) -> None:
 
 
 def test_measured_end_effector_moves_along_the_reference(pushed_loop) -> None:
-    """The robot moves the right way: along +x with the swing. How closely and
-    how late (RMS, delay) is judged in simulated time (test/harness/test_system_sim.py), where
-    no machine load can change the verdict; here the figures are only printed."""
+    """The robot moves the right way: its first excursion beyond 5 mm is along +x, as the
+    swing's, and dominates y and z by 2x. How closely and how late it follows (RMS, delay) is
+    judged in simulated time (test/harness/test_system_sim.py), where no machine load can
+    change the verdict; here the figures are only printed (on a loaded machine the robot has
+    reached only half the swing's peak: underruns and skips)."""
     observer, _, _ = pushed_loop
     t_ref, ref = source_series(observer.get("/exucobot/reference"), lambda m: m.position.x)
-    t_ee, ee = source_series(observer.get("/franka/ee_pose"), lambda m: m.pose.position.x)
-    dr, de = ref - ref[0], ee - ee[0]
+    poses = observer.get("/franka/ee_pose")
+    t_ee, ee = source_series(poses, lambda m: m.pose.position.x)
+    p = np.array([(r.msg.pose.position.x, r.msg.pose.position.y, r.msg.pose.position.z)
+                  for r in poses])
     result = tracking(t_ref, ref, t_ee, ee, max_lag_s=0.3)
     print(f"on this machine now: delay {result.delay_s * 1e3:.0f} ms, RMS "
-          f"{result.rms_error_m * 1e3:.2f} mm (bounds: simulated time)")
-    assert dr.max() > 0.02, "nothing to follow"
-    assert de.max() > 0.5 * dr.max(), f"EE peak +x {de.max():.4f} m for {dr.max():.4f} m"
+          f"{result.rms_error_m * 1e3:.2f} mm, EE peak {(ee - ee[0]).max() * 1e3:.1f} mm for "
+          f"{(ref - ref[0]).max() * 1e3:.1f} mm (bounds: simulated time)")
+    assert (ref - ref[0]).max() > 0.02, "nothing to follow"
+    d = p - p[0]
+    moved = np.flatnonzero(np.linalg.norm(d, axis=1) > 0.005)
+    assert len(moved), f"the EE never moved 5 mm (largest {np.abs(d).max() * 1e3:.2f} mm)"
+    first = d[moved[0]]
+    assert first[0] > 0.0 and abs(first[0]) > 2.0 * max(abs(first[1]), abs(first[2])), (
+        f"first excursion {np.round(first * 1e3, 2)} mm is not along +x")
 
 
 def test_loop_runs_without_robot_error(pushed_loop) -> None:
