@@ -7,6 +7,7 @@ import json
 import os
 import platform
 import re
+import subprocess
 import sys
 from pathlib import Path
 
@@ -26,10 +27,20 @@ def machine_info() -> dict[str, object]:
             "python": sys.version.split()[0], "hostname": platform.node()}
 
 
+def git_commit() -> str:
+    """HEAD of the repository when the result was written ('' outside git). The benchmark
+    imported the code when it started: others may commit while it runs."""
+    try:
+        return subprocess.run(["git", "rev-parse", "HEAD"], cwd=RESULTS.parent, text=True,
+                              capture_output=True, check=True).stdout.strip()
+    except (OSError, subprocess.CalledProcessError):
+        return ""
+
+
 def write_result(name: str, payload: dict[str, object]) -> Path:
     RESULTS.mkdir(parents=True, exist_ok=True)
     payload = {"name": name, "date": dt.datetime.now(dt.UTC).isoformat(timespec="seconds"),
-               **payload}
+               "commit": git_commit(), **payload}
     path = RESULTS / f"{name}.json"
     path.write_text(json.dumps(payload, indent=2, default=float) + "\n")
     print(f"wrote {path}")
