@@ -143,6 +143,12 @@ def write_period_summary(path: str, channels: LoopChannels) -> None:
         json.dump(loop_period_summary(channels), out)
 
 
+SNAPSHOT_STUCK_S = 1.0
+"""How long a write may stay in progress before the node takes the loop's writer as stopped, s
+(the robot itself aborts after 20 ms without a command: beyond this the motion is lost anyway,
+and the process-alive check reports a dead loop separately)."""
+
+
 @dataclass(frozen=True)
 class LoopSnapshot:
     """The loop's latest published tick, decoded (node side)."""
@@ -217,8 +223,11 @@ class LoopProcess:
         self._write_command()
 
     def snapshot(self) -> LoopSnapshot:
+        """The loop's latest complete tick. Waits up to SNAPSHOT_STUCK_S for a write that stays
+        in progress (a loop process descheduled mid-write on a loaded machine: 50 ms were seen
+        to pass) before SlotReadError says the writer stopped."""
         out = np.zeros(L.STATE_WORDS)
-        version = self.channels.state.read_into(out)
+        version = self.channels.state.read_into(out, timeout_s=SNAPSHOT_STUCK_S)
         return LoopSnapshot(version, out, out.view(np.int64))
 
     def text(self) -> dict[str, str]:

@@ -211,17 +211,27 @@ def test_a_stalled_simulation_brings_the_robot_to_rest_within_limits() -> None:
     assert rest_s < bound_s
 
 
-@pytest.mark.parametrize("skew", [-0.005, 0.005])
-def test_a_half_percent_clock_skew_keeps_the_buffer_bounded_without_underrun(skew) -> None:
+@pytest.mark.parametrize("skew", [-0.005, pytest.param(0.005, marks=pytest.mark.xfail(
+    strict=True, reason="the proportional regulation's +2-sample offset sits above lag "
+    "recovery's skip threshold: the fill creeps up (2.26 -> 2.80 mean) and about one sample a "
+    "second is skipped instead of absorbed"))])
+def test_a_half_percent_clock_skew_settles_the_buffer_without_drift_or_underrun(skew) -> None:
+    """Unregulated, 0.5 % of 200 Hz is one sample a second gained or lost. The playout-rate
+    regulation is proportional: it settles the fill `skew × rate / skew_gain` samples off its
+    set point (2 samples here: at −0.5 % the buffer holds 0-1 instead of 2, at +0.5 % lag
+    recovery caps it at the target) and then holds it — no trend, no underrun, nothing
+    dropped."""
     r = run(Scenario(duration_s=8.0, clock_skew=skew, push=None))
-    target = StreamerConfig().target_fill
-    settled = r.t_s > r.model_start_s + 3.0
-    # unregulated, 0.5 % of 200 Hz is one sample a second: 5 samples gained or lost by the end
-    # (the fill read at a tick excludes the sample being played: target − 1 without skew)
-    print(f"skew {skew}: fill {r.fill[settled].min()}..{r.fill[settled].max()}, "
-          f"{r.counters['skipped']} skipped")
+    streamer = StreamerConfig()
+    settled = r.fill[r.t_s > r.model_start_s + 3.0]
+    offset = skew * 200.0 / streamer.skew_gain_per_s
+    expected = float(np.clip(streamer.target_fill - 1 + offset, 0, streamer.target_fill))
+    first, last = settled[: len(settled) // 3], settled[-len(settled) // 3:]
+    print(f"skew {skew}: fill {settled.min()}..{settled.max()} (expected about {expected}), "
+          f"mean {first.mean():.2f} then {last.mean():.2f}; {r.counters['skipped']} skipped")
     assert r.counters["underruns"] == 0 and r.counters["dropped"] == 0
-    assert r.fill[settled].min() >= 0 and r.fill[settled].max() <= target
+    assert abs(last.mean() - first.mean()) < 0.5, "the fill drifts"
+    assert abs(last.mean() - expected) <= 1.0
 
 
 def test_a_push_beyond_the_reflex_threshold_is_reported_by_name() -> None:
