@@ -34,25 +34,6 @@ CHANNELS = (("/exucobot/reference", "exucobot_interfaces/msg/ReferenceSample", R
             ("/franka/status", "exucobot_interfaces/msg/StreamerStatus", STATE_QOS))
 
 
-def _status_msg(snap: LoopSnapshot, last_error: str) -> StreamerStatus:
-    msg = StreamerStatus()
-    msg.header.stamp = conv.time_msg(snap.int(L.S_WALL_TIME_NS))
-    msg.header.frame_id = FRAME
-    msg.state = L.STATE_NAMES[snap.int(L.S_STATE)]
-    msg.buffer_fill, msg.buffer_target = snap.int(L.S_FILL), snap.int(L.S_TARGET)
-    msg.underruns, msg.late_samples = snap.int(L.S_UNDERRUNS), snap.int(L.S_LATE)
-    msg.duplicate_samples = snap.int(L.S_DUPLICATES)
-    msg.dropped_samples = snap.int(L.S_DROPPED)
-    msg.skipped_samples = snap.int(L.S_SKIPPED)
-    msg.rejected_samples = snap.int(L.S_REJECTED)
-    msg.limit_clamps = snap.int(L.S_CLAMPS)
-    msg.drift, msg.skew_factor = float(snap.record[L.S_DRIFT]), float(snap.record[L.S_SKEW])
-    msg.robot_mode = L.ROBOT_MODES[snap.int(L.S_MODE)]
-    msg.command_success_rate = float(snap.record[L.S_SUCCESS])
-    msg.last_error = last_error
-    return msg
-
-
 def write_mcap(run: SystemRun, path: Path) -> int:
     """Write `run` (made with keep_messages=True) to `path`; returns the messages written."""
     if not run.samples:
@@ -67,7 +48,7 @@ def write_mcap(run: SystemRun, path: Path) -> int:
         msg: PoseStamped | WrenchStamped | StreamerStatus = (
             conv.pose_msg(snap, FRAME) if topic == "/franka/ee_pose" else
             conv.wrench_msg(snap, FRAME) if topic == "/franka/external_wrench" else
-            _status_msg(snap, last_error))
+            conv.status_msg(snap, {"last_error": last_error}, FRAME))
         rows.append((snap.int(L.S_WALL_TIME_NS), topic, msg))
     rows.sort(key=lambda row: row[0])
     for stamp_ns, topic, msg in rows:

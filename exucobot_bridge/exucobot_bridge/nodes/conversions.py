@@ -10,9 +10,10 @@ from std_msgs.msg import Header
 
 from exucobot_bridge.loop import loop_layout as L
 from exucobot_bridge.loop.loop_process import LoopSnapshot
+from exucobot_bridge.loop.status_report import LoopPeriodWindow
 from exucobot_bridge.model.model_state import SystemStateArrays
 from exucobot_bridge.trajectory.reference_sample import ReferenceSample
-from exucobot_interfaces.msg import MbsState
+from exucobot_interfaces.msg import MbsState, StreamerStatus
 from exucobot_interfaces.msg import ReferenceSample as ReferenceSampleMsg
 
 PANDA_JOINTS = tuple(f"panda_joint{i}" for i in range(1, 8))
@@ -121,4 +122,36 @@ def twist_msg(snap: LoopSnapshot, frame_id: str) -> TwistStamped:
     _stamp(msg.header, snap, frame_id)
     t = snap.vec(L.S_TWIST, 6)
     msg.twist.linear, msg.twist.angular = _v3(t[:3]), _v3(t[3:])
+    return msg
+
+
+def status_msg(snap: LoopSnapshot, text: dict[str, str], frame_id: str,
+               periods: LoopPeriodWindow | None = None, ring_full: int = 0,
+               arrival_gap_max_s: float = 0.0) -> StreamerStatus:
+    """The bridge's StreamerStatus from the loop's state record of one tick, its text slot and
+    the node's intake figures of the status window (periods: the window's loop periods, None
+    when unknown; ring_full: samples the ring refused; arrival_gap_max_s: the largest gap
+    between arriving samples)."""
+    msg = StreamerStatus()
+    msg.header.stamp = time_msg(snap.int(L.S_WALL_TIME_NS))
+    msg.header.frame_id = frame_id
+    msg.state = L.STATE_NAMES[snap.int(L.S_STATE)]
+    msg.buffer_fill, msg.buffer_target = snap.int(L.S_FILL), snap.int(L.S_TARGET)
+    msg.underruns, msg.late_samples = snap.int(L.S_UNDERRUNS), snap.int(L.S_LATE)
+    msg.duplicate_samples = snap.int(L.S_DUPLICATES)
+    msg.dropped_samples = snap.int(L.S_DROPPED) + ring_full
+    msg.skipped_samples = snap.int(L.S_SKIPPED)
+    msg.reference_arrival_gap_max = arrival_gap_max_s
+    msg.rejected_samples = snap.int(L.S_REJECTED)
+    msg.last_reject_reason = text.get("last_reject_reason", "")
+    msg.drift, msg.skew_factor = float(snap.record[L.S_DRIFT]), float(snap.record[L.S_SKEW])
+    msg.limit_clamps = snap.int(L.S_CLAMPS)
+    if periods is not None:
+        msg.loop_period_mean, msg.loop_period_p99 = periods.mean_s, periods.p99_s
+        msg.loop_period_max, msg.loop_overruns = periods.max_s, periods.overruns
+        msg.loop_period_histogram_bin_s = periods.histogram_bin_s
+        msg.loop_period_histogram = list(periods.histogram)
+    msg.robot_mode = L.ROBOT_MODES[snap.int(L.S_MODE)]
+    msg.command_success_rate = float(snap.record[L.S_SUCCESS])
+    msg.last_error = text.get("last_error", "")
     return msg

@@ -211,27 +211,8 @@ class FrankaBridge(Node):
     def _publish_status(self) -> None:
         snap, text = self.loop.snapshot(), self.loop.text()
         periods = self._loop_periods.take(self.loop.period_histogram())
-        msg = StreamerStatus()
-        msg.header.stamp = conv.time_msg(snap.int(L.S_WALL_TIME_NS))
-        msg.header.frame_id = self.frame_id
-        msg.state = L.STATE_NAMES[snap.int(L.S_STATE)]
-        msg.buffer_fill, msg.buffer_target = snap.int(L.S_FILL), snap.int(L.S_TARGET)
-        msg.underruns, msg.late_samples = snap.int(L.S_UNDERRUNS), snap.int(L.S_LATE)
-        msg.duplicate_samples = snap.int(L.S_DUPLICATES)
-        msg.dropped_samples = snap.int(L.S_DROPPED) + self._references.ring_full
-        msg.skipped_samples = snap.int(L.S_SKIPPED)
-        msg.reference_arrival_gap_max = self._references.take_arrival_gap_max_s()
-        msg.rejected_samples = snap.int(L.S_REJECTED)
-        msg.last_reject_reason = text["last_reject_reason"]
-        msg.drift, msg.skew_factor = float(snap.record[L.S_DRIFT]), float(snap.record[L.S_SKEW])
-        msg.limit_clamps = snap.int(L.S_CLAMPS)
-        msg.loop_period_mean, msg.loop_period_p99 = periods.mean_s, periods.p99_s
-        msg.loop_period_max, msg.loop_overruns = periods.max_s, periods.overruns
-        msg.loop_period_histogram_bin_s = periods.histogram_bin_s
-        msg.loop_period_histogram = list(periods.histogram)
-        msg.robot_mode = L.ROBOT_MODES[snap.int(L.S_MODE)]
-        msg.command_success_rate = float(snap.record[L.S_SUCCESS])
-        msg.last_error = text["last_error"]
+        msg = conv.status_msg(snap, text, self.frame_id, periods, self._references.ring_full,
+                              self._references.take_arrival_gap_max_s())
         self._status_pub.publish(msg)
 
     def close(self) -> None:
