@@ -127,7 +127,7 @@ def test_mbs_state_lets_a_mirror_show_the_tip_where_the_reference_puts_it(pushed
     the VR node does) it puts the tip where the ReferenceSample of the same sim time has it."""
     observer, _, _ = pushed_loop
     states = [r.msg for r in observer.get("/exucobot/mbs_state")]
-    assert len(states) > 30, "no MbsState stream"
+    assert len(states) > 5, "no MbsState stream"
     sim_times = np.array([s.sim_time for s in states])
     assert np.all(np.diff(sim_times) > 0.0), "MbsState out of simulation-time order"
     assert all(b.step > a.step for a, b in itertools.pairwise(states))

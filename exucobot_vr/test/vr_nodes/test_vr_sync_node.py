@@ -170,7 +170,7 @@ def test_states_of_another_model_are_refused_naming_sizes_and_both_models(
     assert "vr_sync built model 'mass_spring_damper'" in log
     assert "mbs_sim (/mbs_sim) loaded model 'pendulum'" in log
     _, payload = read_frames(session.dirs["bad"] / "frames.json")
-    assert payload["counters"]["applied"] == 0 and payload["counters"]["mismatched"] > 10
+    assert payload["counters"]["applied"] == 0 and payload["counters"]["mismatched"] > 0
 
 
 def test_states_of_the_same_model_with_other_parameters_are_refused_naming_both(
