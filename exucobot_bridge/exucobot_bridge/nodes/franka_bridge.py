@@ -42,6 +42,9 @@ from exucobot_interfaces.msg import StreamerStatus
 
 REFERENCE_QOS = QoSProfile(depth=10, reliability=ReliabilityPolicy.BEST_EFFORT)
 STATE_QOS = QoSProfile(depth=10)
+WRENCH_QOS = QoSProfile(depth=250)
+"""Reliable, ~1 s at 250 Hz, as mbs_sim subscribes: a reliable keep-last writer overwrites what
+a lagging reader has not acknowledged, so its history bounds the loss as much as the reader's."""
 USER_WRENCH_QOS = QoSProfile(depth=USER_WRENCH_RING_CAPACITY)
 """Reliable, as deep as the ring into the loop (~1 s at 250 Hz): every wrench of a push counts,
 also when this node falls behind for a while (a history of 10 lost wrenches of a replayed push
@@ -101,7 +104,7 @@ class FrankaBridge(Node):
         self._pose_pub = self.create_publisher(PoseStamped, "/franka/ee_pose", STATE_QOS)
         self._joint_pub = self.create_publisher(JointState, "/franka/joint_states", STATE_QOS)
         self._wrench_pub = self.create_publisher(WrenchStamped, "/franka/external_wrench",
-                                                 STATE_QOS)
+                                                 WRENCH_QOS)
         self._twist_pub = self.create_publisher(TwistStamped, "/franka/commanded_twist",
                                                 STATE_QOS)
         self._status_pub = self.create_publisher(StreamerStatus, "/franka/status", STATE_QOS)

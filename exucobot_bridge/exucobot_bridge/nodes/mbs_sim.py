@@ -31,6 +31,10 @@ from exucobot_interfaces.msg import ReferenceSample as ReferenceSampleMsg
 
 REFERENCE_QOS = QoSProfile(depth=10, reliability=ReliabilityPolicy.BEST_EFFORT)
 STATE_QOS = QoSProfile(depth=10)
+WRENCH_QOS = QoSProfile(depth=250)
+"""Reliable, ~1 s of the bridge's 250 Hz wrench: a node that falls behind takes every sample in
+order instead of losing the oldest (with 10, a node starved to a 1.2-core quota lost the
+untouched start of a replayed push and calibrated its deadband on the push itself)."""
 MBS_STATE_LEASE_S = 0.5
 MBS_STATE_LIFESPAN_S = 0.1
 
@@ -92,7 +96,7 @@ class MbsSim(Node):
         self._pose_sub = None
         self._follow_start_pose_need()
         self.create_subscription(WrenchStamped, "/franka/external_wrench", self._on_wrench,
-                                 STATE_QOS)
+                                 WRENCH_QOS)
         self.create_subscription(StreamerStatus, "/franka/status", self._on_status, STATE_QOS)
         self.create_service(Trigger, "/mbs_sim/recalibrate", self._on_recalibrate)
         self.create_timer(1.0 / config.sample_rate_hz, self._on_sample_timer)
