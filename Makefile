@@ -14,7 +14,7 @@ demo: setup
 
 # pytest exits 5 when it collected no tests: that is a failure here, not a pass.
 test: setup lint
-	@$(VPY) -m pytest; rc=$$?; \
+	@$(VPY) -m pytest -n 2 --dist loadfile --durations=20; rc=$$?; \
 	if [ $$rc -eq 5 ]; then echo "make test: pytest collected no tests" >&2; exit 1; fi; exit $$rc
 
 lint: setup

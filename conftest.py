@@ -5,6 +5,9 @@ unless told otherwise, so a CI run could fail on an example no earlier run tried
 in test_mock_panda). `derandomize` makes the examples a function of the test alone.
 Explore with new examples: `HYPOTHESIS_PROFILE=explore make test`.
 
+Tests run on two pytest-xdist workers (`-n 2 --dist loadfile` in pyproject.toml: a file's
+module-scoped sessions stay on one worker); each worker takes DDS domains of its own.
+
 Stale Fast DDS shared-memory segments are removed before the session: every process the tests
 SIGKILL (on purpose: the recorder's crash test, a simulation dying under vr_sync) leaves its
 `/dev/shm/fastrtps_*` files behind, and with a few hundred of them from earlier runs on this
@@ -34,7 +37,21 @@ def _shm_cleanup():  # test/support is on the path only once pytest has read its
     return module
 
 
+def _domain_slot() -> None:
+    """Give each pytest-xdist worker its own share of the DDS domains (harness/dds_domain.py):
+    workers start nodes at the same time, and two sessions in one domain would match."""
+    worker = os.environ.get("PYTEST_XDIST_WORKER")
+    if worker is not None:
+        os.environ["EXUCOBOT_DOMAIN_SLOT"] = (
+            f"{int(worker.removeprefix('gw'))}/{os.environ['PYTEST_XDIST_WORKER_COUNT']}")
+
+
+_domain_slot()
+
+
 def pytest_sessionstart(session: object) -> None:
+    if os.environ.get("PYTEST_XDIST_WORKER"):  # the controller cleans before workers start
+        return
     removed = _shm_cleanup().remove_stale_fastdds_segments()
     if removed:
         print(f"removed {removed} stale Fast DDS shared-memory files from /dev/shm")

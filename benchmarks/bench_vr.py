@@ -197,7 +197,8 @@ def main() -> int:
     parser.add_argument("--duration", type=float, default=10.0, help="measured s per config")
     parser.add_argument("--quick", action="store_true", help="pendulum at 90 Hz only")
     args = parser.parse_args()
-    from vr_support.xvfb import xvfb_display
+    from exucobot_bridge.harness.dds_domain import fresh_domain
+    from exucobot_bridge.harness.xvfb import xvfb_display
 
     loopback: list[tuple[str, float, bool | None]] = [("pendulum", 90.0, True)] \
         if args.quick else [
@@ -208,7 +209,7 @@ def main() -> int:
                                       ("chain", 90.0, True)]
     results: list[dict[str, object]] = []
     load_before = os.getloadavg()
-    domain = 200 + os.getpid() % 30
+    domain = fresh_domain()
     keep = os.environ.get("EXUCOBOT_KEEP_BENCH_LOGS")
     work = Path(tempfile.mkdtemp(prefix="bench_vr_"))
     with contextlib.ExitStack() as cleanup:

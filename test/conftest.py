@@ -1,4 +1,4 @@
-"""Workspace-level test fixtures: an isolated DDS domain per test session."""
+"""Workspace-level test fixtures: an isolated DDS domain per test session (per xdist worker)."""
 
 from __future__ import annotations
 
@@ -6,9 +6,12 @@ import os
 
 import pytest
 
+from exucobot_bridge.harness.dds_domain import fresh_domain
+
 
 @pytest.fixture(scope="session", autouse=True)
 def isolated_ros_domain() -> None:
-    """Keep this run's DDS traffic on loopback and in a domain of its own (parallel runs, CI)."""
-    os.environ.setdefault("ROS_DOMAIN_ID", str(1 + os.getpid() % 100))
+    """Keep this worker's DDS traffic on loopback and in a domain of its own (the other worker,
+    parallel runs, CI): always a fresh domain, whatever the shell exported."""
+    os.environ["ROS_DOMAIN_ID"] = str(fresh_domain())
     os.environ.setdefault("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")

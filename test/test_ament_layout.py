@@ -1,7 +1,10 @@
 """The ament layout `ros2 run` relies on, checked with ament_index_python (no ros2 CLI needed).
 
 Two installs are checked: the embedded venv (tools/setup_env.py) and a real `colcon build` of this
-repository against the Jazzy wheels, as a Jazzy install would build it.
+repository against the Jazzy wheels, as a Jazzy install would build it. colcon builds the two
+ament_python packages; exucobot_interfaces, an ament_cmake package, is the venv's: setup builds it
+with the same CMake project and arguments colcon's cmake step would pass (a second rosidl compile
+here took a minute of CPU and checked nothing new).
 """
 
 from __future__ import annotations
@@ -19,7 +22,6 @@ from ament_index_python.packages import (
     get_package_prefix,
     get_package_share_directory,
 )
-from support.setup_env_module import load_setup_env
 
 ROOT = Path(__file__).resolve().parent.parent
 VENV = Path(sys.prefix)
@@ -60,26 +62,24 @@ def test_venv_has_the_ament_layout_of_every_package(monkeypatch) -> None:
 @pytest.fixture(scope="module")
 def colcon_install(tmp_path_factory) -> Path:
     base = tmp_path_factory.mktemp("colcon")
-    cmake_args = [a for a in load_setup_env().interface_cmake_args(VENV, Path(sys.executable), base)
-                  if not a.startswith("-DCMAKE_INSTALL_PREFIX=")]
     env = dict(os.environ, AMENT_PREFIX_PATH=str(VENV), CMAKE_PREFIX_PATH=str(VENV),
                PATH=f"{VENV / 'bin'}{os.pathsep}{os.environ['PATH']}")
     src = base / "src"
     src.mkdir()
-    for package in (*PYTHON_PACKAGES, "exucobot_interfaces"):
+    for package in PYTHON_PACKAGES:
         shutil.copytree(ROOT / package, src / package, symlinks=True,
                         ignore=shutil.ignore_patterns("__pycache__", "*.egg-info"))
     shutil.copytree(ROOT / "config", src / "config")  # exucobot_bridge/config links to ../config
     cmd = [str(VENV / "bin" / "colcon"), "build", "--base-paths", str(src),
            "--build-base", str(base / "build"), "--install-base", str(base / "install"),
-           "--event-handlers", "console_cohesion-", "--cmake-args", *cmake_args]
+           "--event-handlers", "console_cohesion-"]
     proc = subprocess.run(cmd, cwd=base, env=env, capture_output=True, text=True, timeout=600)
     assert proc.returncode == 0, f"colcon build failed:\n{proc.stdout[-3000:]}{proc.stderr[-3000:]}"
     return base / "install"
 
 
 def test_colcon_build_installs_the_layout_ros2_run_uses(colcon_install, monkeypatch) -> None:
-    prefixes = [str(colcon_install / p) for p in (*PYTHON_PACKAGES, "exucobot_interfaces")]
+    prefixes = [*(str(colcon_install / p) for p in PYTHON_PACKAGES), str(VENV)]
     check_layout(os.pathsep.join(prefixes), monkeypatch)
     config = colcon_install / "exucobot_bridge" / "share" / "exucobot_bridge" / "config"
     assert sorted(p.name for p in config.glob("*.yaml")) == sorted(

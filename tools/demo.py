@@ -14,8 +14,6 @@ import argparse
 import contextlib
 import json
 import os
-import shutil
-import subprocess
 import sys
 import time
 from dataclasses import replace
@@ -29,6 +27,7 @@ from exucobot_bridge.harness.session import (
     SessionStartMissed,
     run_session,
 )
+from exucobot_bridge.harness.xvfb import XvfbError, display_env, xvfb_display
 from exucobot_bridge.recording.errors import RecordingError
 from exucobot_bridge.report.cli import write_report
 from exucobot_bridge.report.metrics import format_table
@@ -39,23 +38,6 @@ ROOT = Path(__file__).resolve().parent.parent
 def installed_or_source(share: str, source: str) -> Path:
     installed = Path(sys.prefix) / "share" / share
     return installed if installed.is_file() else ROOT / source
-
-
-def private_display(stack: contextlib.ExitStack) -> None:
-    """Start Xvfb on a free display number (stopped with `stack`) and set DISPLAY."""
-    xvfb = shutil.which("Xvfb")
-    if xvfb is None:
-        raise SystemExit("demo --vr: no DISPLAY and no Xvfb (Debian package xvfb)")
-    number = next(n for n in range(150, 250) if not Path(f"/tmp/.X{n}-lock").exists())
-    proc = subprocess.Popen([xvfb, f":{number}", "-screen", "0", "1280x1024x24",
-                             "-nolisten", "tcp"], stderr=subprocess.DEVNULL)
-    stack.callback(proc.wait, 10)
-    stack.callback(proc.terminate)
-    for _ in range(200):
-        if Path(f"/tmp/.X11-unix/X{number}").exists():
-            break
-        time.sleep(0.05)
-    os.environ["DISPLAY"] = f":{number}"
 
 
 def vr_node(run_dir: Path) -> tuple[str, tuple[str, ...]]:
@@ -109,8 +91,11 @@ def main() -> int:
                        replay_file=push, replay_delay_s=1.0, observed_topics=())
     with contextlib.ExitStack() as stack:
         if args.vr:
-            if not os.environ.get("DISPLAY"):
-                private_display(stack)
+            if not os.environ.get("DISPLAY"):  # a private Xvfb, stopped with the stack
+                try:
+                    stack.enter_context(display_env(stack.enter_context(xvfb_display())))
+                except XvfbError as exc:
+                    raise SystemExit(f"demo --vr: no DISPLAY, and {exc}") from None
             spec = replace(spec, extra_nodes=(vr_node(run_dir),))
         try:
             result = run(args.robot, spec, run_dir)

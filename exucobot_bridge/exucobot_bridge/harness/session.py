@@ -6,7 +6,6 @@ the robot hardware (the mock Panda inside franka_bridge).
 
 from __future__ import annotations
 
-import itertools
 import os
 import re
 import time
@@ -17,6 +16,7 @@ from pathlib import Path
 import numpy as np
 from geometry_msgs.msg import PoseStamped, TwistStamped, WrenchStamped
 
+from exucobot_bridge.harness.dds_domain import fresh_domain
 from exucobot_bridge.harness.processes import NodeProcess, Observer, start_node
 from exucobot_bridge.report.metrics import format_table, session_metrics
 from exucobot_bridge.report.session_data import (
@@ -123,21 +123,11 @@ def run_session(spec: SessionSpec, log_dir: Path,
     stop both with SIGINT. `relay`: optional extra executable + args started in between.
     Runs once: a session the observer did not see from its start raises SessionStartMissed,
     naming what it missed."""
-    result = _run_session_once(spec, log_dir, relay, _fresh_domain())
+    result = _run_session_once(spec, log_dir, relay, fresh_domain())
     missed = observed_from_the_start(result)
     if missed is not None:
         raise SessionStartMissed(f"session in {log_dir}: the observer missed {missed}", result)
     return result
-
-
-_sessions = itertools.count()
-
-
-def _fresh_domain() -> int:
-    """A DDS domain no earlier session of this process used: participants of stopped nodes
-    linger in discovery until their lease expires, and a new run in the same domain was seen to
-    match late."""
-    return 1 + (os.getpid() * 37 + next(_sessions) * 11) % 200
 
 
 def reference_subscribers(spec: SessionSpec, relay: list[str] | None) -> int:

@@ -24,8 +24,9 @@ from pathlib import Path
 import numpy as np
 import pytest
 from vr_support.netns import BIN, NetnsPair, netns_pair, netns_process
-from vr_support.processes import fresh_domain, private_dir, read_frames, thesis_lab_config
+from vr_support.processes import private_dir, read_frames, thesis_lab_config
 
+from exucobot_bridge.harness.dds_domain import fresh_domain
 from exucobot_bridge.harness.processes import default_config
 from exucobot_vr.scene.frame_clock import frames_behind
 

@@ -19,16 +19,16 @@ import numpy as np
 import pytest
 from geometry_msgs.msg import PoseStamped
 from vr_support.processes import (
-    fresh_domain,
     placement_vr_m,
     private_dir,
     read_frames,
     thesis_lab_config,
     wait_for_log,
 )
-from vr_support.xvfb import xvfb_display
 
+from exucobot_bridge.harness.dds_domain import fresh_domain
 from exucobot_bridge.harness.processes import NodeProcess, Observer, start_node
+from exucobot_bridge.harness.xvfb import xvfb_display
 
 pytestmark = pytest.mark.dds
 

@@ -10,8 +10,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 from PIL import Image
-from vr_support.xvfb import display_env, xvfb_display
 
+from exucobot_bridge.harness.xvfb import display_env, xvfb_display
 from exucobot_bridge.model import InteractiveModel
 from exucobot_vr.errors import RendererUnavailableError
 from exucobot_vr.scene.mirror_scene import MirrorScene

@@ -53,10 +53,6 @@ def placement_vr_m(log: str) -> np.ndarray:
     return np.array([float(v) for v in match.group(1).split(",")])
 
 
-def fresh_domain() -> int:
-    return 150 + (os.getpid() * 7 + int(time.time())) % 80
-
-
 @contextlib.contextmanager
 def private_dir(prefix: str) -> Iterator[Path]:
     """A temporary directory of this test only: pytest's numbered basetemp directories are
