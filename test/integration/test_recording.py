@@ -1,10 +1,9 @@
 """The recorder between real processes: nothing lost at full load, finished on SIGINT/SIGTERM,
-readable after SIGKILL, refuses an unwritable output; a recorded haptic session decodes back
-to its types, carries rosbag2's metadata, and gives a report."""
+readable after SIGKILL, refuses an unwritable output. (The recording of a haptic session:
+test_haptic_loop.py records its session and checks the file.)"""
 
 from __future__ import annotations
 
-import importlib
 import signal
 import subprocess
 import sys
@@ -12,13 +11,11 @@ import time
 from pathlib import Path
 
 import pytest
-import yaml
 from geometry_msgs.msg import PoseStamped, WrenchStamped
 from rclpy.serialization import deserialize_message
 from support.disks import tiny_tmpfs
 
-from exucobot_bridge.harness.processes import BIN, NodeProcess, start_node
-from exucobot_bridge.harness.session import SessionSpec, run_session
+from exucobot_bridge.harness.processes import NodeProcess, start_node
 from exucobot_bridge.recording.errors import RecordingFileError
 from exucobot_bridge.recording.session_reader import iter_recording, scan_recording
 
@@ -141,59 +138,3 @@ def test_an_unwritable_output_refuses_to_start(tmp_path):
     code = recorder.popen.wait(60)
     log = recorder.log()
     assert code == 2 and "refusing to start" in log and "not_a_dir is not a directory" in log, log
-
-
-@pytest.fixture(scope="module")
-def recorded_session(tmp_path_factory):
-    run_dir = tmp_path_factory.mktemp("recorded_session")
-    spec = SessionSpec(duration_s=5.0, push_force_n=(5.0, 0.0, 0.0), push_start_s=1.0,
-                       push_duration_s=0.3, record_to=run_dir / "session.mcap")
-    result = run_session(spec, run_dir)
-    assert result.recorder is not None and result.recorder.popen.returncode == 0, \
-        result.recorder.log()
-    return run_dir / "session.mcap", result
-
-
-def test_every_recorded_message_decodes_back_to_its_type(recorded_session):
-    path, _ = recorded_session
-    scan = scan_recording(path)
-    expected = {"/franka/ee_pose", "/franka/joint_states", "/franka/external_wrench",
-                "/franka/commanded_twist", "/franka/status", "/exucobot/reference",
-                "/exucobot/mbs_state"}
-    assert expected <= set(scan.counts), scan.counts
-    for m in iter_recording(path):
-        package, kind, name = m.schema_name.split("/")
-        msg_type = getattr(importlib.import_module(f"{package}.{kind}"), name)
-        assert isinstance(deserialize_message(m.data, msg_type), msg_type)
-
-
-def test_channels_carry_the_metadata_rosbag2_writes(recorded_session):
-    path, _ = recorded_session
-    scan = scan_recording(path)
-    for topic, info in scan.channels.items():
-        assert (info.message_encoding, info.schema_encoding) == ("cdr", "ros2msg"), topic
-        assert info.metadata["topic_type_hash"].startswith("RIHS01_"), topic
-        (qos,) = yaml.safe_load(info.metadata["offered_qos_profiles"])
-        assert set(qos) == {"history", "depth", "reliability", "durability", "deadline",
-                            "lifespan", "liveliness", "liveliness_lease_duration",
-                            "avoid_ros_namespace_conventions"}, topic
-    reliability = {t: yaml.safe_load(i.metadata["offered_qos_profiles"])[0]["reliability"]
-                   for t, i in scan.channels.items()}
-    assert reliability["/exucobot/reference"] == "best_effort"
-    assert reliability["/franka/ee_pose"] == "reliable"
-
-
-def test_the_report_runs_on_the_recording(recorded_session, tmp_path):
-    path, _ = recorded_session
-    done = subprocess.run([str(BIN / "exucobot-report"), str(path), "-o", str(tmp_path)],
-                          capture_output=True, text=True, timeout=120)
-    assert done.returncode == 0, done.stderr
-    for name in ("tracking", "buffer", "latency", "loop_period"):
-        png = tmp_path / f"{name}.png"
-        assert png.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n" and png.stat().st_size > 10_000
-    page = (tmp_path / "index.html").read_text()
-    assert "delay_ms" in page and "tracking.png" in page
-    # the metrics' values are checked on known data (test_report_cli.py); a real session's
-    # delay depends on the machine's load: here only that the report computed one
-    delay = float(next(x for x in done.stdout.splitlines() if "delay_ms" in x).split()[1])
-    assert delay >= 0.0, done.stdout

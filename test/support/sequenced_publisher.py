@@ -69,8 +69,10 @@ def main() -> int:
                 time.sleep(pause)
         # every message acknowledged by the (reliable) readers before saying so: a test stops
         # this process only then, so nothing is left unsent in its history
-        for pub in (pose_pub, wrench_pub):
-            pub.wait_for_all_acked(Duration(seconds=120))
+        for pub, name in ((pose_pub, "pose"), (wrench_pub, "wrench")):
+            if not pub.wait_for_all_acked(Duration(seconds=120)):
+                print(f"not acknowledged: {name} after 120 s", flush=True)
+                return 1
         print(f"published pose={n_pose} wrench={n_wrench}", flush=True)
         while True:
             time.sleep(0.1)

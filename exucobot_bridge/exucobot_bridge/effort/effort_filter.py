@@ -12,7 +12,12 @@ Order of operations for every accepted sample (thesis §3.3.1, with the fixes of
 8. optional first-order low-pass.
 
 :meth:`EffortFilter.output` returns the latest result, or zero once it is older than
-``stale_timeout_s``. The object never reads a clock: stamps and ``now_ns`` are passed in.
+``stale_timeout_s``. :meth:`EffortFilter.take` is what a simulation step applies: the mean of
+the results that arrived since the previous take, else the latest held until stale. Samples
+that arrive in a burst (a starved subscriber takes several at once) then still count with their
+share of the push instead of all but the last being overwritten: with latest-only, a 5 N push
+delivered in bursts to a starved mbs_sim moved the pendulum not at all. The object never reads
+a clock: stamps and ``now_ns`` are passed in.
 """
 
 from __future__ import annotations
@@ -95,6 +100,8 @@ class EffortFilter:
         )
         self._latest: FilteredWrench | None = None
         self._accepted_count = 0
+        self._pending_sum = np.zeros(6)  # results since the last take(), summed
+        self._pending_count = 0
 
     @property
     def config(self) -> EffortFilterConfig:
@@ -133,6 +140,8 @@ class EffortFilter:
         )
         self._result = None
         self._latest = None
+        self._pending_sum[:] = 0.0
+        self._pending_count = 0
         if self._low_pass is not None:
             self._low_pass.reset()
 
@@ -189,7 +198,10 @@ class EffortFilter:
             if rotation_base_from_sensor is None
             else as_rotation_matrix(rotation_base_from_sensor, "rotation_base_from_sensor")
         )
-        self._latest = self._process(wrench, rotation, stamp_ns)
+        latest = self._latest = self._process(wrench, rotation, stamp_ns)
+        self._pending_sum[:3] += latest.force_base_n
+        self._pending_sum[3:] += latest.torque_base_nm
+        self._pending_count += 1
         return SampleResult(True, None, "")
 
     def output(self, now_ns: int) -> FilteredWrench:
@@ -203,6 +215,21 @@ class EffortFilter:
                 self._low_pass.reset()
             return FilteredWrench(_ZERO3, _ZERO3, latest.stamp_ns, False)
         return latest
+
+    def take(self, now_ns: int) -> FilteredWrench:
+        """The wrench a simulation step from now on applies: the mean of the results accepted
+        since the previous take (stamped with the latest of them), else `output(now_ns)` — the
+        latest held until it is stale."""
+        count = self._pending_count
+        if count == 0 or self._latest is None:
+            return self.output(now_ns)
+        mean = self._pending_sum / count
+        self._pending_sum[:] = 0.0
+        self._pending_count = 0
+        if count == 1:
+            return self._latest
+        fx, fy, fz, tx, ty, tz = mean.tolist()
+        return FilteredWrench((fx, fy, fz), (tx, ty, tz), self._latest.stamp_ns, True)
 
     def _with_fixed_threshold(self, result: CalibrationResult) -> CalibrationResult:
         fixed = np.array(self._config.deadband_threshold, dtype=float)

@@ -42,6 +42,9 @@ DRAIN_QUIET_S = 0.2
 """On a stop, messages are taken until none came for this long, s ..."""
 DRAIN_MAX_S = 5.0
 """... or for this long at most, s."""
+DRAIN_EMPTY_SPINS = 3
+"""Zero-timeout spins in a row that took nothing: the histories are empty (a timer or a
+service can take a spin's turn, hence more than one)."""
 
 
 def offered_qos(profile: QoSProfile) -> OfferedQos:
@@ -209,19 +212,28 @@ class Recorder(Node):
             rclpy.try_shutdown()
 
     def _drain(self) -> None:
-        """Take what DDS already delivered to the subscriptions (a stop must not drop it): spin
-        until no message came for DRAIN_QUIET_S, at most DRAIN_MAX_S."""
+        """Take what DDS already delivered to the subscriptions (a stop must not drop it): take
+        until the readers' histories are empty (DRAIN_EMPTY_SPINS zero-timeout spins in a row
+        took nothing) and no message came for DRAIN_QUIET_S; at most DRAIN_MAX_S. The empty
+        histories make the drain independent of how much CPU this process gets: a recorder
+        starved for longer than the quiet time still takes everything delivered."""
         executor = SingleThreadedExecutor()
         try:
             executor.add_node(self)
             started = last = time.monotonic()
             count = sum(self.received.values())
-            while time.monotonic() - last < DRAIN_QUIET_S and \
-                    time.monotonic() - started < DRAIN_MAX_S:
-                executor.spin_once(timeout_sec=DRAIN_QUIET_S / 4)
+            empty_spins = 0
+            while time.monotonic() - started < DRAIN_MAX_S:
+                executor.spin_once(timeout_sec=0.0)
                 now_count = sum(self.received.values())
                 if now_count != count:
-                    count, last = now_count, time.monotonic()
+                    count, last, empty_spins = now_count, time.monotonic(), 0
+                    continue
+                empty_spins += 1
+                if empty_spins >= DRAIN_EMPTY_SPINS:
+                    if time.monotonic() - last >= DRAIN_QUIET_S:
+                        break
+                    executor.spin_once(timeout_sec=DRAIN_QUIET_S / 4)  # wait for late ones
         finally:
             executor.shutdown(timeout_sec=1.0)
 

@@ -202,6 +202,7 @@ class MockPanda:
         self._inv_dddq_max = 1.0 / (np.asarray(joints.dddq_max_rad_s3) * slack)
         q_min, q_max = np.asarray(joints.q_min_rad), np.asarray(joints.q_max_rad)
         self._q_mid, self._q_half = 0.5 * (q_max + q_min), 0.5 * (q_max - q_min)
+        self._judged = np.zeros((4, 7))  # _judge_joints' work array
         self._kin = PandaKinematics(ee_offset_m=cfg.ee_offset_m, limits=lim)
         self._offsets = StaticOffsetModel(scale=cfg.static_offset_scale)
         self._q_home = np.asarray(cfg.q_home_rad, dtype=float)
@@ -394,11 +395,13 @@ class MockPanda:
             CARTESIAN_VELOCITY_DISCONTINUITY,
             CARTESIAN_ACCELERATION_DISCONTINUITY,
         )
+        # Python floats: on (6,) vectors numpy's per-call overhead is most of the 1 kHz tick
         for name, values, (lim_t, lim_r) in zip(
             names, (twist, accel, jerk), self._cart_limits, strict=True
         ):
-            norm_t = math.sqrt(float(values[:3] @ values[:3]))
-            norm_r = math.sqrt(float(values[3:] @ values[3:]))
+            tx, ty, tz, rx, ry, rz = values.tolist()
+            norm_t = math.sqrt(tx * tx + ty * ty + tz * tz)
+            norm_r = math.sqrt(rx * rx + ry * ry + rz * rz)
             if norm_t > lim_t or norm_r > lim_r:
                 return name, f"|translation| {norm_t:.6g} (limit {lim_t:.6g}), " + (
                     f"|rotation| {norm_r:.6g} (limit {lim_r:.6g})"
@@ -409,6 +412,23 @@ class MockPanda:
     def _judge_joints(self, dq_c: np.ndarray) -> tuple[str, str] | None:
         ddq_c = (dq_c - self._prev_dq_c) * 1000.0
         dddq_c = (ddq_c - self._prev_ddq_c) * 1000.0
+        q_next = self._q_c + dq_c * CONTROL_PERIOD_S
+        # one vector for the four checks (velocity, acceleration, jerk, position) of 7 joints:
+        # ratios to the limits, positive margins beyond the position limits
+        judged = self._judged
+        np.multiply(np.abs(dq_c), self._inv_dq_max, out=judged[0])
+        np.multiply(np.abs(ddq_c), self._inv_ddq_max, out=judged[1])
+        np.multiply(np.abs(dddq_c), self._inv_dddq_max, out=judged[2])
+        np.subtract(np.abs(q_next - self._q_mid), self._q_half, out=judged[3])
+        judged[3] += 1.0  # > 1: beyond a position limit
+        if judged.max() > 1.0:
+            return self._joint_verdict(dq_c, ddq_c, dddq_c, q_next)
+        self._ddq_c = ddq_c
+        return None
+
+    def _joint_verdict(self, dq_c: np.ndarray, ddq_c: np.ndarray, dddq_c: np.ndarray,
+                       q_next: np.ndarray) -> tuple[str, str]:
+        """The first limit the joint command breaks, by Franka's name, with the worst joint."""
         checks = (
             (CARTESIAN_JOINT_VELOCITY_LIMITS_VIOLATION, dq_c, self._inv_dq_max),
             (CARTESIAN_JOINT_VELOCITY_DISCONTINUITY, ddq_c, self._inv_ddq_max),
@@ -419,16 +439,11 @@ class MockPanda:
             if ratio.max() > 1.0:
                 worst = int(np.argmax(ratio))
                 return name, f"joint {worst + 1}: {values[worst]:.6g} ({ratio[worst]:.3g}× limit)"
-        q_next = self._q_c + dq_c * CONTROL_PERIOD_S
-        outside = np.abs(q_next - self._q_mid) - self._q_half
-        if outside.max() > 0.0:
-            worst = int(np.argmax(outside))
-            return (
-                CARTESIAN_JOINT_POSITION_LIMITS_VIOLATION,
-                f"joint {worst + 1} would reach {q_next[worst]:.6g} rad",
-            )
-        self._ddq_c = ddq_c
-        return None
+        worst = int(np.argmax(np.abs(q_next - self._q_mid) - self._q_half))
+        return (
+            CARTESIAN_JOINT_POSITION_LIMITS_VIOLATION,
+            f"joint {worst + 1} would reach {q_next[worst]:.6g} rad",
+        )
 
     def _move_tick(self, twist: np.ndarray) -> RobotState:
         verdict = self._judge_cartesian(twist)

@@ -306,7 +306,7 @@ class SimSession:
     def _advance(self, now_ns: int,
                  events: list[LogEvent]) -> tuple[tuple[ReferenceSample, ...], bool]:
         assert self.mapping is not None
-        wrench = self.effort.output(now_ns)
+        wrench = self.effort.take(now_ns)  # every sample since the last tick counts
         self.model.set_wrench(self.mapping.vector_to_mbs(wrench.force_base_n))
         advance = _SampledAdvance(self.model, 1.0 / self.config.sample_rate_hz)
         report = self.pacer.advance(advance)

@@ -238,3 +238,24 @@ def test_pipeline_output_changes_no_more_than_its_input(force_y, dforce):
 def test_invalid_config_names_the_field(field, value, message):
     with pytest.raises(ConfigError, match=message):
         EffortFilterConfig(**{field: value})
+
+
+def test_a_burst_of_samples_counts_with_the_mean_then_the_latest_is_held_until_stale():
+    """A starved subscriber takes several samples at once: the step applies their mean (the
+    push's share of the interval), not only the last; without new samples the latest holds
+    until stale_timeout_s."""
+    effort_filter, stamp = calibrated_filter((0.0,) * 6, noise=False)
+    config = effort_filter.config
+    push = 10.0  # N on -x as the robot reports it: +x for the user (negate)
+    for fx in (-push, -push, -push, 0.0):  # a burst: three push samples and a release
+        feed(effort_filter, (fx, 0, 0, 0, 0, 0), stamp)
+    out = effort_filter.take(stamp)
+    deadbanded = push - 0.0  # noise-free calibration: a zero threshold
+    assert out.fresh and out.force_base_n[0] == pytest.approx(0.75 * deadbanded)
+    held = effort_filter.take(stamp + 1_000_000)
+    assert held.fresh and held.force_base_n == (0.0, 0.0, 0.0)  # the latest: the release
+    feed(effort_filter, (-push, 0, 0, 0, 0, 0), stamp)
+    assert effort_filter.take(stamp).force_base_n[0] == pytest.approx(deadbanded)  # one: itself
+    assert effort_filter.take(stamp + 1_000_000).force_base_n[0] == pytest.approx(deadbanded)
+    stale = effort_filter.take(stamp + int(config.stale_timeout_s * 1e9) + 1)
+    assert not stale.fresh and stale.force_base_n == (0.0, 0.0, 0.0)

@@ -234,6 +234,28 @@ def test_a_half_percent_clock_skew_settles_the_buffer_without_drift_or_underrun(
     assert abs(last.mean() - expected) <= 1.0
 
 
+def test_a_push_delivered_in_one_burst_to_a_starved_simulation_swings_it_as_much() -> None:
+    """mbs_sim and its wrench subscription starved together for 330 ms (a loaded machine): the
+    whole push arrives in one burst, and the catch-up step integrates the stalled interval with
+    the burst's mean, so the impulse is kept; the swing differs from the undisturbed one only
+    by the impulse's spread (0.33 s instead of 0.3 s at ω = 4.4 rad/s: cos(ωΔt/2) ≈ 1 − 0.1 %,
+    plus one step of timing: within 5 %). Applying only the latest sample of the burst — the
+    release — would lose the push entirely (it did, in real processes at 0.8 cores)."""
+    push = ScriptedPush((5.0, 0.0, 0.0), 0.5, 0.3)
+    undisturbed = run(Scenario(duration_s=2.5, push=push))
+    # the push starts 0.5 s after the first reference sample reached the bridge (~1.515 s)
+    stall = (StallWindow(undisturbed.model_start_s + 0.5, 0.33),)
+    starved = run(Scenario(duration_s=2.5, push=push, sim_stalls=stall,
+                           links=Links(wrench=LinkConfig(stalls=stall))))
+
+    def peak_m(r: SystemRun) -> float:
+        x = r.sample_position_base_m[:, 0]
+        return float((x - x[0]).max())
+
+    assert peak_m(undisturbed) > 0.02
+    assert peak_m(starved) == pytest.approx(peak_m(undisturbed), rel=0.05)
+
+
 def test_a_push_beyond_the_reflex_threshold_is_reported_by_name() -> None:
     r = run(Scenario(duration_s=2.0, push=ScriptedPush((60.0, 0.0, 0.0), 0.5, 0.3)))
     assert r.fault.startswith("cartesian_reflex"), r.fault

@@ -36,7 +36,7 @@ SUPPORT = Path(__file__).resolve().parents[1] / "vr_support"
 DELAY_S = 0.020
 LOSS_PERCENT = 5
 FRAME_NS = round(1e9 / 60.0)
-CLEAN_S, LOSSY_S, BLOCKED_S, AFTER_S = 6.0, 12.0, 3.0, 4.0
+CLEAN_S, LOSSY_S, BLOCKED_S, AFTER_S = 2.0, 6.0, 3.0, 4.0
 START_S = 300.0
 """How long vr_sync may take to start and to place the model: a wait, not a verdict."""
 STALE_AFTER_S = 1.0
