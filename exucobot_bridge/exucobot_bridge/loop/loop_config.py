@@ -59,7 +59,9 @@ class LoopConfig:
     push (bridge/user_wrench_playout.py); 0 applies it on arrival. user_wrench_timeout_s: a
     user wrench due longer ago than this is treated as zero (hand released).
     parent_check_ticks: how often the loop checks that its node process is still alive (it
-    ramps to a stop when not).
+    ramps to a stop when not). stop_timeout_s: how long (wall clock) a stop waits for the loop
+    to ramp to rest and finish the motion before its process is terminated (+2 s); the ramp
+    itself is short in robot time, but a starved machine or a slow simulator stretches it.
 
     envelope_*: the Cartesian translation limits the streamer plays within — the robot's own
     Cartesian limits narrowed so that the joint limits hold too. The robot also judges the joint
@@ -92,7 +94,7 @@ class LoopConfig:
     user_wrench_delay_s: float = 0.05
     user_wrench_timeout_s: float = 0.2
     parent_check_ticks: int = 100
-    stop_timeout_s: float = 1.0
+    stop_timeout_s: float = 5.0
     envelope_velocity_m_s: float = 0.5
     envelope_acceleration_m_s2: float = 1.5
     envelope_jerk_m_s3: float = 750.0

@@ -169,6 +169,7 @@ class LoopProcess:
 
     def __init__(self, config: LoopConfig, start_timeout_s: float = 30.0) -> None:
         self.config = config
+        self.terminated = False  # close() had to terminate the loop process
         self._shm: shared_memory.SharedMemory | None = shared_memory.SharedMemory(
             create=True, size=L.regions().total)
         self.shm_name = self._shm.name
@@ -246,7 +247,8 @@ class LoopProcess:
                                self.config.stop_timeout_s + 2.0)
         if self.channels is not None and not self._process.is_alive():
             finished = bool(self.snapshot().int(L.S_FINISHED))
-        if self._process.is_alive():
+        self.terminated = self._process.is_alive()
+        if self.terminated:
             self._process.terminate()
             self._process.join(2.0)
         if self._process.is_alive():

@@ -231,6 +231,11 @@ class FrankaBridge(Node):
         if self.loop.close():
             self.get_logger().info("control loop stopped: motion finished (ramped to rest, "
                                    "motion_finished sent)")
+        elif self.loop.terminated:
+            self.get_logger().error(
+                "control loop ended without finishing the motion: its process did not end "
+                f"within {self.loop.config.stop_timeout_s + 2.0:.0f} s of the stop request and "
+                "was terminated")
         else:
             self.get_logger().error("control loop ended without finishing the motion")
 
