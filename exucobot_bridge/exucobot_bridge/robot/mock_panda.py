@@ -202,7 +202,10 @@ class MockPanda:
         self._inv_dddq_max = 1.0 / (np.asarray(joints.dddq_max_rad_s3) * slack)
         q_min, q_max = np.asarray(joints.q_min_rad), np.asarray(joints.q_max_rad)
         self._q_mid, self._q_half = 0.5 * (q_max + q_min), 0.5 * (q_max - q_min)
-        self._judged = np.zeros((4, 7))  # _judge_joints' work array
+        self._inv_dq_max_list = self._inv_dq_max.tolist()  # _judge_joints' Python floats
+        self._inv_ddq_max_list = self._inv_ddq_max.tolist()
+        self._inv_dddq_max_list = self._inv_dddq_max.tolist()
+        self._q_mid_list, self._q_half_list = self._q_mid.tolist(), self._q_half.tolist()
         self._kin = PandaKinematics(ee_offset_m=cfg.ee_offset_m, limits=lim)
         self._offsets = StaticOffsetModel(scale=cfg.static_offset_scale)
         self._q_home = np.asarray(cfg.q_home_rad, dtype=float)
@@ -413,16 +416,18 @@ class MockPanda:
         ddq_c = (dq_c - self._prev_dq_c) * 1000.0
         dddq_c = (ddq_c - self._prev_ddq_c) * 1000.0
         q_next = self._q_c + dq_c * CONTROL_PERIOD_S
-        # one vector for the four checks (velocity, acceleration, jerk, position) of 7 joints:
-        # ratios to the limits, positive margins beyond the position limits
-        judged = self._judged
-        np.multiply(np.abs(dq_c), self._inv_dq_max, out=judged[0])
-        np.multiply(np.abs(ddq_c), self._inv_ddq_max, out=judged[1])
-        np.multiply(np.abs(dddq_c), self._inv_dddq_max, out=judged[2])
-        np.subtract(np.abs(q_next - self._q_mid), self._q_half, out=judged[3])
-        judged[3] += 1.0  # > 1: beyond a position limit
-        if judged.max() > 1.0:
-            return self._joint_verdict(dq_c, ddq_c, dddq_c, q_next)
+        # the four checks of 7 joints in Python floats (numpy's per-call overhead on (7,)
+        # vectors was most of this); the verdict itself, rare, is numpy
+        for values, inv_limits in ((dq_c, self._inv_dq_max_list),
+                                   (ddq_c, self._inv_ddq_max_list),
+                                   (dddq_c, self._inv_dddq_max_list)):
+            for v, inv in zip(values.tolist(), inv_limits, strict=True):
+                if abs(v) * inv > 1.0:
+                    return self._joint_verdict(dq_c, ddq_c, dddq_c, q_next)
+        for q, mid, half in zip(q_next.tolist(), self._q_mid_list, self._q_half_list,
+                                strict=True):
+            if abs(q - mid) > half:
+                return self._joint_verdict(dq_c, ddq_c, dddq_c, q_next)
         self._ddq_c = ddq_c
         return None
 
@@ -524,14 +529,15 @@ class MockPanda:
         wrench = self._offsets.offset(self._q) - user
         wrench += self._rng.standard_normal(6) * self._noise_std
         wrench[:3] += self.config.mass_kg * ee_accel_base
-        quat = pin.Quaternion(rotation).coeffs()  # x, y, z, w
+        quat = np.array(pin.Quaternion(rotation).coeffs())  # x, y, z, w
         return RobotState(
             time_ns=self._time_ns,
             q_rad=_frozen(self._q),
             dq_rad_s=_frozen(self._dq),
-            position_base_m=_frozen(position),
-            orientation_base_xyzw=_frozen(np.array(quat)),
-            wrench_ext_base=_frozen(wrench),
+            # fresh arrays of this tick: frozen in place, no copy
+            position_base_m=_frozen_in_place(position),
+            orientation_base_xyzw=_frozen_in_place(quat),
+            wrench_ext_base=_frozen_in_place(wrench),
             robot_mode=self._mode,
             error=self._error,
             control_command_success_rate=self._arrived_sum / SUCCESS_RATE_WINDOW,
@@ -539,6 +545,11 @@ class MockPanda:
 
     def _with_mode(self, state: RobotState) -> RobotState:
         return replace(state, robot_mode=self._mode, error=self._error)
+
+
+def _frozen_in_place(array: np.ndarray) -> np.ndarray:
+    array.flags.writeable = False
+    return array
 
 
 def _frozen(array: np.ndarray) -> np.ndarray:
