@@ -73,7 +73,10 @@ class Recorded:
 RELIABLE_DEPTH = 1000
 """History of the observer's reliable subscriptions: a few seconds of the fastest topic, so a
 busy observer falls behind without losing what it was sent."""
-BEST_EFFORT_DEPTH = 100
+BEST_EFFORT_DEPTH = 1000
+"""History of its best-effort subscriptions: 5 s of 200 Hz samples. With 100 (0.5 s), a
+session under load was seen to miss its first 44 reference samples although the observer had
+matched mbs_sim's publisher: likely a starved test process that did not take them in time."""
 
 
 @dataclass

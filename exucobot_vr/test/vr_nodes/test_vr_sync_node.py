@@ -47,6 +47,8 @@ class Session:
     dirs: dict[str, Path]
     sim_restarted: bool
     params: NodeProcess | None = None
+    killed_ns: int = 0
+    """Wall clock (time.time_ns) when the first simulation was SIGKILLed."""
 
 
 def _start_vr(name: str, log_dir: Path, *args: str, display: str | None = None,
@@ -111,6 +113,7 @@ def _session(root: Path) -> Iterator[Session]:
             wait_for_log(params, "model mismatch: the simulation's states come from", EVENT_S)
             time.sleep(2.0)  # mirror for a while
             # the simulation dies (no clean shutdown): lease expiry and the stale view
+            killed_ns = time.time_ns()
             sim.popen.send_signal(signal.SIGKILL)
             sim.popen.wait(10)
             wait_for_log(main, "stale: no MbsState for", EVENT_S)
@@ -125,7 +128,8 @@ def _session(root: Path) -> Iterator[Session]:
             time.sleep(2.0)  # some frames after the recovery
             for p in (main, fk, bad, params):
                 assert p.stop(timeout_s=EVENT_S) == 0, p.log()[-3000:]
-            yield Session(main, fk, bad, dirs, sim_restarted=True, params=params)
+            yield Session(main, fk, bad, dirs, sim_restarted=True, params=params,
+                          killed_ns=killed_ns)
     finally:
         for p in reversed(procs):
             p.stop()
@@ -137,21 +141,31 @@ def _session(root: Path) -> Iterator[Session]:
 
 
 def test_vr_sync_applies_the_stream_in_step_order(session: Session) -> None:
-    """Steps rise except at the one restart; every received state is applied or counted as out
-    of order (applied on arrival: each accepted state is applied once, and logged)."""
+    """Within each simulation run the applied steps rise; every received state is applied or
+    counted as out of order (applied on arrival: each accepted state is applied once, and
+    logged). The restart is counted when the second run's first applied step is not newer than
+    the first run's last (the gate's rule: a step backwards after the writer's lease expired).
+    A mirror starved beyond MbsState's 0.1 s lifespan applies few states, and the second run
+    can then already be past the first's last applied step: the gate takes it as newer (a
+    restart told by the publisher, not the step, is issue 13's)."""
     frames, payload = read_frames(session.dirs["main"] / "frames.json")
     counters = payload["counters"]
     assert counters["mismatched"] == 0 and counters["incompatible_qos"] == 0, counters
-    steps = frames[:, 3]
-    restarts = np.nonzero(np.diff(steps) <= 0)[0]
-    assert len(restarts) == 1, "steps must rise except at the one simulation restart"
-    assert counters["restarts"] == 1, counters
     assert counters["received"] == counters["accepted"] + counters["out_of_order"], counters
     assert counters["accepted"] == counters["applied"] == len(frames), counters
     assert np.all(frames[:, 0] >= frames[:, 2]), "a state is rendered after it was received"
+    first_run = frames[frames[:, 1] < session.killed_ns]
+    second_run = frames[frames[:, 1] >= session.killed_ns]
+    assert len(first_run) and len(second_run), "states of both simulation runs are applied"
+    for run in (first_run, second_run):
+        assert np.all(np.diff(run[:, 3]) > 0), "steps must rise within a simulation run"
+    stepped_back = second_run[0, 3] <= first_run[-1, 3]
+    assert counters["restarts"] == int(stepped_back), (counters, first_run[-1, 3],
+                                                       second_run[0, 3])
     print(f"states applied at {1e9 / np.median(np.diff(frames[:, 0])):.1f} Hz (median), "
           f"published at 60 Hz; {counters['out_of_order']} out of order, "
-          f"{counters['frames']} frames drawn, {counters['missed_frames']} due ones missed")
+          f"{counters['frames']} frames drawn, {counters['missed_frames']} due ones missed, "
+          f"restart {'counted' if stepped_back else 'not seen: the second run was ahead'}")
 
 
 def test_model_is_placed_at_the_end_effector_from_pose_and_from_fk_alike(
@@ -193,4 +207,8 @@ def test_dead_simulation_is_noticed_shown_stale_and_the_mirror_recovers(
     after = frames[np.argmax(np.diff(frames[:, 0])) + 1:]
     assert len(after) > 0, "the mirror applies states again after the restart"
     log = session.main.log()
-    assert log.index("lost liveliness") < log.rindex("MbsState stream live")
+    # the dead writer's lease expiry and the new writer's first states are separate DDS
+    # events: under load the liveliness report came after the new stream (seen); what holds
+    # is that both happen, and the view turns live again after it turned stale
+    assert "lost liveliness" in log
+    assert log.rindex("stale: no MbsState for") < log.rindex("MbsState stream live")
