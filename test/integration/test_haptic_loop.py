@@ -131,7 +131,7 @@ def test_second_model_runs_through_the_same_loop(tmp_path) -> None:
     deflects it by about F/k, it settles back, the robot follows, nothing is rejected. (The
     model's default 200 N/m swings at 10 rad/s with 3 m/s², beyond the joint-safe envelope of
     1.5 m/s²: the robot would clamp, correctly, and not follow.)"""
-    spec = SessionSpec(duration_s=4.0, push_force_n=(2.0, 0.0, 0.0), push_start_s=1.0,
+    spec = SessionSpec(duration_s=6.0, push_force_n=(2.0, 0.0, 0.0), push_start_s=1.0,
                        push_duration_s=PUSH_S,
                        sim_args=("-p", "model:=mass_spring_damper",
                                  "-p", "model_params:=[stiffness_x_n_m=50.0]"))
@@ -139,9 +139,18 @@ def test_second_model_runs_through_the_same_loop(tmp_path) -> None:
     assert result.sim.popen.returncode == 0, result.sim.log()
     refs = [r.msg for r in result.observer.get("/exucobot/reference")]
     x = np.array([m.position.x for m in refs]) - refs[0].position.x
+    sim_time_s = np.array([m.sim_time for m in refs])
     # along the push, at most F/k (a starved wrench stream delivers less of the push)
     assert 0.002 < x.max() < 0.08, f"peak deflection {x.max():.4f} m (F/k = 0.04 m)"
-    assert abs(x[-1]) < 0.5 * x.max(), f"not settling: {x[-1]:.4f} m after a {x.max():.4f} m peak"
+    # settling, judged in simulation time: 2 s after the peak, e^(-ζω·2 s) = e^(-2) of it
+    # (the push comes 1 s after the bridge's first sample, later on a starved machine: the
+    # session then has less simulated time after it, and says so)
+    peak = int(np.argmax(x))
+    after = sim_time_s >= sim_time_s[peak] + 2.0
+    assert after.any(), (f"the session ended {sim_time_s[-1] - sim_time_s[peak]:.2f} s of "
+                         "simulation time after the peak: nothing to judge the settling on")
+    assert abs(x[after][-1]) < 0.5 * x.max(), (
+        f"not settling: {x[after][-1]:.4f} m 2 s after a {x.max():.4f} m peak")
     metrics = summarise(result)
     assert metrics["robot_errors"] == 0, metrics
 
