@@ -5,8 +5,9 @@ unless told otherwise, so a CI run could fail on an example no earlier run tried
 in test_mock_panda). `derandomize` makes the examples a function of the test alone.
 Explore with new examples: `HYPOTHESIS_PROFILE=explore make test`.
 
-Tests run on two pytest-xdist workers (`-n 2 --dist loadfile` in pyproject.toml: a file's
-module-scoped sessions stay on one worker); each worker takes DDS domains of its own.
+Tests can run on two pytest-xdist workers (`pytest -n 2 --dist loadfile`: a file's
+module-scoped sessions stay on one worker); each worker takes DDS domains of its own. `make
+test` runs one worker (see the Makefile).
 
 Stale Fast DDS shared-memory segments are removed before the session: every process the tests
 SIGKILL (on purpose: the recorder's crash test, a simulation dying under vr_sync) leaves its
