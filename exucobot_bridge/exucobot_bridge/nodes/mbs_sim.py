@@ -36,18 +36,19 @@ WRENCH_QOS = QoSProfile(depth=250)
 order instead of losing the oldest (with 10, a node starved to a 1.2-core quota lost the
 untouched start of a replayed push and calibrated its deadband on the push itself)."""
 MBS_STATE_LEASE_S = 0.5
-MBS_STATE_LIFESPAN_S = 0.1
 
 
 def mbs_state_qos(state_rate_hz: float) -> QoSProfile:
     """MbsState offered QoS (exucobot_vr/nodes/state_qos.py requests a compatible one): best
     effort, keep last 1; deadline 2 state periods, liveliness AUTOMATIC with a 0.5 s lease (the
-    VR side requests >= both); lifespan 0.1 s, so an old state is never delivered."""
+    VR side requests >= both). No lifespan: keep last 1 already hands the reader only the newest
+    state, and a lifespan would drop that newest one exactly when the mirror is starved (or the
+    two PCs' clocks disagree), leaving the view empty for good; how old the shown state is,
+    the mirror's stale rule and frame log say."""
     return QoSProfile(depth=1, reliability=ReliabilityPolicy.BEST_EFFORT,
                       deadline=Duration(nanoseconds=int(2e9 / state_rate_hz)),
                       liveliness=LivelinessPolicy.AUTOMATIC,
-                      liveliness_lease_duration=Duration(nanoseconds=int(MBS_STATE_LEASE_S * 1e9)),
-                      lifespan=Duration(nanoseconds=int(MBS_STATE_LIFESPAN_S * 1e9)))
+                      liveliness_lease_duration=Duration(nanoseconds=int(MBS_STATE_LEASE_S * 1e9)))
 
 
 def parse_model_params(items: list[str]) -> dict[str, float]:

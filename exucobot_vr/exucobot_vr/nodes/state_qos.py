@@ -8,8 +8,8 @@ Real time over retransmission: a state the network lost is superseded by the nex
 * liveliness AUTOMATIC with ``liveliness_lease_s`` -- a dead simulation process is noticed
   within the lease (*liveliness lost*), even though best effort sends no acknowledgements
   (mbs_sim offers 0.5 s; requested must be >= offered);
-* lifespan is a writer QoS: mbs_sim sets 0.1 s, so a state older than that is never delivered
-  (source timestamps: the two PCs' clocks must be synchronised, e.g. chrony).
+* no lifespan (a writer QoS; mbs_sim sets none): keep last 1 already gives the newest state, and
+  a lifespan would drop that one whenever this mirror is starved or the PCs' clocks disagree.
 """
 
 from __future__ import annotations

@@ -177,7 +177,7 @@ class VrSync(Node):
             self.get_logger().error(
                 f"the simulation's MbsState writer lost liveliness (lease expired; "
                 f"{self._counts['liveliness_lost']} time(s)): showing stale")
-        elif status.alive_count_change > 0:
+        if status.alive_count_change > 0:  # one report can carry both: a writer lost, one new
             self.get_logger().info("MbsState writer alive")
 
     def _on_incompatible_qos(self, status: Any) -> None:

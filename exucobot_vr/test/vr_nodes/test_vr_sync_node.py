@@ -24,6 +24,7 @@ from vr_support.processes import (
     read_frames,
     thesis_lab_config,
     wait_for_log,
+    with_logs_of,
 )
 
 from exucobot_bridge.harness.dds_domain import fresh_domain
@@ -113,23 +114,25 @@ def _session(root: Path) -> Iterator[Session]:
             wait_for_log(params, "model mismatch: the simulation's states come from", EVENT_S)
             time.sleep(2.0)  # mirror for a while
             # the simulation dies (no clean shutdown): lease expiry and the stale view
+            # each event is looked for past the one before it: a starved mirror can turn stale
+            # and live again within the first run, and DDS reports the dead writer's lease
+            # expiry and the new writer independently (the expiry came after the new stream
+            # once); the view is stale after the kill, so the next "live" is the second run's
+            killed_at = len(main.log())
             killed_ns = time.time_ns()
             sim.popen.send_signal(signal.SIGKILL)
             sim.popen.wait(10)
-            wait_for_log(main, "stale: no MbsState for", EVENT_S)
-            wait_for_log(main, "lost liveliness", EVENT_S)
+            stale_at = wait_for_log(main, "stale: no MbsState for", EVENT_S, after=killed_at)
             sim2 = start_node("mbs_sim", dirs["sim2"])
             procs.append(sim2)
-            try:
-                wait_for_log(main, "MbsState stream live", START_S, count=2)
-            except AssertionError as exc:
-                raise AssertionError(f"{exc}\nmbs_sim after the restart:\n"
-                                     f"{sim2.log()[-3000:]}") from exc
+            wait_for_log(main, "MbsState stream live", START_S, after=stale_at)
             time.sleep(2.0)  # some frames after the recovery
             for p in (main, fk, bad, params):
                 assert p.stop(timeout_s=EVENT_S) == 0, p.log()[-3000:]
-            yield Session(main, fk, bad, dirs, sim_restarted=True, params=params,
-                          killed_ns=killed_ns)
+            session = Session(main, fk, bad, dirs, sim_restarted=True, params=params,
+                              killed_ns=killed_ns)
+    except AssertionError as exc:
+        raise AssertionError(with_logs_of(exc, procs)) from None
     finally:
         for p in reversed(procs):
             p.stop()
@@ -138,6 +141,7 @@ def _session(root: Path) -> Iterator[Session]:
             os.environ.pop("ROS_DOMAIN_ID", None)
         else:
             os.environ["ROS_DOMAIN_ID"] = previous
+    yield session
 
 
 def test_vr_sync_applies_the_stream_in_step_order(session: Session) -> None:
@@ -145,9 +149,9 @@ def test_vr_sync_applies_the_stream_in_step_order(session: Session) -> None:
     counted as out of order (applied on arrival: each accepted state is applied once, and
     logged). The restart is counted when the second run's first applied step is not newer than
     the first run's last (the gate's rule: a step backwards after the writer's lease expired).
-    A mirror starved beyond MbsState's 0.1 s lifespan applies few states, and the second run
-    can then already be past the first's last applied step: the gate takes it as newer (a
-    restart told by the publisher, not the step, is issue 13's)."""
+    A starved mirror applies few states, and the second run can then already be past the
+    first's last applied step: the gate takes it as newer (a restart told by the publisher, not
+    the step, is issue 13's)."""
     frames, payload = read_frames(session.dirs["main"] / "frames.json")
     counters = payload["counters"]
     assert counters["mismatched"] == 0 and counters["incompatible_qos"] == 0, counters

@@ -26,17 +26,31 @@ def thesis_lab_config() -> Path:
     return installed if installed.is_file() else SOURCE_CONFIG
 
 
-def wait_for_log(proc: NodeProcess, text: str, timeout_s: float, count: int = 1) -> None:
-    """Wait until ``text`` appears ``count`` times in the process log; fail with the log."""
+def wait_for_log(proc: NodeProcess, text: str, timeout_s: float, count: int = 1,
+                 after: int = 0) -> int:
+    """Wait until ``text`` appears ``count`` times in the process log past character ``after``;
+    return the log position just past the last of them; fail with the log."""
     deadline = time.monotonic() + timeout_s
     while time.monotonic() < deadline:
-        if proc.log().count(text) >= count:
-            return
+        log = proc.log()
+        if log.count(text, after) >= count:
+            end = after
+            for _ in range(count):
+                end = log.index(text, end) + len(text)
+            return end
         if proc.popen.poll() is not None:
             break
         time.sleep(0.1)
     raise AssertionError(f"{proc.name}: no {count}x '{text}' within {timeout_s} s "
                          f"(exit {proc.popen.poll()}):\n{proc.log()[-4000:]}")
+
+
+def with_logs_of(exc: AssertionError, procs: list[NodeProcess], chars: int = 2500) -> str:
+    """The failure's text followed by the tail of every other process's log: a mirror that
+    never saw a state is explained by the simulation's or the robot's log, not its own."""
+    tails = "".join(f"\n--- {p.name} (exit {p.popen.poll()}), last {chars} characters:\n"
+                    f"{p.log()[-chars:]}" for p in procs)
+    return f"{exc}{tails}"
 
 
 def read_frames(path: Path) -> tuple[np.ndarray, dict[str, Any]]:
