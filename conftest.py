@@ -9,7 +9,9 @@ Tests can run on two pytest-xdist workers (`pytest -n 2 --dist loadfile`: a file
 module-scoped sessions stay on one worker); each worker takes DDS domains of its own. `make
 test` runs one worker (see the Makefile).
 
-Stale Fast DDS shared-memory segments are removed before the session: every process the tests
+Every process runs on the project's Fast DDS transport, UDPv4 on loopback (no shared memory).
+Stale Fast DDS shared-memory segments of earlier runs, or of a process that chose its own
+profile, are still removed before the session: every process the tests
 SIGKILL (on purpose: the recorder's crash test, a simulation dying under vr_sync) leaves its
 `/dev/shm/fastrtps_*` files behind, and with a few hundred of them from earlier runs on this
 machine the next runs' DDS traffic stalled often enough to fail the haptic-loop underrun check
@@ -48,6 +50,17 @@ def _domain_slot() -> None:
 
 
 _domain_slot()
+
+
+def _transport() -> None:
+    """Every test process, and every process it starts, on the project's transport (UDPv4 on
+    loopback, nodes/dds_transport.py): the observers must speak to the nodes the way the nodes
+    speak to each other."""
+    from exucobot_bridge.nodes.dds_transport import use_project_transport
+    use_project_transport()
+
+
+_transport()
 
 
 def pytest_sessionstart(session: object) -> None:

@@ -19,6 +19,7 @@ import numpy as np
 
 from exucobot_bridge.analysis.tracking import crossing_delays_s
 from exucobot_bridge.harness.session import SessionSpec, header_s, run_session, summarise
+from exucobot_bridge.nodes.dds_transport import use_project_transport
 
 ROOT = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(Path(__file__).parent))
@@ -202,7 +203,7 @@ def main() -> int:
     path = ROOT / "benchmarks" / "results" / f"{args.name}.json"
     if args.revalidate:
         return revalidate(path)
-    os.environ.setdefault("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
+    use_project_transport()
     results = json.loads(path.read_text())["results"] if args.only and path.exists() else {}
     load_before = os.getloadavg()
     for name, (rate, fill, jitter, extra) in CONFIGS.items():

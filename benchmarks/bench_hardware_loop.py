@@ -34,6 +34,7 @@ sys.path.insert(0, str(Path(__file__).parent))
 from bench_common import machine_info, write_result  # noqa: E402
 
 from exucobot_bridge.harness.franky_sim_server import CATCH_UP_LIMIT_S  # noqa: E402
+from exucobot_bridge.nodes.dds_transport import use_project_transport  # noqa: E402
 
 BIN = Path(sys.prefix) / "bin"
 ISOLATED, IN_PROCESS = "isolated", "in_process"
@@ -172,7 +173,7 @@ def main() -> int:
     parser.add_argument("--note", default="", help="what else used the machine (kept in the json)")
     args = parser.parse_args()
     os.environ.setdefault("ROS_DOMAIN_ID", str(150 + os.getpid() % 80))
-    os.environ.setdefault("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
+    use_project_transport()
     from exucobot_bridge.harness.franky_sim_server import loopback_address
 
     work = ROOT / "runs" / f"bench_hardware_loop_{time.strftime('%Y%m%d_%H%M%S')}"

@@ -26,6 +26,7 @@ from bench_common import failure_reason, machine_info, write_result  # noqa: E40
 
 from exucobot_bridge.harness.processes import BIN, start_node  # noqa: E402
 from exucobot_bridge.harness.session import SessionSpec, run_session  # noqa: E402
+from exucobot_bridge.nodes.dds_transport import use_project_transport  # noqa: E402
 from exucobot_bridge.recording.session_reader import (  # noqa: E402
     iter_recording,
     scan_recording,
@@ -65,7 +66,7 @@ def main() -> int:
 
 
 def measure(args: argparse.Namespace) -> int:
-    os.environ.setdefault("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
+    use_project_transport()
     load_before = os.getloadavg()
     with tempfile.TemporaryDirectory() as tmp:
         run_dir = Path(tmp)

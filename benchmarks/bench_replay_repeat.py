@@ -26,6 +26,7 @@ from bench_common import failed_sessions_note, failure_reason, machine_info, wri
 
 from exucobot_bridge.analysis.replay_comparison import onset_s, replay_difference  # noqa: E402
 from exucobot_bridge.harness.session import SessionSpec, header_s, run_session  # noqa: E402
+from exucobot_bridge.nodes.dds_transport import use_project_transport  # noqa: E402
 
 PUSH = ROOT / "exucobot_bridge" / "data" / "user_push.mcap"
 COMPARED_S = 3.5
@@ -119,7 +120,7 @@ def main() -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--runs", type=int, default=6)
     args = parser.parse_args()
-    os.environ.setdefault("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
+    use_project_transport()
     load_before = os.getloadavg()
     results: dict[str, dict[str, object]] = {}
     for name, sim_args in (("calibrated_deadband", ()), ("fixed_deadband", FIXED)):

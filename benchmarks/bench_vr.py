@@ -35,6 +35,8 @@ sys.path.insert(0, str(Path(__file__).parent))
 sys.path.insert(0, str(ROOT / "exucobot_vr" / "test"))
 from bench_common import machine_info, write_result  # noqa: E402
 
+from exucobot_bridge.nodes.dds_transport import use_project_transport  # noqa: E402
+
 BIN = Path(sys.prefix) / "bin"
 WARMUP_S = 4.0
 CLOCK_TICKS = os.sysconf("SC_CLK_TCK")
@@ -57,6 +59,7 @@ def publish(model: str, rate_hz: float, duration_s: float, ready_file: Path) -> 
         sim.set_wrench([0.0, 3.0 if i < rate_hz else 0.0, 0.0])
         sim.step(steps_per_state)
         states.append((sim.system_state(), sim.steps_taken))
+    use_project_transport()  # the nodes' transport (this may run in a namespace)
     rclpy.init()
     node = rclpy.create_node("bench_state_publisher")
     pub = node.create_publisher(MbsState, "/exucobot/mbs_state", mbs_state_qos(rate_hz))
@@ -117,7 +120,8 @@ def run_config(model: str, rate_hz: float, on_arrival: bool, duration_s: float, 
            f"{int(render)}")
     ready = work / f"{tag}.ready"
     frame_log = work / f"{tag}.frames.json"
-    base_env = {k: v for k, v in os.environ.items() if not k.startswith("ROS_")}
+    base_env = {k: v for k, v in os.environ.items() if not k.startswith("ROS_")
+                and k not in ("FASTRTPS_DEFAULT_PROFILES_FILE", "EXUCOBOT_DDS_INTERFACES")}
     vr_log = (work / f"{tag}.vr_sync.log").open("w")
     vr = subprocess.Popen(
         [*prefix_vr, "env", *[f"{k}={v}" for k, v in {**env_vr, "DISPLAY": display}.items()],
@@ -218,7 +222,7 @@ def main() -> int:
         else:
             cleanup.callback(shutil.rmtree, work, ignore_errors=True)
         display = cleanup.enter_context(xvfb_display())
-        env = {"ROS_DOMAIN_ID": str(domain), "ROS_AUTOMATIC_DISCOVERY_RANGE": "LOCALHOST"}
+        env = {"ROS_DOMAIN_ID": str(domain)}
         for model, rate, arrival in loopback:
             print(f"loopback {model} {rate:.0f} Hz ...", flush=True)
             r = run_config(model, rate, arrival is not False, args.duration, work, display, [],

@@ -11,7 +11,6 @@ from exucobot_bridge.harness.dds_domain import fresh_domain
 
 @pytest.fixture(scope="session", autouse=True)
 def isolated_ros_domain() -> None:
-    """Keep this worker's DDS traffic on loopback and in a domain of its own (the other worker,
-    parallel runs, CI): always a fresh domain, whatever the shell exported."""
+    """Keep this worker's DDS traffic in a domain of its own (the other worker, parallel runs,
+    CI): always a fresh domain, whatever the shell exported (loopback: the root conftest)."""
     os.environ["ROS_DOMAIN_ID"] = str(fresh_domain())
-    os.environ.setdefault("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")

@@ -28,6 +28,7 @@ from exucobot_bridge.harness.session import (
     run_session,
 )
 from exucobot_bridge.harness.xvfb import XvfbError, display_env, xvfb_display
+from exucobot_bridge.nodes.dds_transport import use_project_transport
 from exucobot_bridge.recording.errors import RecordingError
 from exucobot_bridge.report.cli import write_report
 from exucobot_bridge.report.metrics import format_table
@@ -76,7 +77,7 @@ def main() -> int:
                         help="also run vr_sync with the thesis lab's config, rendering under a "
                              "private Xvfb unless DISPLAY is set; saves its last frame")
     args = parser.parse_args()
-    os.environ.setdefault("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
+    use_project_transport()
     run_dir = ROOT / "runs" / time.strftime("%Y%m%d-%H%M%S")
     push = (args.replay or installed_or_source("exucobot_bridge/data/user_push.mcap",
                                                "exucobot_bridge/data/user_push.mcap")).resolve()

@@ -11,12 +11,12 @@ Usage: .venv/bin/python tools/make_push_recording.py
 from __future__ import annotations
 
 import argparse
-import os
 import sys
 import tempfile
 from pathlib import Path
 
 from exucobot_bridge.harness.session import SessionSpec, run_session
+from exucobot_bridge.nodes.dds_transport import use_project_transport
 from exucobot_bridge.recording.session_reader import ScanResult, iter_recording
 from exucobot_bridge.recording.session_writer import ChannelSpec, SessionWriter
 
@@ -32,7 +32,7 @@ def main() -> int:
     parser.add_argument("--out", type=Path, default=ROOT / "exucobot_bridge" / "data"
                         / "user_push.mcap")
     args = parser.parse_args()
-    os.environ.setdefault("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
+    use_project_transport()
     with tempfile.TemporaryDirectory() as tmp:
         full = Path(tmp) / "session.mcap"
         run_session(SessionSpec(duration_s=5.0, push_force_n=PUSH_N, push_start_s=PUSH_START_S,

@@ -8,6 +8,9 @@ std_msgs/Header header
 float64 sim_time
 # integration step counter since the simulation started
 uint64 step
+# the simulation run, as ReferenceSample.stream: another value is a restarted or a second
+# simulation; 0 = not given (the mirror then judges the step alone)
+uint64 stream
 # which model produced the state: the model module and its parameters, e.g.
 # "pendulum length_m=0.5"; a mirror refuses states of another model (exucobot_bridge.model.signature)
 string model

@@ -6,6 +6,10 @@
 std_msgs/Header header
 # strictly increasing per publisher; gaps mean lost samples, repeats are duplicates
 uint64 sequence
+# one run of the publishing simulation: drawn at random (non-zero) when it starts, the same on
+# every sample of the run; another value is another stream (a restarted or a second
+# simulation); 0 = not given (the receiver then judges the sequence alone)
+uint64 stream
 # simulation time of this sample [s]
 float64 sim_time
 # time to reach this sample from the previous one [s] (simulation time), > 0

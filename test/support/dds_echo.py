@@ -14,11 +14,14 @@ import time
 import rclpy
 from rclpy.serialization import serialize_message
 
+from exucobot_bridge.nodes.dds_transport import use_project_transport
+
 
 def main() -> int:
     type_path, topic, count = sys.argv[1], sys.argv[2], int(sys.argv[3])
     module_name, type_name = type_path.rsplit(".", 1)
     msg_type = getattr(importlib.import_module(module_name), type_name)
+    use_project_transport()  # the nodes' transport (this may run in a namespace)
     rclpy.init()
     node = rclpy.create_node("dds_echo")
     received: list[bytes] = []

@@ -17,6 +17,8 @@ from geometry_msgs.msg import PoseStamped, WrenchStamped
 from rclpy.duration import Duration
 from rclpy.qos import HistoryPolicy, QoSProfile
 
+from exucobot_bridge.nodes.dds_transport import use_project_transport
+
 
 def main() -> int:
     parser = argparse.ArgumentParser()
@@ -28,6 +30,7 @@ def main() -> int:
                         help="header.frame_id of every message (and a robot-like pose at rest) "
                              "instead of the sequence numbers")
     args = parser.parse_args()
+    use_project_transport()  # the nodes' transport (this may run in a namespace)
     rclpy.init()
     node = rclpy.create_node("sequenced_publisher")
     # reliable, keep all: the writer never drops a sample its reader has not acknowledged, so a

@@ -18,6 +18,7 @@ from geometry_msgs.msg import PoseStamped, TwistStamped, WrenchStamped
 
 from exucobot_bridge.harness.dds_domain import fresh_domain
 from exucobot_bridge.harness.processes import NodeProcess, Observer, start_node
+from exucobot_bridge.nodes.dds_transport import use_project_transport
 from exucobot_bridge.report.metrics import format_table, session_metrics
 from exucobot_bridge.report.session_data import (
     EE_POSE,
@@ -165,7 +166,7 @@ def _run_session_once(spec: SessionSpec, log_dir: Path, relay: list[str] | None,
     # a DDS domain of its own (the observer's context and the child processes read it)
     previous = os.environ.get("ROS_DOMAIN_ID")
     os.environ["ROS_DOMAIN_ID"] = str(domain)
-    os.environ.setdefault("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
+    use_project_transport()
     try:
         observer = Observer(observed_topics(spec),
                             best_effort=("/exucobot/reference", "/exucobot/mbs_state"))

@@ -232,7 +232,8 @@ def run(scenario: Scenario, keep_messages: bool = False,
         now_s = now_ns * 1e-9
         # --- deliveries into the bridge: its node's intake decides, then the loop's rings
         for sample in links["reference"].deliver(now_ns):
-            if (reference_intake.offer(sample.sequence, FRAME, now_s) is None
+            # one simulation run here: its stream never changes, nothing to re-synchronise
+            if (reference_intake.offer(sample.sequence, FRAME, now_s).accept
                     and not channels.ring.push(sample)):
                 reference_intake.refused_by_ring()
         for due_ns, wrench in links["user_wrench"].deliver(now_ns):

@@ -27,6 +27,7 @@ from exucobot_bridge.effort.inertia_compensation import InertiaCompensation
 from exucobot_bridge.loop import loop_layout as L
 from exucobot_bridge.loop.loop_config import LoopConfig, envelope_profile, robot_limits
 from exucobot_bridge.loop.loop_layout import LoopChannels
+from exucobot_bridge.loop.tracking_watchdog import TrackingExceeded, TrackingWatchdog
 from exucobot_bridge.loop.user_wrench_playout import UserWrenchPlayout
 from exucobot_bridge.robot.backend import (
     CONTROL_PERIOD_NS,
@@ -62,6 +63,10 @@ class ControlLoop:
         self._ints = self._record.view(np.int64)
         self._seen_stop = 0.0
         self._seen_recover = 0.0
+        self._seen_resync = 0.0
+        self._resync_pending = False
+        self.resyncs = 0
+        """Streams the loop re-synchronised to (restarted simulations)."""
         self._stopping = False
         self._finished = False
         self._errors = 0
@@ -87,6 +92,9 @@ class ControlLoop:
         self._last_accel = np.zeros(6)
         self._fault_ramp: np.ndarray | None = None
         self._fault_ramp_index = 0
+        self._watchdog = TrackingWatchdog(config.tracking_error_bound_m)
+        self._tracking_fault: TrackingExceeded | None = None
+        self._tracking_recover_requested = False
         self.state: RobotState = backend.start()
         self._push_t0_ns: int | None = None  # robot time of the first reference sample
         self.streamer = self._new_streamer()
@@ -220,6 +228,8 @@ class ControlLoop:
         self._feed_user_wrench(now_ns)
         if self._ticks % self.config.parent_check_ticks == 0 and os.getppid() != self._parent:
             self.request_stop()
+        if self._resync_pending:
+            self._resync(now_ns)
         sample = self.ch.ring.pop()
         if sample is not None and self._push_t0_ns is None:
             self._push_t0_ns = now_ns
@@ -240,7 +250,60 @@ class ControlLoop:
         except Exception as exc:  # a defect in the core must not leave the robot moving
             self._on_internal_fault(exc)
             return None
+        if self._tracking_fault is None:
+            exceeded = self._watchdog.check(out.commanded_position_base_m,
+                                            self.state.position_base_m, now_ns)
+            if exceeded is not None:
+                self._on_tracking_exceeded(exceeded)
+        elif out.state is StreamerState.STOPPED and not self._stopping:
+            self._maybe_recover_tracking(now_ns)
         return out.twist_base, out
+
+    def _resync(self, now_ns: int) -> None:
+        """A new reference stream: a streamer of its own, started where the robot is once the
+        robot is at rest. A moving robot is first brought to rest by the old streamer (the
+        old stream ended: it holds, then ramps); samples that arrive before are dropped (the
+        new stream starts at the robot, so it loses nothing it needs). Not while stopping or
+        held after a fault: the stop, or the recovery, comes first."""
+        if self._stopping or self._tracking_fault is not None or self.state.error is not None:
+            self._resync_pending = False
+            return
+        streamer = self.streamer
+        at_rest = streamer.state in (StreamerState.WAITING_FOR_FILL, StreamerState.STOPPED) \
+            and not self._command_moving()
+        if not at_rest:
+            if streamer.state is StreamerState.PLAYING or streamer.state is StreamerState.HOLDING:
+                streamer.request_stop(now_ns)  # the old stream is over: ramp to rest now
+            while self.ch.ring.pop() is not None:
+                pass
+            return
+        self.streamer = self._new_streamer()
+        self._resync_pending = False
+        self.resyncs += 1
+
+    def _command_moving(self) -> bool:
+        return bool(np.any(self.ch.state.record[L.S_TWIST:L.S_TWIST + 3]))
+
+    def _on_tracking_exceeded(self, exceeded: TrackingExceeded) -> None:
+        """The robot is not where the commands took it: ramp to rest within limits (the
+        streamer's stop), report it by name, hold until a recovery (like a robot error)."""
+        self._tracking_fault = exceeded
+        self._tracking_recover_requested = False
+        self._errors += 1
+        self._error_since_ns = exceeded.time_ns
+        self.ch.write_text(last_error=exceeded.describe())
+        self.streamer.request_stop(exceeded.time_ns)
+
+    def _maybe_recover_tracking(self, now_ns: int) -> None:
+        since = self._error_since_ns
+        auto = (self.config.auto_recover and since is not None
+                and now_ns - since >= self.config.auto_recover_delay_s * 1e9)
+        if self._tracking_recover_requested or auto:
+            self.streamer = self._new_streamer()  # anchored where the robot is
+            self._tracking_fault = None
+            self._tracking_recover_requested = False
+            self._error_since_ns = None
+            self._watchdog.reset()
 
     def _next_fault_ramp_command(self) -> MotionCommand:
         ramp = self._fault_ramp
@@ -270,6 +333,11 @@ class ControlLoop:
             self._seen_recover = self._command[L.C_RECOVER]
             if self.state.error is not None:
                 self._recover()
+            elif self._tracking_fault is not None:
+                self._tracking_recover_requested = True  # once the stop ramp is at rest
+        if self._command[L.C_RESYNC] > self._seen_resync:
+            self._seen_resync = self._command[L.C_RESYNC]
+            self._resync_pending = True
 
     def _feed_user_wrench(self, now_ns: int) -> None:
         """The user's push (topic + scripted): into the mock robot, or — for a simulator that
@@ -327,6 +395,8 @@ class ControlLoop:
         self.state = self.backend.start()  # callback-driven: a read; run() starts the motion
         self.streamer = self._new_streamer()
         self._error_since_ns = None
+        self._tracking_fault = None
+        self._watchdog.reset()
         self._inertia.reset()
 
     def _record_period(self, period_s: float) -> None:
@@ -383,7 +453,8 @@ class ControlLoop:
         ints[L.S_REJECTED], ints[L.S_CLAMPS] = stats.rejected, stats.clamps
         ints[L.S_SKIPPED] = stats.skipped
         rec[L.S_DRIFT], rec[L.S_SKEW] = stats.drift_m, stats.skew_factor
-        ints[L.S_MODE] = L.mode_code(st.robot_mode)
+        ints[L.S_MODE] = L.mode_code("tracking_error" if self._tracking_fault is not None
+                                      and st.error is None else st.robot_mode)
         rec[L.S_SUCCESS] = st.control_command_success_rate
         ints[L.S_ERRORS], ints[L.S_OVERRUNS] = self._errors, self._overruns
         rec[L.S_PERIOD_MAX] = self._period_max_s

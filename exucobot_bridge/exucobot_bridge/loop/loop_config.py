@@ -79,6 +79,11 @@ class LoopConfig:
     period_histogram_path: when set, the loop process writes its loop-period histogram there
     (JSON, `loop_period_summary`) when it ends — for benchmarks.
 
+    tracking_error_bound_m: how far the measured end effector may be from where the commands
+    should have taken it (loop/tracking_watchdog.py) before the loop stops within limits and
+    reports `tracking_error_exceeded`; recovered like a robot error (recover service, or
+    `auto_recover`).
+
     inertia_compensation: the apparent EE mass removed from the published wrench with the
     measured EE acceleration (effort/inertia_compensation.py). Without it an unmodelled mass
     about twice the simulated one makes the haptic loop oscillate (docs/stability.md)."""
@@ -102,6 +107,7 @@ class LoopConfig:
         default_factory=InertiaCompensationConfig)
     loop_nice: int = -10
     period_histogram_path: str = ""
+    tracking_error_bound_m: float = 0.03
 
     def __post_init__(self) -> None:
         if self.backend not in BACKENDS:
@@ -118,6 +124,9 @@ class LoopConfig:
             value = getattr(self, name)
             if not math.isfinite(value) or value <= 0.0:
                 raise ConfigError(f"{name}={value!r} must be a positive number")
+        if not math.isfinite(self.tracking_error_bound_m) or self.tracking_error_bound_m <= 0.0:
+            raise ConfigError(f"tracking_error_bound_m={self.tracking_error_bound_m!r} must be a "
+                              "positive distance in metres")
         if not -20 <= self.loop_nice <= 19:
             raise ConfigError(f"loop_nice={self.loop_nice} must be in [-20, 19]")
         if self.parent_check_ticks < 1:

@@ -36,7 +36,7 @@ INT_WORDS = (S_TICK, S_ROBOT_TIME_NS, S_WALL_TIME_NS, S_STATE, S_FILL, S_TARGET,
              S_MISSED_TICKS, S_ROBOT_STEP_MAX_NS, S_SKIPPED)
 
 # --- command slot (node -> loop) --------------------------------------------------------------
-C_STOP, C_RECOVER = 0, 1
+C_STOP, C_RECOVER, C_RESYNC = 0, 1, 2
 COMMAND_WORDS = 8
 
 # --- text slot (loop -> node): last robot error, last rejection reason, UTF-8, NUL padded -------
@@ -48,7 +48,11 @@ HIST_BIN_S = 10e-6
 HIST_BINS = 2000  # 0 .. 20 ms; the last bin collects everything longer
 
 STATE_NAMES = tuple(s.name for s in StreamerState)
-ROBOT_MODES = ("idle", "move", "reflex", "user_stopped", "other")
+ROBOT_MODES = ("idle", "move", "reflex", "user_stopped", "tracking_error", "other")
+"""The robot's mode, or the loop's own `tracking_error` while it holds the robot stopped after
+the tracking watchdog fired (loop/tracking_watchdog.py): a stop like a reflex, for mbs_sim."""
+STOPPED_MODES = ("reflex", "tracking_error")
+"""Modes in which the robot is held stopped until a recovery (mbs_sim pauses in them)."""
 RING_CAPACITY = 64
 
 

@@ -223,6 +223,12 @@ class LoopProcess:
         self._command[L.C_STOP] += 1
         self._write_command()
 
+    def request_resync(self) -> None:
+        """A new reference stream begins (a restarted simulation): the loop brings the robot to
+        rest if it is not, and follows the next samples from where it is."""
+        self._command[L.C_RESYNC] += 1
+        self._write_command()
+
     def snapshot(self) -> LoopSnapshot:
         """The loop's latest complete tick. Waits up to SNAPSHOT_STUCK_S for a write that stays
         in progress (a loop process descheduled mid-write on a loaded machine: 50 ms were seen

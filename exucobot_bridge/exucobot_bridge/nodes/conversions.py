@@ -35,11 +35,13 @@ def _xyz(v: Vector3) -> tuple[float, float, float]:
     return (v.x, v.y, v.z)
 
 
-def reference_to_msg(sample: ReferenceSample, frame_id: str) -> ReferenceSampleMsg:
+def reference_to_msg(sample: ReferenceSample, frame_id: str,
+                     stream: int = 0) -> ReferenceSampleMsg:
     msg = ReferenceSampleMsg()
     msg.header.stamp = time_msg(sample.stamp_ns)
     msg.header.frame_id = frame_id
     msg.sequence = sample.sequence
+    msg.stream = stream
     msg.sim_time = sample.sim_time_s
     msg.duration = sample.duration_s
     msg.position = _v3(sample.position_base_m)
@@ -58,9 +60,10 @@ def reference_from_msg(msg: ReferenceSampleMsg) -> ReferenceSample:
 
 
 def mbs_state_to_msg(state: SystemStateArrays, step: int, stamp: int, frame_id: str,
-                     model: str = "") -> MbsState:
+                     model: str = "", stream: int = 0) -> MbsState:
     msg = MbsState()
     msg.model = model
+    msg.stream = stream
     msg.header.stamp = time_msg(stamp)
     msg.header.frame_id = frame_id
     msg.sim_time = float(state.sim_time_s)

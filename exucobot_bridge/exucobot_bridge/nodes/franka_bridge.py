@@ -153,10 +153,16 @@ class FrankaBridge(Node):
                     return
                 handle(taken[0])
     def _on_reference(self, msg: ReferenceSampleMsg) -> None:
-        dropped = self._references.offer(msg.sequence, msg.header.frame_id, time.monotonic())
-        if dropped is not None:
-            self.get_logger().warn(dropped, throttle_duration_sec=1.0)
+        decision = self._references.offer(msg.sequence, msg.header.frame_id, time.monotonic(),
+                                          msg.stream)
+        if decision.log is not None and decision.level == "info":
+            self.get_logger().info(decision.log)
+        elif decision.log is not None:
+            self.get_logger().warn(decision.log, throttle_duration_sec=1.0)
+        if not decision.accept:
             return
+        if decision.resync:  # before the new stream's first sample reaches the loop
+            self.loop.request_resync()
         if not self.loop.push_sample(conv.reference_from_msg(msg)):
             self._references.refused_by_ring()
             self.get_logger().warn("reference ring full: the control loop is not consuming",

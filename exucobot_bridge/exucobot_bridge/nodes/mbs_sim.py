@@ -10,6 +10,7 @@ reference topic (the bridge, a recorder, an observer), so they get the stream fr
 
 from __future__ import annotations
 
+import secrets
 import time
 
 from geometry_msgs.msg import PoseStamped, WrenchStamped
@@ -92,6 +93,9 @@ class MbsSim(Node):
         self._advanced_s = 0.0
         self._ref_pub = self.create_publisher(ReferenceSampleMsg, "/exucobot/reference",
                                               REFERENCE_QOS)
+        # this run's stream id: the bridge and the mirror tell a restarted or a second
+        # simulation by it
+        self.stream = secrets.randbits(63) | 1
         self._state_pub = self.create_publisher(MbsState, "/exucobot/mbs_state",
                                                 mbs_state_qos(config.state_rate_hz))
         self._pose_sub = None
@@ -154,11 +158,11 @@ class MbsSim(Node):
         for event in tick.events:
             self._log(event)
         for sample in tick.samples:
-            self._ref_pub.publish(conv.reference_to_msg(sample, self.base_frame))
+            self._ref_pub.publish(conv.reference_to_msg(sample, self.base_frame, self.stream))
         if tick.state_due:
             self._state_pub.publish(conv.mbs_state_to_msg(
                 self.model.system_state(), self.model.steps_taken, time.time_ns(),
-                self.mbs_frame, self.model_signature))
+                self.mbs_frame, self.model_signature, self.stream))
         self._follow_start_pose_need()
         if running or self.session.phase is Phase.RUNNING:
             self._compute_s += (time.perf_counter_ns() - started_ns) * 1e-9

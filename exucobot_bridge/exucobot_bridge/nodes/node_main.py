@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import os
 import signal
 import sys
 import threading
@@ -18,6 +17,7 @@ from rclpy.node import Node
 from rclpy.signals import SignalHandlerOptions
 
 from exucobot_bridge.errors import ConfigError, ExucobotBridgeError
+from exucobot_bridge.nodes.dds_transport import use_project_transport
 from exucobot_bridge.nodes.params import check_parameters
 
 # how often the spin loop looks at the stop request (the longest a SIGINT waits to be seen)
@@ -59,8 +59,9 @@ def run_node(make_node: Callable[[], Node], args: list[str] | None = None) -> in
     """Create the node, spin it until shutdown; exit 0 on SIGINT/SIGTERM, 2 on invalid config,
     1 on a crash.
 
-    DDS discovery is limited to this machine (ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST) unless
-    the environment sets it.
+    DDS runs on the project's transport (`nodes/dds_transport.py`): UDPv4 bound to loopback,
+    plus the link `EXUCOBOT_DDS_INTERFACES` names in the two-PC setup; a bad transport setting
+    is refused like an invalid parameter (exit 2).
 
     A node whose constructor raises ValueError or an rclpy ParameterException (an invalid
     parameter or value type; the message names it) is reported on stderr as "refusing to start"
@@ -74,8 +75,11 @@ def run_node(make_node: Callable[[], Node], args: list[str] | None = None) -> in
     warning (with the closest declared name); with `-p strict_parameters:=true` the node
     refuses to start on it (exit 2).
     """
-    # discovery stays on this machine unless the user asks for more (two-PC setup: README)
-    os.environ.setdefault("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
+    try:
+        transport = use_project_transport()
+    except ConfigError as exc:
+        print(f"refusing to start: {exc}", file=sys.stderr)
+        return 2
     stop = StopRequest()
     stop.install()
     try:
@@ -94,6 +98,7 @@ def run_node(make_node: Callable[[], Node], args: list[str] | None = None) -> in
         return node
     code = 0
     executor = SingleThreadedExecutor()
+    node.get_logger().info(transport.describe())
     try:
         for problem in check_parameters(node):
             node.get_logger().warning(problem)

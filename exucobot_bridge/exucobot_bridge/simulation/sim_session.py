@@ -32,6 +32,7 @@ from numpy.typing import ArrayLike, NDArray
 from exucobot_bridge.effort import EffortFilter
 from exucobot_bridge.errors import ConfigError
 from exucobot_bridge.frames.mbs_base_mapping import MbsBaseMapping
+from exucobot_bridge.loop.loop_layout import STOPPED_MODES
 from exucobot_bridge.model import InteractiveModel, UipState
 from exucobot_bridge.simulation.realtime_pacer import ClockNs, RealtimePacer
 from exucobot_bridge.simulation.state_schedule import StateSchedule
@@ -225,12 +226,14 @@ class SimSession:
                                 f"({self.rejected_wrenches} rejected so far)")
 
     def on_robot_status(self, robot_mode: str, last_error: str) -> LogEvent | None:
-        """The bridge's status: a reflex pauses the session, its end re-synchronises it."""
+        """The bridge's status: a reflex, or the bridge's own stop on a tracking error, pauses
+        the session; its end re-synchronises it."""
         previous, self._robot_mode = self._robot_mode, robot_mode
-        if robot_mode == "reflex" and self.paused_reason is None:
+        stopped = robot_mode in STOPPED_MODES
+        if stopped and self.paused_reason is None:
             self.paused_reason = last_error or "robot error"
             return LogEvent("warn", f"robot stopped ({self.paused_reason}): simulation paused")
-        if previous == "reflex" and robot_mode != "reflex" and self.paused_reason is not None:
+        if previous in STOPPED_MODES and not stopped and self.paused_reason is not None:
             self.paused_reason = None
             self.mapping = None  # re-anchored at the next start pose
             self.start_pose_base_m = None

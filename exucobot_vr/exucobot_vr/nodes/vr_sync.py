@@ -9,7 +9,6 @@ parameters and the wall clock.
 
 from __future__ import annotations
 
-import os
 import time
 from pathlib import Path
 from typing import Any
@@ -122,6 +121,7 @@ class VrSync(Node):
         self._counts = {"deadline_missed": 0, "liveliness_lost": 0, "mismatched": 0,
                         "incompatible_qos": 0, "received": 0}
         self._mismatch_log = LogThrottle(MISMATCH_LOG_PERIOD_NS)
+        self._other_stream_log = LogThrottle(MISMATCH_LOG_PERIOD_NS)
         self._param_client: AsyncParameterClient | None = None
         self._remote_model_asked = False
         self.remote_model: str | None = None
@@ -157,8 +157,18 @@ class VrSync(Node):
         state = conv.state_from_msg(msg)
         if not self._fits(msg, state):
             return
+        restarts, others = self.clock.gate_counters.restarts, self.clock.gate_counters.other_stream
         shown = self.clock.receive(Arrival(int(msg.step), conv.stamp_ns(msg.header.stamp),
-                                           receive_ns, float(msg.sim_time), state))
+                                           receive_ns, float(msg.sim_time), state,
+                                           int(msg.stream)))
+        gate = self.clock.gate_counters
+        if gate.restarts > restarts:
+            self.get_logger().info(f"new MbsState stream {int(msg.stream):016x} from step "
+                                   f"{int(msg.step)}: the simulation restarted; mirroring it")
+        elif gate.other_stream > others and self._other_stream_log.allow(time.monotonic_ns()):
+            self.get_logger().error(
+                f"a second simulation publishes MbsState (stream {int(msg.stream):016x}) while "
+                f"the followed one is live: its states are refused ({gate.other_stream} so far)")
         if shown is not None:
             # shown now: applying signals Exudyn's render thread to redraw; the frame tick
             # keeps hand, knob and the stale view going at vr_fps
@@ -301,6 +311,7 @@ class VrSync(Node):
         gate, frames = self.clock.gate_counters, self.clock.counters
         return {**self._counts, "accepted": gate.accepted, "out_of_order": gate.out_of_order,
                 "restarts": gate.restarts, "stale_episodes": gate.stale_episodes,
+                "other_stream": gate.other_stream,
                 "applied": self.scene.applied_states, "frames": frames.frames,
                 "missed_frames": frames.missed_frames, "skipped_states": frames.skipped_states,
                 "remote_model": self.remote_model}
@@ -323,9 +334,7 @@ class VrSync(Node):
 
 
 def main() -> int:
-    # localhost-only unless the user chose otherwise; a second PC is named by ROS_STATIC_PEERS
-    # (or ROS_AUTOMATIC_DISCOVERY_RANGE=SUBNET), see the README's two-PC setup
-    os.environ.setdefault("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
+    # loopback only unless the two-PC setup names the link (run_node, README)
     return run_node(VrSync)
 
 

@@ -62,13 +62,15 @@ class FrameClockConfig:
 @dataclass(frozen=True)
 class Arrival(Generic[T]):
     """A received state: its integration step, the simulation's publish stamp (ns), when it was
-    received (ns), its simulated time (s), and what the caller applies (``payload``)."""
+    received (ns), its simulated time (s), what the caller applies (``payload``) and its run."""
 
     step: int
     stamp_ns: int
     receive_ns: int
     sim_time_s: float
     payload: T
+    stream: int = 0
+    """The simulation run (MbsState.stream); 0 when not given."""
 
 
 @dataclass(frozen=True)
@@ -153,7 +155,7 @@ class FrameClock(Generic[T]):
         """Offer a received state (one that fits the local model). Returns its payload when it
         is to be applied now (accepted, with apply_on_arrival), else None (refused by the gate,
         or held for the next frame)."""
-        if not self.gate.offer(arrival.step, arrival.receive_ns):
+        if not self.gate.offer(arrival.step, arrival.receive_ns, arrival.stream):
             return None
         if not self.config.apply_on_arrival:
             if self._pending is not None:

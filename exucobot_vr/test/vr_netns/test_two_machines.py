@@ -13,6 +13,7 @@ it measured."""
 from __future__ import annotations
 
 import json
+import os
 import subprocess
 import sys
 import time
@@ -23,7 +24,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from vr_support.netns import BIN, NetnsPair, netns_pair, netns_process
+from vr_support.netns import BIN, DDS_VARIABLES, NetnsPair, netns_pair, netns_process
 from vr_support.processes import private_dir, read_frames, thesis_lab_config
 
 from exucobot_bridge.harness.dds_domain import fresh_domain
@@ -66,6 +67,8 @@ def _wait_log(path: Path, text: str, timeout_s: float) -> None:
 PUBSUB = """
 import os, sys, time, rclpy
 from std_msgs.msg import String
+from exucobot_bridge.nodes.dds_transport import use_project_transport
+print(use_project_transport().describe(), flush=True)
 rclpy.init(); n = rclpy.create_node('peer_' + sys.argv[1]); got = []
 if sys.argv[1] == 'pub':
     p = n.create_publisher(String, '/exvr_probe', 10)
@@ -83,33 +86,42 @@ n.destroy_node(); rclpy.shutdown()
 os._exit(0)  # rclpy's interpreter exit can hang after a run like this; nothing is left to flush
 """
 PROBE_S = {False: 5.0, True: 60.0}
-"""How long the probes run: without a peer, 5 s in which nothing may arrive; with the static
-peer, until the first message arrives (discovery takes longer on a busy machine, never
-forever)."""
+"""How long the probes run: where nothing may arrive, 5 s; over an opened link, until the first
+message arrives (discovery takes longer on a busy machine, never forever)."""
 
 
-@pytest.mark.parametrize("static_peers", [False, True])
-def test_discovery_is_localhost_only_unless_the_other_pc_is_a_static_peer(
-        pair: NetnsPair, static_peers: bool) -> None:
+@pytest.mark.parametrize(("robot_pc_link", "other_host_link"), [
+    pytest.param(False, False, id="no-link-configured"),
+    pytest.param(True, True, id="link-configured-on-both"),
+    pytest.param(False, True, id="unconfigured-robot-pc-fed-by-a-host-naming-it-as-peer"),
+])
+def test_only_a_configured_link_reaches_the_robot_pc(
+        pair: NetnsPair, robot_pc_link: bool, other_host_link: bool) -> None:
+    """The project's transport binds loopback only: a host on the link that names the robot PC
+    as its static peer (and opens its own side) neither discovers nor feeds a robot PC that
+    did not open the link; with the link configured on both (EXUCOBOT_DDS_INTERFACES and
+    ROS_STATIC_PEERS, the README's two-PC setup) messages cross."""
     domain = fresh_domain()
+    crosses = robot_pc_link and other_host_link
     procs = []
-    for ns, role in ((pair.sim_ns, "pub"), (pair.vr_ns, "sub")):
-        env = pair.ros_env(ns, domain)
-        if not static_peers:
-            env.pop("ROS_STATIC_PEERS")
+    for ns, role, link in ((pair.sim_ns, "sub", robot_pc_link),
+                           (pair.vr_ns, "pub", other_host_link)):
         procs.append(subprocess.Popen(
-            pair.exec_args(ns, [sys.executable, "-c", PUBSUB, role, str(PROBE_S[static_peers])],
-                           env),
-            stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True))
+            pair.exec_args(ns, [sys.executable, "-c", PUBSUB, role, str(PROBE_S[crosses])],
+                           pair.ros_env(ns, domain, link=link)),
+            stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True,
+            env={k: v for k, v in os.environ.items() if k not in DDS_VARIABLES}))
     try:
-        out = procs[1].communicate(timeout=PROBE_S[static_peers] + 60)[0]
+        out = procs[0].communicate(timeout=PROBE_S[crosses] + 60)[0]
     finally:  # the publisher has done its part; a hung probe must not spin on a core
         for p in procs:
             if p.poll() is None:
                 p.kill()
             p.wait(10)
     received = int(out.rsplit("received", 1)[1].split()[0])
-    assert (received > 0) if static_peers else (received == 0), out
+    assert (received > 0) if crosses else (received == 0), out
+    assert ("UDPv4 on 127.0.0.1, " + pair.sim_ip in out) if robot_pc_link else \
+        ("UDPv4 on 127.0.0.1\n" in out), out
 
 
 @dataclass

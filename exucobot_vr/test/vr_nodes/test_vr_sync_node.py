@@ -47,6 +47,7 @@ class Session:
     bad: NodeProcess
     dirs: dict[str, Path]
     sim_restarted: bool
+    robot: NodeProcess | None = None
     params: NodeProcess | None = None
     killed_ns: int = 0
     """Wall clock (time.time_ns) when the first simulation was SIGKILLed."""
@@ -81,61 +82,65 @@ def _session(root: Path) -> Iterator[Session]:
         d.mkdir()
     previous = os.environ.get("ROS_DOMAIN_ID")
     os.environ["ROS_DOMAIN_ID"] = str(fresh_domain())
-    os.environ.setdefault("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
     procs: list[NodeProcess] = []
     observer = Observer({"/franka/ee_pose": PoseStamped})
     try:
         with xvfb_display() as display:
-            robot = start_node("mock_panda", dirs["robot"])
-            procs.append(robot)
-            observer.wait_for(lambda: len(observer.get("/franka/ee_pose")) > 0, START_S,
-                              "the mock Panda's first pose")
-            main = _start_vr("vr_sync", dirs["main"], display=display,
-                             params_file=thesis_lab_config())
-            fk = _start_vr("vr_sync_fk", dirs["fk"], "-p", "ee_source:=joint_states",
-                           "-p", "render:=false", "-p", "devices.source:=static",
-                           "-p", "devices.static_serials:=[LHR-CTRL, LHR-HAND]",
-                           "-p", "devices.static_poses:=[1.0, 1.0, 0.3, 0.0, 0.0, 0.0, 1.0, "
-                                 "1.9, 1.2, -0.1, 0.0, 0.0, 0.0, 1.0]",
-                           "-p", "devices.hand_tracker_serial:=LHR-HAND")
-            bad = _start_vr("vr_sync_bad", dirs["bad"], "-p", "model:=mass_spring_damper",
-                            "-p", "render:=false")
-            # the same model with other parameters: the same sizes, only the signature differs
-            params = _start_vr("vr_sync_params", dirs["params"],
-                               "-p", "model_params:=[length_m=0.7]", "-p", "render:=false")
-            procs += [main, fk, bad, params]
-            for p in (main, fk, bad, params):
-                wait_for_log(p, "mirroring model", START_S)
-            sim = start_node("mbs_sim", dirs["sim1"])
-            procs.append(sim)
-            wait_for_log(main, "placed the model", START_S)
-            wait_for_log(fk, "placed the model", EVENT_S)
-            wait_for_log(bad, "model mismatch: mbs_sim", EVENT_S)
-            wait_for_log(params, "model mismatch: the simulation's states come from", EVENT_S)
-            time.sleep(2.0)  # mirror for a while
-            # the simulation dies (no clean shutdown): lease expiry and the stale view
-            # each event is looked for past the one before it: a starved mirror can turn stale
-            # and live again within the first run, and DDS reports the dead writer's lease
-            # expiry and the new writer independently (the expiry came after the new stream
-            # once); the view is stale after the kill, so the next "live" is the second run's
-            killed_at = len(main.log())
-            killed_ns = time.time_ns()
-            sim.popen.send_signal(signal.SIGKILL)
-            sim.popen.wait(10)
-            stale_at = wait_for_log(main, "stale: no MbsState for", EVENT_S, after=killed_at)
-            sim2 = start_node("mbs_sim", dirs["sim2"])
-            procs.append(sim2)
-            wait_for_log(main, "MbsState stream live", START_S, after=stale_at)
-            time.sleep(2.0)  # some frames after the recovery
-            for p in (main, fk, bad, params):
-                assert p.stop(timeout_s=EVENT_S) == 0, p.log()[-3000:]
-            session = Session(main, fk, bad, dirs, sim_restarted=True, params=params,
-                              killed_ns=killed_ns)
+            try:
+                robot = start_node("mock_panda", dirs["robot"])
+                procs.append(robot)
+                observer.wait_for(lambda: len(observer.get("/franka/ee_pose")) > 0, START_S,
+                                  "the mock Panda's first pose")
+                main = _start_vr("vr_sync", dirs["main"], display=display,
+                                 params_file=thesis_lab_config())
+                fk = _start_vr("vr_sync_fk", dirs["fk"], "-p", "ee_source:=joint_states",
+                               "-p", "render:=false", "-p", "devices.source:=static",
+                               "-p", "devices.static_serials:=[LHR-CTRL, LHR-HAND]",
+                               "-p", "devices.static_poses:=[1.0, 1.0, 0.3, 0.0, 0.0, 0.0, 1.0, "
+                                     "1.9, 1.2, -0.1, 0.0, 0.0, 0.0, 1.0]",
+                               "-p", "devices.hand_tracker_serial:=LHR-HAND")
+                bad = _start_vr("vr_sync_bad", dirs["bad"], "-p", "model:=mass_spring_damper",
+                                "-p", "render:=false")
+                # the same model with other parameters: the same sizes, only the signature differs
+                params = _start_vr("vr_sync_params", dirs["params"],
+                                   "-p", "model_params:=[length_m=0.7]", "-p", "render:=false")
+                procs += [main, fk, bad, params]
+                for p in (main, fk, bad, params):
+                    wait_for_log(p, "mirroring model", START_S)
+                sim = start_node("mbs_sim", dirs["sim1"])
+                procs.append(sim)
+                wait_for_log(main, "placed the model", START_S, needs=[sim, robot])
+                wait_for_log(fk, "placed the model", EVENT_S)
+                wait_for_log(bad, "model mismatch: mbs_sim", EVENT_S)
+                wait_for_log(params, "model mismatch: the simulation's states come from", EVENT_S)
+                time.sleep(2.0)  # mirror for a while
+                # the simulation dies (no clean shutdown): lease expiry and the stale view
+                # each event is looked for past the one before it: a starved mirror can turn stale
+                # and live again within the first run, and DDS reports the dead writer's lease
+                # expiry and the new writer independently (the expiry came after the new stream
+                # once); the view is stale after the kill, so the next "live" is the second run's
+                killed_at = len(main.log())
+                killed_ns = time.time_ns()
+                sim.popen.send_signal(signal.SIGKILL)
+                sim.popen.wait(10)
+                stale_at = wait_for_log(main, "stale: no MbsState for", EVENT_S, after=killed_at)
+                sim2 = start_node("mbs_sim", dirs["sim2"])
+                procs.append(sim2)
+                wait_for_log(main, "MbsState stream live", START_S, after=stale_at,
+                             needs=[sim2, robot])
+                # the bridge follows the second run's references (issue 13: a new stream)
+                wait_for_log(robot, "new reference stream", EVENT_S, needs=[sim2])
+                time.sleep(2.0)  # some frames after the recovery
+                for p in (main, fk, bad, params):
+                    assert p.stop(timeout_s=EVENT_S) == 0, p.log()[-3000:]
+                session = Session(main, fk, bad, dirs, sim_restarted=True, robot=robot,
+                                  params=params, killed_ns=killed_ns)
+            finally:  # before Xvfb goes: a renderer that loses its display aborts
+                for p in reversed(procs):
+                    p.stop()
     except AssertionError as exc:
         raise AssertionError(with_logs_of(exc, procs)) from None
     finally:
-        for p in reversed(procs):
-            p.stop()
         observer.close()
         if previous is None:
             os.environ.pop("ROS_DOMAIN_ID", None)
@@ -147,15 +152,13 @@ def _session(root: Path) -> Iterator[Session]:
 def test_vr_sync_applies_the_stream_in_step_order(session: Session) -> None:
     """Within each simulation run the applied steps rise; every received state is applied or
     counted as out of order (applied on arrival: each accepted state is applied once, and
-    logged). The restart is counted when the second run's first applied step is not newer than
-    the first run's last (the gate's rule: a step backwards after the writer's lease expired).
-    A starved mirror applies few states, and the second run can then already be past the
-    first's last applied step: the gate takes it as newer (a restart told by the publisher, not
-    the step, is issue 13's)."""
+    logged). The restart is told by the run's stream id (MbsState.stream), whatever step the
+    second run had reached when the mirror saw it first: counted once, logged once."""
     frames, payload = read_frames(session.dirs["main"] / "frames.json")
     counters = payload["counters"]
     assert counters["mismatched"] == 0 and counters["incompatible_qos"] == 0, counters
-    assert counters["received"] == counters["accepted"] + counters["out_of_order"], counters
+    assert counters["received"] == counters["accepted"] + counters["out_of_order"] \
+        + counters["other_stream"], counters
     assert counters["accepted"] == counters["applied"] == len(frames), counters
     assert np.all(frames[:, 0] >= frames[:, 2]), "a state is rendered after it was received"
     first_run = frames[frames[:, 1] < session.killed_ns]
@@ -163,13 +166,11 @@ def test_vr_sync_applies_the_stream_in_step_order(session: Session) -> None:
     assert len(first_run) and len(second_run), "states of both simulation runs are applied"
     for run in (first_run, second_run):
         assert np.all(np.diff(run[:, 3]) > 0), "steps must rise within a simulation run"
-    stepped_back = second_run[0, 3] <= first_run[-1, 3]
-    assert counters["restarts"] == int(stepped_back), (counters, first_run[-1, 3],
-                                                       second_run[0, 3])
+    assert counters["restarts"] == 1 and counters["other_stream"] == 0, counters
+    assert session.main.log().count("the simulation restarted; mirroring it") == 1
     print(f"states applied at {1e9 / np.median(np.diff(frames[:, 0])):.1f} Hz (median), "
           f"published at 60 Hz; {counters['out_of_order']} out of order, "
-          f"{counters['frames']} frames drawn, {counters['missed_frames']} due ones missed, "
-          f"restart {'counted' if stepped_back else 'not seen: the second run was ahead'}")
+          f"{counters['frames']} frames drawn, {counters['missed_frames']} due ones missed")
 
 
 def test_model_is_placed_at_the_end_effector_from_pose_and_from_fk_alike(
@@ -216,3 +217,13 @@ def test_dead_simulation_is_noticed_shown_stale_and_the_mirror_recovers(
     # is that both happen, and the view turns live again after it turned stale
     assert "lost liveliness" in log
     assert log.rindex("stale: no MbsState for") < log.rindex("MbsState stream live")
+
+
+def test_the_bridge_follows_the_restarted_simulation_as_a_new_stream(session: Session) -> None:
+    """The second mbs_sim's references (sequence from 1 again) are a new stream to the bridge:
+    logged once, the robot re-synchronised, no sample of it refused as a second simulation."""
+    assert session.robot is not None
+    log = session.robot.log()
+    assert log.count("new reference stream") == 1, log[-3000:]
+    assert "has been quiet for" in log and "re-synchronises to it" in log
+    assert "a second reference stream" not in log

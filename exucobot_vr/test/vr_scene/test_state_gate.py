@@ -64,3 +64,27 @@ def test_after_the_writer_died_a_short_first_run_restarting_is_followed() -> Non
     assert gate.offer(3, 2)  # the restarted simulation's first state
     assert gate.counters.restarts == 1
     assert not gate.offer(2, 3)  # and within the new run, order holds again
+
+
+A, B = 0xA1, 0xB2
+
+
+def test_a_new_run_is_a_restart_once_the_followed_one_is_stale_whatever_its_step() -> None:
+    gate = StateGate(stale_after_s=0.5)
+    assert gate.offer(90_000, 0, A)
+    assert gate.offer(90_017, 10 * MS, A)
+    # the restarted run is already past the first one's last step: told by its run, not its step
+    assert gate.offer(95_000, 600 * MS, B)
+    assert gate.counters.restarts == 1
+    assert not gate.offer(94_000, 601 * MS, B)  # within the new run, order holds again
+    assert gate.counters.out_of_order == 1
+
+
+def test_a_second_run_publishing_while_the_followed_one_is_live_is_refused() -> None:
+    gate = StateGate(stale_after_s=0.5)
+    for i in range(10):
+        assert gate.offer(1000 + 17 * i, i * 10 * MS, A)
+        assert not gate.offer(17 * i, i * 10 * MS + 1, B)
+    assert gate.counters.other_stream == 10 and gate.counters.restarts == 0
+    gate.liveliness_lost()  # the followed writer died: the other run takes over at once
+    assert gate.offer(500, 100 * MS, B) and gate.counters.restarts == 1

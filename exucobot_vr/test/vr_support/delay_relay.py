@@ -16,6 +16,7 @@ import time
 import rclpy
 from rclpy.qos import QoSProfile, ReliabilityPolicy
 
+from exucobot_bridge.nodes.dds_transport import use_project_transport
 from exucobot_bridge.nodes.mbs_sim import mbs_state_qos
 from exucobot_interfaces.msg import MbsState
 
@@ -23,6 +24,7 @@ from exucobot_interfaces.msg import MbsState
 def main() -> None:
     in_topic, out_topic, delay_s, rate_hz = (sys.argv[1], sys.argv[2], float(sys.argv[3]),
                                              float(sys.argv[4]))
+    use_project_transport()  # the nodes' transport (this may run in a namespace)
     rclpy.init()
     node = rclpy.create_node("mbs_state_delay_relay")
     pub = node.create_publisher(MbsState, out_topic, mbs_state_qos(rate_hz))

@@ -19,6 +19,8 @@ from pathlib import Path
 import pytest
 
 BIN = Path(sys.prefix) / "bin"
+DDS_VARIABLES = ("FASTRTPS_DEFAULT_PROFILES_FILE", "EXUCOBOT_DDS_INTERFACES")
+"""Not inherited into a namespace: each process there chooses its transport from `ros_env`."""
 
 
 @dataclass(frozen=True)
@@ -33,11 +35,15 @@ class NetnsPair:
     def exec_args(self, ns: str, argv: list[str], env: dict[str, str]) -> list[str]:
         return ["ip", "netns", "exec", ns, "env", *[f"{k}={v}" for k, v in env.items()], *argv]
 
-    def ros_env(self, ns: str, domain: int) -> dict[str, str]:
-        """Localhost-only discovery plus the other PC as a static peer (the README setup)."""
-        peer = self.vr_ip if ns == self.sim_ns else self.sim_ip
-        return {"ROS_DOMAIN_ID": str(domain), "ROS_AUTOMATIC_DISCOVERY_RANGE": "LOCALHOST",
-                "ROS_STATIC_PEERS": peer}
+    def ros_env(self, ns: str, domain: int, link: bool = True) -> dict[str, str]:
+        """The README's two-PC setup: this PC's address on the link opened to the transport
+        (EXUCOBOT_DDS_INTERFACES), the other PC as a static peer. Without ``link``, the
+        project's default: loopback only."""
+        own, peer = (self.sim_ip, self.vr_ip) if ns == self.sim_ns else (self.vr_ip, self.sim_ip)
+        env = {"ROS_DOMAIN_ID": str(domain)}
+        if link:
+            env |= {"EXUCOBOT_DDS_INTERFACES": own, "ROS_STATIC_PEERS": peer}
+        return env
 
     def set_loss(self, percent: int) -> None:
         """Drop ``percent`` % of the UDP packets arriving over the veth, in both namespaces."""
@@ -123,7 +129,8 @@ def netns_process(pair: NetnsPair, ns: str, argv: list[str], env: dict[str, str]
                   log_path: Path) -> Iterator[subprocess.Popen[bytes]]:
     """Run ``argv`` inside ``ns`` (``ip netns exec`` execs it: the pid is the process's)."""
     log = log_path.open("w")
-    full_env = {**{k: v for k, v in os.environ.items() if not k.startswith("ROS_")}}
+    full_env = {k: v for k, v in os.environ.items() if k not in DDS_VARIABLES
+                and not k.startswith("ROS_")}
     popen = subprocess.Popen(pair.exec_args(ns, argv, env), stdout=log,
                              stderr=subprocess.STDOUT, env=full_env)
     try:

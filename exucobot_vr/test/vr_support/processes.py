@@ -10,7 +10,7 @@ import shutil
 import sys
 import tempfile
 import time
-from collections.abc import Iterator
+from collections.abc import Iterator, Sequence
 from pathlib import Path
 from typing import Any
 
@@ -27,9 +27,10 @@ def thesis_lab_config() -> Path:
 
 
 def wait_for_log(proc: NodeProcess, text: str, timeout_s: float, count: int = 1,
-                 after: int = 0) -> int:
+                 after: int = 0, needs: Sequence[NodeProcess] = ()) -> int:
     """Wait until ``text`` appears ``count`` times in the process log past character ``after``;
-    return the log position just past the last of them; fail with the log."""
+    return the log position just past the last of them; fail with the log, at once when
+    ``proc`` or a process it ``needs`` (e.g. the simulation it mirrors) has exited."""
     deadline = time.monotonic() + timeout_s
     while time.monotonic() < deadline:
         log = proc.log()
@@ -40,6 +41,11 @@ def wait_for_log(proc: NodeProcess, text: str, timeout_s: float, count: int = 1,
             return end
         if proc.popen.poll() is not None:
             break
+        dead = [p for p in needs if p.popen.poll() is not None]
+        if dead:
+            raise AssertionError(
+                f"{proc.name}: no {count}x '{text}': {dead[0].name} exited with "
+                f"{dead[0].popen.poll()}:\n{dead[0].log()[-4000:]}")
         time.sleep(0.1)
     raise AssertionError(f"{proc.name}: no {count}x '{text}' within {timeout_s} s "
                          f"(exit {proc.popen.poll()}):\n{proc.log()[-4000:]}")

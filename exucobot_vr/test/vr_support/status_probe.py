@@ -11,6 +11,7 @@ import time
 
 import rclpy
 
+from exucobot_bridge.nodes.dds_transport import use_project_transport
 from exucobot_interfaces.msg import StreamerStatus
 
 FIELDS = ("underruns", "late_samples", "dropped_samples", "rejected_samples", "loop_overruns",
@@ -19,6 +20,7 @@ FIELDS = ("underruns", "late_samples", "dropped_samples", "rejected_samples", "l
 
 
 def main() -> None:
+    use_project_transport()  # the nodes' transport (this may run in a namespace)
     rclpy.init()
     node = rclpy.create_node("status_probe")
     rows: list[dict[str, object]] = []
