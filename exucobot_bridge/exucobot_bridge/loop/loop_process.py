@@ -164,6 +164,15 @@ class LoopSnapshot:
         return int(self.ints[index])
 
 
+def start_wait_reason(config: LoopConfig) -> str:
+    """What a loop that did not start was most likely waiting for: a real robot's address."""
+    if config.backend not in ("fr3", "panda"):
+        return ""
+    return (f": the {config.backend} backend did not connect to franka.robot_ip="
+            f"{config.franka.robot_ip.strip()!r} (is the robot on and reachable from this PC, "
+            "its FCI activated, the address right?)")
+
+
 class LoopProcess:
     """Owns the shared memory and the loop process. Node-side API; one writer (the node)."""
 
@@ -194,7 +203,8 @@ class LoopProcess:
             self.close()
             raise BackendUnavailableError(
                 f"control loop process did not start within {start_timeout_s} s"
-                + (f" (it exited with code {exitcode})" if exitcode is not None else ""))
+                + (f" (it exited with code {exitcode})" if exitcode is not None else "")
+                + start_wait_reason(config))
         if message:
             self.close()
             raise BackendUnavailableError(f"control loop could not start: {message}")

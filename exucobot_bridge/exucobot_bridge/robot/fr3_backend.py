@@ -24,6 +24,7 @@ from exucobot_bridge.robot.backend import (
     RobotError,
     RobotState,
 )
+from exucobot_bridge.robot.fci_probe import probe_fci
 from exucobot_bridge.robot.franka_config import FrankaConfig
 from exucobot_bridge.robot.libfranka_state import error_names, robot_state
 from exucobot_bridge.robot.stop_ramp import stop_ramp
@@ -35,12 +36,13 @@ class Fr3Backend:
 
     def __init__(self, config: FrankaConfig, limits: LimitProfile = FR3,
                  library: Any = None) -> None:
-        if library is None:
+        ip = config.require_ip("fr3")
+        if library is None:  # a real robot (or franky-sim): ask its port first
+            probe_fci(ip, "FR3")
             import pylibfranka as library
         self._lib = library
         self.config = config
         self.limits = limits
-        ip = config.require_ip("fr3")
         realtime = (library.RealtimeConfig.kEnforce if config.realtime_config == "enforce"
                     else library.RealtimeConfig.kIgnore)
         try:

@@ -28,6 +28,7 @@ from exucobot_bridge.robot.backend import (
     RobotError,
     RobotState,
 )
+from exucobot_bridge.robot.fci_probe import probe_fci
 from exucobot_bridge.robot.franka_config import FrankaConfig
 from exucobot_bridge.robot.libfranka_state import error_names, robot_state
 
@@ -48,9 +49,11 @@ class PandaBackend:
     """
 
     def __init__(self, config: FrankaConfig, library: Any = None) -> None:
+        ip = config.require_ip("panda")
+        if library is None:  # a real robot: ask its port first
+            probe_fci(ip, "Panda")
         self._lib = library if library is not None else _panda_library()
         self.config = config
-        ip = config.require_ip("panda")
         realtime = (self._lib.RealtimeConfig.kEnforce if config.realtime_config == "enforce"
                     else self._lib.RealtimeConfig.kIgnore)
         try:
