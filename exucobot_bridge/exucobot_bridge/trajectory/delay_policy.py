@@ -16,7 +16,10 @@
   measured position (see `drift_correction`).
 
 Ruckig limits are per axis; to respect the robot's norm limits they are the norm limits times
-`fraction` / √3.
+`fraction` / √3 -- except for the stop ramp, which spends the whole norm budget along the
+direction of motion: per-axis limits `fraction` × norm limit × w_i with Σ w_i² = 1, w ∝ the
+velocity's direction (and enough for the current acceleration), so ‖a‖ and ‖j‖ stay within the
+norm limits and a stop along one axis decelerates √3 times harder than the isotropic split.
 """
 
 from __future__ import annotations
@@ -31,6 +34,9 @@ from ruckig import ControlInterface, InputParameter, Result, Ruckig, Synchroniza
 from exucobot_bridge.trajectory.limit_profiles import LimitProfile
 
 _SQRT3 = math.sqrt(3.0)
+_MIN_STOP_WEIGHT = 1e-3
+"""Smallest per-axis share of the stop's norm budget: an axis at rest still gets a (tiny)
+nonzero limit, which Ruckig needs."""
 
 
 class ResumePolicy(enum.Enum):
@@ -91,6 +97,8 @@ class RuckigPlanner:
     def __init__(self, profile: LimitProfile, fraction: float = 0.9) -> None:
         self._otg = Ruckig(3)
         self._input = InputParameter(3)
+        self.norm_acceleration = fraction * profile.translation_acceleration_m_s2
+        self.norm_jerk = fraction * profile.translation_jerk_m_s3
         f = fraction / _SQRT3
         self.max_velocity = f * profile.translation_velocity_m_s
         self.max_acceleration = f * profile.translation_acceleration_m_s2
@@ -151,13 +159,40 @@ class RuckigPlanner:
             inp.synchronization = Synchronization.Time
 
     def ramp_to_zero(self, current: Sequence[float]) -> RuckigSegment | None:
-        """Velocity-interface plan from state `current` to rest (zero velocity, acceleration)."""
+        """Velocity-interface plan from state `current` to rest (zero velocity, acceleration):
+        along the direction of motion with the whole norm budget (module docstring), else --
+        no motion, or an acceleration that budget cannot hold -- within the isotropic split."""
         inp = self._start(current)
         inp.control_interface = ControlInterface.Velocity
         inp.target_velocity = [0.0, 0.0, 0.0]
         inp.target_acceleration = [0.0, 0.0, 0.0]
         inp.minimum_duration = None
-        return self._calculate(inp)
+        weights = self._stop_weights(current[3:6], current[6:9])
+        if weights is None:
+            return self._calculate(inp)
+        inp.max_acceleration = [self.norm_acceleration * w for w in weights]
+        inp.max_jerk = [self.norm_jerk * w for w in weights]
+        try:
+            return self._calculate(inp)
+        finally:
+            inp.max_acceleration = [self.max_acceleration] * 3
+            inp.max_jerk = [self.max_jerk] * 3
+
+    def _stop_weights(self, velocity: Sequence[float],
+                      acceleration: Sequence[float]) -> list[float] | None:
+        """Unit weights w (Σ w² = 1) along |velocity| that leave every axis' current
+        acceleration within its share; None when there is no motion or no such split."""
+        speed = math.sqrt(sum(v * v for v in velocity))
+        if speed < 1e-9:
+            return None
+        amax = self.norm_acceleration
+        raw = [max(abs(v) / speed, abs(a) / amax, _MIN_STOP_WEIGHT)
+               for v, a in zip(velocity, acceleration, strict=True)]
+        norm = math.sqrt(sum(w * w for w in raw))
+        weights = [w / norm for w in raw]
+        if any(abs(a) > amax * w for a, w in zip(acceleration, weights, strict=True)):
+            return None
+        return weights
 
 
 def stop_time_bound_s(speed_m_s: float, acceleration_m_s2: float, jerk_m_s3: float) -> float:

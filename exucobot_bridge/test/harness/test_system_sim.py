@@ -189,9 +189,9 @@ def test_after_a_100_ms_stall_of_the_simulation_the_delay_returns_to_nominal() -
     assert min(rms) < 0.2e-3 and r.counters["skipped"] > 0  # caught up by skipping, not lagging
 
 
-@pytest.mark.xfail(strict=True, reason="issue #13: the stop ramp decelerates at about half the "
-                   "envelope's acceleration (261 ms from 0.11 m/s for a 202 ms bound)")
 def test_a_stalled_simulation_brings_the_robot_to_rest_within_limits() -> None:
+    """The stop ramp spends the envelope's whole acceleration along the direction of motion
+    (it decelerated at the isotropic split's 1/√3 before: 261 ms from 0.11 m/s)."""
     config = Scenario().loop
     stall_s = 2.25  # mid-swing of the first swing
     r = run(Scenario(duration_s=3.0, sim_stalls=(StallWindow(stall_s, 10.0),)))
