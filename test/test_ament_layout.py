@@ -33,6 +33,13 @@ def executables_of(package: str) -> list[str]:
                   if ep.value.startswith(f"{package}."))
 
 
+def share_files_named(package: str, file_name: str) -> list[str]:
+    """ros2launch's lookup of `ros2 launch <package> <file_name>` (os.walk, no followlinks)."""
+    share = get_package_share_directory(package)
+    return [os.path.join(root, name) for root, _, files in os.walk(share)
+            for name in files if name == file_name]
+
+
 def check_layout(prefix_path: str, monkeypatch: pytest.MonkeyPatch) -> None:
     monkeypatch.setenv("AMENT_PREFIX_PATH", prefix_path)
     for package in (*PYTHON_PACKAGES, "exucobot_interfaces"):
@@ -45,6 +52,12 @@ def check_layout(prefix_path: str, monkeypatch: pytest.MonkeyPatch) -> None:
                 path = prefix / "lib" / package / exe
                 assert path.is_file() and os.access(path, os.X_OK), f"{path} not executable"
     assert (Path(get_package_share_directory("exucobot_bridge")) / "config").is_dir()
+    # `ros2 launch exucobot_bridge haptic.launch.py` looks the file up the way
+    # ros2launch.api.get_share_file_path_from_package does: os.walk of the share directory,
+    # which does not follow directory symlinks (a linked launch/ made the file "not found")
+    for name in ("haptic.launch.py", "haptic.yaml"):
+        found = share_files_named("exucobot_bridge", name)
+        assert len(found) == 1 and Path(found[0]).is_file(), (name, found)
     with pytest.raises(PackageNotFoundError):
         get_package_prefix("exucobot_no_such_package")
 

@@ -231,6 +231,9 @@ def ensure_python_packages(venv: Path, python: Path, force: bool) -> None:
     files: list[str | Path] = [str(venv), Path(__file__).resolve()]
     for pkg in PYTHON_PACKAGES:
         files += [ROOT / pkg / "setup.py", ROOT / pkg / "setup.cfg", ROOT / pkg / "package.xml"]
+        # the names of the share files (linked one by one): a new one is installed too
+        files += sorted(str(f.relative_to(ROOT)) for name in ("config", "launch", "data")
+                        for f in (ROOT / pkg / name).rglob("*") if f.is_file())
     value = digest(*files)
     if not force and stamp_matches(stamp, value):
         log("exucobot_bridge, exucobot_vr: up to date")
@@ -245,13 +248,24 @@ def ensure_python_packages(venv: Path, python: Path, force: bool) -> None:
     stamp.write_text(value)
 
 
+def _link_tree(source: Path, destination: Path) -> None:
+    """Real directories with a symlink per file: editable like a linked directory, but found by
+    `ros2 launch <pkg> <file>` (ros2launch looks with os.walk, which does not follow directory
+    symlinks: a linked launch/ directory made every launch file "not found")."""
+    for directory, _, files in os.walk(source):
+        here = destination / Path(directory).relative_to(source)
+        here.mkdir(parents=True, exist_ok=True)
+        for name in files:
+            (here / name).symlink_to(Path(directory) / name)
+
+
 def install_ament_layout(venv: Path, pkg: str) -> None:
     """Give an editable ament_python package the layout colcon gives it on a Jazzy install.
 
     `pip install -e` honours setup.cfg's script_dir (scripts land in lib/<pkg>/, where
     `ros2 run` looks) but skips data_files; this adds the ament index marker, share/<pkg>/
-    (package.xml, config, launch, data, linked to the source tree) and a console script in bin/ for
-    each executable, so `.venv/bin/<executable>` works like `ros2 run <pkg> <executable>`.
+    (package.xml linked, config, launch, data as directories whose files are linked to the source
+    tree) and a console script in bin/ for each executable, so `.venv/bin/<executable>` works like `ros2 run <pkg> <executable>`.
     """
     source = ROOT / pkg
     index = venv / "share" / "ament_index" / "resource_index" / "packages"
@@ -261,9 +275,13 @@ def install_ament_layout(venv: Path, pkg: str) -> None:
     share.mkdir(parents=True, exist_ok=True)
     for name in ("package.xml", "config", "launch", "data"):
         target, link = source / name, share / name
-        if link.is_symlink() or link.exists():
+        if link.is_symlink() or link.is_file():
             link.unlink()
-        if target.exists():
+        elif link.is_dir():
+            shutil.rmtree(link)
+        if target.is_dir():
+            _link_tree(target.resolve(), link)
+        elif target.exists():
             link.symlink_to(target.resolve())
     lib = venv / "lib" / pkg
     for exe in sorted(lib.iterdir()) if lib.is_dir() else []:
