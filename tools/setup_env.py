@@ -264,8 +264,9 @@ def install_ament_layout(venv: Path, pkg: str) -> None:
 
     `pip install -e` honours setup.cfg's script_dir (scripts land in lib/<pkg>/, where
     `ros2 run` looks) but skips data_files; this adds the ament index marker, share/<pkg>/
-    (package.xml linked, config, launch, data as directories whose files are linked to the source
-    tree) and a console script in bin/ for each executable, so `.venv/bin/<executable>` works like `ros2 run <pkg> <executable>`.
+    (package.xml linked; config, launch, data as directories whose files are linked to the
+    source tree) and a console script in bin/ for each executable, so `.venv/bin/<executable>`
+    works like `ros2 run <pkg> <executable>`.
     """
     source = ROOT / pkg
     index = venv / "share" / "ament_index" / "resource_index" / "packages"
