@@ -69,3 +69,19 @@ def pytest_sessionstart(session: object) -> None:
     removed = _shm_cleanup().remove_stale_fastdds_segments()
     if removed:
         print(f"removed {removed} stale Fast DDS shared-memory files from /dev/shm")
+
+
+REAL_PROCESSES_GROUP = "real_processes"
+
+
+def pytest_collection_modifyitems(config: object, items: list) -> None:
+    """Work units of `pytest -n 2 --dist loadgroup`: every test that starts real ROS 2
+    processes (marker `dds`) runs on one worker, one after another, so two sessions never
+    compete with each other for the 2 cores; every other file is a unit of its own (its module
+    fixtures run once) and shares the other worker. `make test` runs one worker: on this
+    2-core machine the DDS tests then took as long as the whole serial suite (CHANGELOG)."""
+    import pytest
+    for item in items:
+        group = (REAL_PROCESSES_GROUP if item.get_closest_marker("dds") is not None
+                 else item.nodeid.split("::", 1)[0])
+        item.add_marker(pytest.mark.xdist_group(group))

@@ -75,3 +75,30 @@ def test_a_realtime_simulator_is_refused_for_lockstep_and_named(tmp_path: Path) 
 def test_without_a_log_path_or_a_simulator_it_refuses_to_start() -> None:
     with pytest.raises(ValueError, match=r"needs log_path .* or sim"), fr3_lockstep():
         pass
+
+
+def test_a_simulator_stops_when_the_process_that_started_it_is_killed(tmp_path: Path) -> None:
+    """A killed test process (no context exit) leaves no simulator behind on the CPU."""
+    import signal
+    import subprocess
+    import sys
+    log = tmp_path / "orphan.log"
+    starter = subprocess.run(
+        [sys.executable, "-c",
+         "import sys\n"
+         "from pathlib import Path\n"
+         "from exucobot_bridge.harness.franky_sim_server import FrankySim, "
+         "next_loopback_address\n"
+         f"sim = FrankySim(next_loopback_address(), Path({str(log)!r}), lockstep=True).start()\n"
+         "print(sim.popen.pid, flush=True)\n"
+         "import os, signal; os.kill(os.getpid(), signal.SIGKILL)\n"],
+        capture_output=True, text=True, timeout=120)
+    assert starter.returncode == -signal.SIGKILL, starter.stderr
+    pid = int(starter.stdout.split()[-1])
+    deadline = time.monotonic() + 30.0
+    while Path(f"/proc/{pid}").exists() and time.monotonic() < deadline:
+        time.sleep(0.1)
+    alive = Path(f"/proc/{pid}").exists() and "zombie" not in Path(
+        f"/proc/{pid}/status").read_text().lower()
+    assert not alive, f"franky-sim {pid} still runs:\n{log.read_text()}"
+    assert "the process that started it ended; stopping" in log.read_text()

@@ -36,6 +36,10 @@ PUSH = f"input:={Path(sys.prefix) / 'share/exucobot_bridge/data/user_push.mcap'}
     ("effort_replay", ("-p", PUSH, "-p", "delay_s:=-1.0"), "delay_s must be >= 0, got -1.0"),
     ("effort_replay", ("-p", PUSH, "-p", "wait_for_subscribers:=-1"),
      "wait_for_subscribers must be >= 0, got -1"),
+    ("mbs_sim", ("-p", "executor:=multi"),
+     "executor='multi' is not an executor; choose one of events, single_threaded"),
+    ("recorder", ("-p", "executor:=events"),
+     "executor='events' is not one this node can run on; choose one of single_threaded"),
 ])
 def test_node_refuses_to_start_on_invalid_input_and_names_it(tmp_path, executable, args,
                                                              named) -> None:

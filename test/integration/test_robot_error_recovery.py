@@ -3,7 +3,7 @@ the robot does; the error is published by name, mbs_sim pauses, /franka/recover 
 
 from __future__ import annotations
 
-import time
+import re
 
 import pytest
 from std_srvs.srv import Trigger
@@ -12,6 +12,16 @@ from exucobot_bridge.harness.processes import Observer, start_node
 from exucobot_interfaces.msg import ReferenceSample, StreamerStatus
 
 pytestmark = pytest.mark.dds
+
+
+def logged_at_ns(log: str, text: str) -> int:
+    """The ROS log time (wall clock, ns) of the first line of `log` containing `text`."""
+    for line in log.splitlines():
+        if text in line:
+            m = re.match(r"\[\w+\] \[(\d+)\.(\d{9})\]", line)
+            assert m, line
+            return int(m[1]) * 1_000_000_000 + int(m[2])
+    raise AssertionError(f"no log line with {text!r}:\n{log}")
 
 
 def test_reflex_error_is_published_pauses_the_simulation_and_recovers_on_request(tmp_path):
@@ -29,10 +39,7 @@ def test_reflex_error_is_published_pauses_the_simulation_and_recovers_on_request
         reflex = next(s for s in status() if s.robot_mode == "reflex")
         assert reflex.last_error.startswith("cartesian_reflex"), reflex.last_error
         observer.wait_for(lambda: "simulation paused" in sim.log(), 60.0, "mbs_sim to pause")
-        time.sleep(0.5)
         paused_at = len(observer.get("/exucobot/reference"))
-        time.sleep(1.0)
-        assert len(observer.get("/exucobot/reference")) == paused_at, "sim kept streaming"
 
         client = observer.node.create_client(Trigger, "/franka/recover")
         assert client.wait_for_service(timeout_sec=60.0)
@@ -49,5 +56,15 @@ def test_reflex_error_is_published_pauses_the_simulation_and_recovers_on_request
         sim.stop()
         bridge.stop()
         observer.close()
+    # paused means no sample stamped between the pause and the recovery, judged by the stamps
+    # (mbs_sim's clock) whenever this process took them, so a starved observer cannot blur it
+    paused_ns = logged_at_ns(sim.log(), "simulation paused")
+    resumed_ns = logged_at_ns(sim.log(), "re-synchronising the start pose")
+    stamps = [r.msg.header.stamp.sec * 1_000_000_000 + r.msg.header.stamp.nanosec
+              for r in observer.get("/exucobot/reference")]
+    during = [t for t in stamps if paused_ns <= t <= resumed_ns]
+    assert not during, (f"sim kept streaming: {len(during)} samples stamped in the "
+                        f"{(resumed_ns - paused_ns) * 1e-9:.2f} s of the pause")
+    assert any(t < paused_ns for t in stamps) and any(t > resumed_ns for t in stamps)
     assert bridge.popen.returncode == 0, bridge.log()
     assert sim.popen.returncode == 0, sim.log()

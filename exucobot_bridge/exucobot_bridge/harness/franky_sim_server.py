@@ -74,6 +74,32 @@ PERIODS_MARKER = "franky-sim step periods:"
 LOCKSTEP_MARKER = "franky-sim lockstep ticks:"
 
 
+PARENT_ENV = "EXUCOBOT_FRANKY_SIM_PARENT"
+"""The pid of the process that started the simulator: it stops when that process is gone. A
+test process that is killed (no context exit) left one behind stepping MuJoCo at nice -10 for
+24 min, taking 0.8 of a core from every later run."""
+PARENT_POLL_S = 0.5
+
+
+def _stop_when_parent_ends(stop: list[bool]) -> None:
+    """A daemon thread that sets `stop` once the process named by PARENT_ENV has ended (this
+    process is re-parented). Not PR_SET_PDEATHSIG: that fires when the parent's *thread*
+    ends, and simulators are started from worker threads."""
+    import threading
+    parent = int(os.environ.get(PARENT_ENV, "0") or 0)
+    if parent <= 0:
+        return
+
+    def watch() -> None:
+        while not stop:
+            if os.getppid() != parent:
+                print("franky-sim: the process that started it ended; stopping", flush=True)
+                stop.append(True)
+                return
+            time.sleep(PARENT_POLL_S)
+    threading.Thread(target=watch, name="parent-watch", daemon=True).start()
+
+
 def executable() -> Path:
     """The franky-sim console script next to this interpreter."""
     return Path(sys.executable).parent / "franky-sim"
@@ -113,7 +139,8 @@ class FrankySim:
     def start(self) -> FrankySim:
         if not executable().is_file():
             raise RobotConnectionError(f"franky-sim is not installed ({executable()} missing)")
-        env = dict(os.environ, PYTHONUNBUFFERED="1", MUJOCO_GL=os.environ.get("MUJOCO_GL", "egl"))
+        env = dict(os.environ, PYTHONUNBUFFERED="1", MUJOCO_GL=os.environ.get("MUJOCO_GL", "egl"),
+                   **{PARENT_ENV: str(os.getpid())})
         out = self.log_path.open("wb")
         args = [sys.executable, "-m", "exucobot_bridge.harness.franky_sim_server", self.address]
         if self.verbose:
@@ -348,6 +375,7 @@ def serve(address: str, verbose: bool, lockstep: bool = False) -> None:
             pacer = LockstepPacer(server.robot_servers[0]) if lockstep else None
             signal.signal(signal.SIGINT, on_signal)
             signal.signal(signal.SIGTERM, on_signal)
+            _stop_when_parent_ends(stop)
             print(f"{READY_MARKER} '{robot.hostname}' as the robot IP address", flush=True)
             periods = PeriodHistogram()
             if pacer is not None:

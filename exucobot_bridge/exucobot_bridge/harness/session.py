@@ -204,21 +204,16 @@ def _observe(spec: SessionSpec, log_dir: Path, relay: list[str] | None,
         if spec.record_to is not None:
             recorder = start_node("recorder", log_dir, "-p", f"output:={spec.record_to}",
                                   *spec.recorder_args, params_file=None)
-        # Start order: mbs_sim first, until this observer's subscription has matched its
-        # reference publisher on the observer's own side (a publisher counts a match before
-        # the subscriber has it, and what it sends in between is lost). mbs_sim streams only
-        # after the bridge's start pose, a 1 s calibration and `wait_for_subscribers` matched
-        # subscriptions (this observer, the bridge or its relay, the recorder), so the
-        # observer sees it from sample 1. Then the bridge, until this observer receives its
-        # poses: it sees the robot at rest before the simulation starts.
+        # Start order: the bridge first, until this observer receives its poses: it sees the
+        # robot at rest before the simulation exists (with mbs_sim started first, a loaded
+        # machine let mbs_sim match the bridge, calibrate and stream before this observer had
+        # matched the bridge). Then mbs_sim, until this observer's subscription has matched
+        # its reference publisher on the observer's own side (a publisher counts a match
+        # before the subscriber has it, and what it sends in between is lost). mbs_sim streams
+        # only after the bridge's start pose, a 1 s calibration and `wait_for_subscribers`
+        # matched subscriptions (this observer, the bridge or its relay, the recorder), so the
+        # observer sees it from sample 1.
         running = [recorder] if recorder is not None else []
-        sim = start_node("mbs_sim", log_dir,
-                         "-p", f"wait_for_subscribers:={reference_subscribers(spec, relay)}",
-                         *spec.sim_args)
-        procs.append(sim)
-        running.append(sim)
-        _wait(observer, running, lambda: observer.matched_publishers("/exucobot/reference") > 0,
-              60.0, "this observer to match mbs_sim's reference publisher")
         bridge = start_node(spec.bridge_executable, log_dir,
                             "-p", f"mock.push_force_n:=[{f[0]}, {f[1]}, {f[2]}]",
                             "-p", f"mock.push_start_s:={spec.push_start_s}",
@@ -229,6 +224,13 @@ def _observe(spec: SessionSpec, log_dir: Path, relay: list[str] | None,
         running.append(bridge)
         _wait(observer, running, lambda: len(observer.get("/franka/ee_pose")) > 0, 60.0,
               "the bridge's first pose (DDS discovery of franka_bridge)")
+        sim = start_node("mbs_sim", log_dir,
+                         "-p", f"wait_for_subscribers:={reference_subscribers(spec, relay)}",
+                         *spec.sim_args)
+        procs.insert(0, sim)
+        running.append(sim)
+        _wait(observer, running, lambda: observer.matched_publishers("/exucobot/reference") > 0,
+              60.0, "this observer to match mbs_sim's reference publisher")
         if recorder is not None:
             rec = recorder
             _wait(observer, running, lambda: "recording /franka/" in rec.log(), 30.0,

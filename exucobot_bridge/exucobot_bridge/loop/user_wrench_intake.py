@@ -36,7 +36,11 @@ class UserWrenchDecision:
 class UserWrenchArrivals:
     """How many user wrenches reached the node only after they were due (sent + delay_s), which
     the loop then applies at once, late — the node's report of whether a replayed push reached
-    the robot with its recorded shape."""
+    the robot with its recorded shape — and the transit times (send to this node's callback)
+    as a histogram of TRANSIT_BIN_S bins, for their p50/p99."""
+
+    TRANSIT_BIN_S = 1e-4
+    TRANSIT_BINS = 10_000  # up to 1 s; longer transits count in the last bin
 
     def __init__(self, delay_s: float) -> None:
         if not (np.isfinite(delay_s) and delay_s >= 0.0):
@@ -46,18 +50,33 @@ class UserWrenchArrivals:
         self.received = 0
         self.late = 0
         self.worst_late_s = 0.0
+        self._transit_counts = np.zeros(self.TRANSIT_BINS, dtype=np.int64)
 
     def add(self, sent_wall_ns: int, received_wall_ns: int) -> None:
         self.received += 1
-        late_ns = received_wall_ns - sent_wall_ns - self._delay_ns
+        transit_ns = received_wall_ns - sent_wall_ns
+        self._transit_counts[min(max(transit_ns, 0) // round(self.TRANSIT_BIN_S * 1e9),
+                                 self.TRANSIT_BINS - 1)] += 1
+        late_ns = transit_ns - self._delay_ns
         if late_ns > 0:
             self.late += 1
             self.worst_late_s = max(self.worst_late_s, late_ns * 1e-9)
 
+    def transit_quantile_s(self, q: float) -> float | None:
+        """The q-quantile of the transit times (upper edge of its bin), None before any."""
+        if not self.received:
+            return None
+        cumulative = np.cumsum(self._transit_counts)
+        return float(np.searchsorted(cumulative, q * self.received) + 1) * self.TRANSIT_BIN_S
+
     def summary(self) -> str:
+        transit = ""
+        if self.received:
+            p50, p99 = (self.transit_quantile_s(q) or 0.0 for q in (0.5, 0.99))
+            transit = f"; transit p50 {p50 * 1e3:.1f} ms, p99 {p99 * 1e3:.1f} ms"
         return (f"user wrenches: {self.received} received, {self.late} after they were due "
                 f"(sent + {self.delay_s * 1e3:.0f} ms; worst {self.worst_late_s * 1e3:.1f} ms "
-                "late)")
+                f"late){transit}")
 
 
 def takes_user_wrench(config: LoopConfig) -> bool:

@@ -11,13 +11,19 @@ from types import FrameType
 
 import rclpy
 from rclpy.exceptions import ParameterException
-from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
+from rclpy.executors import Executor, ExternalShutdownException
 from rclpy.impl.implementation_singleton import rclpy_implementation as _rclpy
 from rclpy.node import Node
 from rclpy.signals import SignalHandlerOptions
 
 from exucobot_bridge.errors import ConfigError, ExucobotBridgeError
 from exucobot_bridge.nodes.dds_transport import use_project_transport
+from exucobot_bridge.nodes.executors import (
+    ALL_EXECUTORS,
+    DEFAULT_EXECUTOR,
+    EXECUTOR_PARAMETER,
+    make_executor,
+)
 from exucobot_bridge.nodes.params import check_parameters
 
 # how often the spin loop looks at the stop request (the longest a SIGINT waits to be seen)
@@ -55,7 +61,9 @@ class StopRequest:
         self.event.set()
 
 
-def run_node(make_node: Callable[[], Node], args: list[str] | None = None) -> int:
+def run_node(make_node: Callable[[], Node], args: list[str] | None = None,
+             default_executor: str = DEFAULT_EXECUTOR,
+             executors: tuple[str, ...] = ALL_EXECUTORS) -> int:
     """Create the node, spin it until shutdown; exit 0 on SIGINT/SIGTERM, 2 on invalid config,
     1 on a crash.
 
@@ -70,6 +78,10 @@ def run_node(make_node: Callable[[], Node], args: list[str] | None = None) -> in
     node is closed as on a stop (the bridge ramps the robot to rest) and the process exits 1.
     A signal during the constructor (connecting to the robot, building the model) is acted on
     once the constructor returns: the node then closes without spinning.
+
+    The node spins the executor its `executor` parameter names (`nodes/executors.py`: `events`
+    or `single_threaded`; default `default_executor`); a name not in `executors` (those the
+    node can run on) refuses to start (exit 2).
 
     A parameter given in a params file or by `-p` that the node does not declare is named in a
     warning (with the closest declared name); with `-p strict_parameters:=true` the node
@@ -97,14 +109,16 @@ def run_node(make_node: Callable[[], Node], args: list[str] | None = None) -> in
         rclpy.try_shutdown()
         return node
     code = 0
-    executor = SingleThreadedExecutor()
     node.get_logger().info(transport.describe())
     try:
+        executor = make_executor(str(node.declare_parameter(
+            EXECUTOR_PARAMETER, default_executor).value), allowed=executors)
         for problem in check_parameters(node):
             node.get_logger().warning(problem)
-    except ConfigError as exc:  # strict_parameters: refuse, after closing what the node started
+    except (ConfigError, ParameterException) as exc:
+        # a bad executor or strict_parameters: refuse, after closing what the node started
         print(f"refusing to start: {exc}", file=sys.stderr)
-        _close(node, executor)
+        _close(node, None)
         rclpy.try_shutdown()
         return 2
     try:
@@ -132,7 +146,7 @@ def _construct(make_node: Callable[[], Node]) -> Node | int:
         return 2
 
 
-def _spin(node: Node, executor: SingleThreadedExecutor, stop: StopRequest) -> int:
+def _spin(node: Node, executor: Executor, stop: StopRequest) -> int:
     """Spin until a stop (0) or until a callback raises (1, logged as a crash)."""
     try:
         while rclpy.ok() and not stop.event.is_set():
@@ -148,11 +162,12 @@ def _spin(node: Node, executor: SingleThreadedExecutor, stop: StopRequest) -> in
         return 1
 
 
-def _close(node: Node, executor: SingleThreadedExecutor) -> int:
-    """Shut the executor down, run the node's close() (the bridge's stop ramp), destroy it;
-    1 if any of these raised (logged with its traceback), else 0."""
+def _close(node: Node, executor: Executor | None) -> int:
+    """Shut the executor down (if one was made), run the node's close() (the bridge's stop
+    ramp), destroy it; 1 if any of these raised (logged with its traceback), else 0."""
     code = 0
-    for what, step in (("executor shutdown", lambda: executor.shutdown(timeout_sec=1.0)),
+    shutdown = None if executor is None else (lambda: executor.shutdown(timeout_sec=1.0))
+    for what, step in (("executor shutdown", shutdown),
                        ("close()", getattr(node, "close", None)),
                        ("destroy_node()", node.destroy_node)):
         if not callable(step):

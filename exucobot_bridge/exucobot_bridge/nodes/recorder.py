@@ -19,11 +19,15 @@ from pathlib import Path
 from typing import Any
 
 import rclpy
-from rclpy.executors import SingleThreadedExecutor
 from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 
 from exucobot_bridge.errors import ConfigError
+from exucobot_bridge.nodes.executors import (
+    EXECUTOR_PARAMETER,
+    MESSAGE_INFO_EXECUTORS,
+    make_executor,
+)
 from exucobot_bridge.nodes.node_main import run_node
 from exucobot_bridge.nodes.params import declare_str_list
 from exucobot_bridge.recording.errors import DiskFullError, RecordingError
@@ -217,7 +221,9 @@ class Recorder(Node):
         took nothing) and no message came for DRAIN_QUIET_S; at most DRAIN_MAX_S. The empty
         histories make the drain independent of how much CPU this process gets: a recorder
         starved for longer than the quiet time still takes everything delivered."""
-        executor = SingleThreadedExecutor()
+        kind = (self.get_parameter(EXECUTOR_PARAMETER).value
+                if self.has_parameter(EXECUTOR_PARAMETER) else MESSAGE_INFO_EXECUTORS[0])
+        executor = make_executor(str(kind))  # the kind the node spun
         try:
             executor.add_node(self)
             started = last = time.monotonic()
@@ -275,7 +281,9 @@ def main(args: list[str] | None = None) -> int:
         nodes.append(Recorder())
         return nodes[0]
 
-    rc = run_node(make, args)
+    # the recorder needs each message's info (its log and publish times)
+    rc = run_node(make, args, default_executor=MESSAGE_INFO_EXECUTORS[0],
+                  executors=MESSAGE_INFO_EXECUTORS)
     if rc == 0 and nodes and nodes[0].failure:
         return 1
     return rc

@@ -90,7 +90,7 @@ def test_arrivals_count_the_wrenches_that_came_after_they_were_due_and_the_worst
     assert (arrivals.received, arrivals.late) == (3, 2)
     assert arrivals.worst_late_s == pytest.approx(0.030)
     assert arrivals.summary() == ("user wrenches: 3 received, 2 after they were due (sent + 50 "
-                                  "ms; worst 30.0 ms late)")
+                                  "ms; worst 30.0 ms late); transit p50 51.1 ms, p99 80.1 ms")
 
 
 def test_a_negative_delay_or_tolerance_is_refused_by_name():

@@ -127,7 +127,19 @@ def test_arrivals_count_the_wrenches_that_came_after_they_were_due():
     assert (arrivals.received, arrivals.late) == (4, 2)
     assert arrivals.worst_late_s == pytest.approx(0.012)
     assert arrivals.summary() == ("user wrenches: 4 received, 2 after they were due "
-                                  "(sent + 50 ms; worst 12.0 ms late)")
+                                  "(sent + 50 ms; worst 12.0 ms late); transit p50 50.1 ms, "
+                                  "p99 62.1 ms")  # upper edges of the 0.1 ms bins
+
+
+def test_arrival_transit_quantiles_come_from_the_histogram():
+    arrivals = UserWrenchArrivals(delay_s=0.05)
+    assert arrivals.transit_quantile_s(0.5) is None
+    for transit_ms in range(1, 101):  # 1 .. 100 ms
+        arrivals.add(0, transit_ms * MS)
+    arrivals.add(0, 5000 * MS)  # beyond the histogram: counted in its last bin
+    assert arrivals.transit_quantile_s(0.5) == pytest.approx(0.0511)
+    assert arrivals.transit_quantile_s(0.99) == pytest.approx(0.1001)
+    assert arrivals.transit_quantile_s(1.0) == pytest.approx(1.0)
 
 
 def test_arrivals_refuse_a_negative_delay():
