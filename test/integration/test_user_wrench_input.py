@@ -77,3 +77,37 @@ def test_a_stamped_wrench_is_never_felt_before_its_delay_an_unstamped_one_is_fel
         bridge.stop()
         observer.close()
     assert bridge.popen.returncode == 0, bridge.log()
+
+
+def test_a_bridge_node_without_cpu_for_300_ms_leaves_no_gap_in_the_published_wrench(tmp_path):
+    """SIGSTOP stops the node's process for 300 ms while its 1 kHz loop (a process of its own)
+    goes on: the wrenches of that time come out after SIGCONT, one per period, stamped when the
+    loop measured them (loop/wrench_history.py). Before, the topic had a 300 ms hole: a push
+    in it never reached mbs_sim or the recording (then none is stamped inside the stop). Bound:
+    20 of the 65 periods inside it (the loop itself loses ticks on a loaded machine: a 139 ms
+    hole of the loop's own was seen with a test suite running beside; idle, every period)."""
+    import os
+    import signal
+    observer = Observer({"/franka/external_wrench": WrenchStamped})
+    bridge = start_node("mock_panda", tmp_path)
+    try:
+        observer.wait_for(lambda: len(observer.get("/franka/external_wrench")) > 100, 60.0,
+                          "the bridge's wrenches")
+        stopped_s = time.time()
+        os.kill(bridge.popen.pid, signal.SIGSTOP)
+        time.sleep(0.3)
+        os.kill(bridge.popen.pid, signal.SIGCONT)
+        resumed_s = time.time()
+        wait_for_loop_time(observer, resumed_s + 0.2)
+    finally:
+        os.kill(bridge.popen.pid, signal.SIGCONT)
+        bridge.stop()
+        observer.close()
+    stamps = np.array([header_s(r.msg) for r in observer.get("/franka/external_wrench")])
+    inside = stamps[(stamps > stopped_s + 0.02) & (stamps < resumed_s - 0.02)]
+    gaps = np.diff(inside)
+    print(f"{len(inside)} wrenches stamped inside the {resumed_s - stopped_s:.2f} s stop; largest "
+          f"gap {gaps.max() * 1e3 if len(gaps) else float('nan'):.0f} ms")
+    assert len(inside) >= 20, f"only {len(inside)} wrenches stamped inside the stop"
+    assert "wrenches published from the loop's history" in bridge.log(), bridge.log()
+    assert bridge.popen.returncode == 0, bridge.log()

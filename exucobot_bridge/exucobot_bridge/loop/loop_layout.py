@@ -1,7 +1,8 @@
 """Word layout of the shared memory between the franka_bridge node and its loop process.
 
 One `LoopChannels` object maps a single shared-memory block into the regions both sides use:
-the reference SampleRing (node → loop), the UserWrenchRing (node → loop), the command slot
+the reference SampleRing (node → loop), the UserWrenchRing (node → loop), the
+WrenchHistoryRing (loop → node: every tick's wrench, for gap-free publication), the command slot
 (node → loop), the state slot (loop → node, rewritten every tick), the text slot and the
 loop-period histogram (loop → node, counters).
 """
@@ -13,6 +14,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from exucobot_bridge.loop.user_wrench_playout import UserWrenchRing
+from exucobot_bridge.loop.wrench_history import WrenchHistoryRing
 from exucobot_bridge.shared_memory.seqlock_slot import SeqlockSlot
 from exucobot_bridge.trajectory.sample_ring import SampleRing
 from exucobot_bridge.trajectory.streamer_config import StreamerState
@@ -64,6 +66,7 @@ def mode_code(mode: str) -> int:
 class Regions:
     ring: int
     user_wrench: int
+    wrench_history: int
     command: int
     state: int
     text: int
@@ -77,11 +80,13 @@ def regions() -> Regions:
 
     ring = 0
     user_wrench = ring + up(SampleRing.nbytes(RING_CAPACITY))
-    command = user_wrench + up(UserWrenchRing.nbytes())
+    wrench_history = user_wrench + up(UserWrenchRing.nbytes())
+    command = wrench_history + up(WrenchHistoryRing.nbytes())
     state = command + up(SeqlockSlot.nbytes(COMMAND_WORDS))
     text = state + up(SeqlockSlot.nbytes(STATE_WORDS))
     hist = text + up(SeqlockSlot.nbytes(TEXT_BYTES * len(TEXT_FIELDS) // 8))
-    return Regions(ring, user_wrench, command, state, text, hist, hist + 8 * HIST_BINS)
+    return Regions(ring, user_wrench, wrench_history, command, state, text, hist,
+                   hist + 8 * HIST_BINS)
 
 
 class LoopChannels:
@@ -92,11 +97,13 @@ class LoopChannels:
         if len(buffer) < r.total:
             raise ValueError(f"loop shared memory has {len(buffer)} bytes, needs {r.total}")
         self._slices = [buffer[a:b] for a, b in (
-            (r.ring, r.user_wrench), (r.user_wrench, r.command), (r.command, r.state),
+            (r.ring, r.user_wrench), (r.user_wrench, r.wrench_history),
+            (r.wrench_history, r.command), (r.command, r.state),
             (r.state, r.text), (r.text, r.hist), (r.hist, r.total))]
-        ring, user_wrench, command, state, text, hist = self._slices
+        ring, user_wrench, wrench_history, command, state, text, hist = self._slices
         self.ring = SampleRing(ring, RING_CAPACITY)
         self.user_wrench = UserWrenchRing(user_wrench)
+        self.wrench_history = WrenchHistoryRing(wrench_history)
         self.command = SeqlockSlot(command, COMMAND_WORDS)
         self.state = SeqlockSlot(state, STATE_WORDS)
         self.text = SeqlockSlot(text, TEXT_BYTES * len(TEXT_FIELDS) // 8)
@@ -107,7 +114,8 @@ class LoopChannels:
         memory can be unmapped; the channels are unusable afterwards. (NumPy arrays keep no
         export of the buffer: an array taken from these channels must not be used after the
         segment is closed.)"""
-        for name in ("ring", "user_wrench", "command", "state", "text", "period_histogram"):
+        for name in ("ring", "user_wrench", "wrench_history", "command", "state", "text",
+                     "period_histogram"):
             self.__dict__.pop(name, None)
         for view in self._slices:
             view.release()

@@ -11,6 +11,7 @@ from std_msgs.msg import Header
 from exucobot_bridge.loop import loop_layout as L
 from exucobot_bridge.loop.loop_process import LoopSnapshot
 from exucobot_bridge.loop.status_report import LoopPeriodWindow
+from exucobot_bridge.loop.wrench_history import StampedWrench
 from exucobot_bridge.model.model_state import SystemStateArrays
 from exucobot_bridge.trajectory.reference_sample import ReferenceSample
 from exucobot_interfaces.msg import MbsState, StreamerStatus
@@ -113,9 +114,15 @@ def _stamp(header: Header, snap: LoopSnapshot, frame_id: str = "") -> None:
 
 
 def wrench_msg(snap: LoopSnapshot, frame_id: str) -> WrenchStamped:
+    return stamped_wrench_msg(StampedWrench(snap.int(L.S_WALL_TIME_NS), snap.vec(L.S_WRENCH, 6)),
+                              frame_id)
+
+
+def stamped_wrench_msg(wrench: StampedWrench, frame_id: str) -> WrenchStamped:
     msg = WrenchStamped()
-    _stamp(msg.header, snap, frame_id)
-    w = snap.vec(L.S_WRENCH, 6)
+    msg.header.stamp = time_msg(wrench.stamp_ns)
+    msg.header.frame_id = frame_id
+    w = wrench.wrench_base
     msg.wrench.force, msg.wrench.torque = _v3(w[:3]), _v3(w[3:])
     return msg
 

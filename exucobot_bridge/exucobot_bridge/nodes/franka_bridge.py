@@ -30,6 +30,7 @@ from exucobot_bridge.loop.reference_intake import ReferenceIntake
 from exucobot_bridge.loop.status_report import LoopPeriodWindows
 from exucobot_bridge.loop.user_wrench_intake import UserWrenchIntake
 from exucobot_bridge.loop.user_wrench_playout import CAPACITY as USER_WRENCH_RING_CAPACITY
+from exucobot_bridge.loop.wrench_history import StampedWrench, WrenchGapFill
 from exucobot_bridge.nodes import conversions as conv
 from exucobot_bridge.nodes.node_main import run_node
 from exucobot_bridge.nodes.params import declare_config
@@ -105,6 +106,7 @@ class FrankaBridge(Node):
         self._joint_pub = self.create_publisher(JointState, "/franka/joint_states", STATE_QOS)
         self._wrench_pub = self.create_publisher(WrenchStamped, "/franka/external_wrench",
                                                  WRENCH_QOS)
+        self._wrench_fill = WrenchGapFill(round(1e9 / rates["wrench_rate_hz"]))
         self._twist_pub = self.create_publisher(TwistStamped, "/franka/commanded_twist",
                                                 STATE_QOS)
         self._status_pub = self.create_publisher(StreamerStatus, "/franka/status", STATE_QOS)
@@ -212,7 +214,11 @@ class FrankaBridge(Node):
         self._joint_pub.publish(conv.joint_state_msg(self.loop.snapshot()))
 
     def _publish_wrench(self) -> None:
-        self._wrench_pub.publish(conv.wrench_msg(self.loop.snapshot(), self.frame_id))
+        history = self.loop.drain_wrench_history()  # before the snapshot: none newer than it
+        snap = self.loop.snapshot()
+        latest = StampedWrench(snap.int(L.S_WALL_TIME_NS), snap.vec(L.S_WRENCH, 6))
+        for wrench in self._wrench_fill.take(history, latest):
+            self._wrench_pub.publish(conv.stamped_wrench_msg(wrench, self.frame_id))
 
     def _publish_twist(self) -> None:
         self._twist_pub.publish(conv.twist_msg(self.loop.snapshot(), self.frame_id))
@@ -230,6 +236,10 @@ class FrankaBridge(Node):
             arrivals = self._user_wrenches.arrivals
             if arrivals.received:
                 self.get_logger().info(arrivals.summary())
+            if self._wrench_fill.filled:
+                self.get_logger().info(
+                    f"external wrench: {self._wrench_fill.filled} wrenches published from the "
+                    "loop's history for times this node had no CPU")
         finally:
             self._close_loop()
 
