@@ -52,3 +52,30 @@ def test_broken_msg_fails_the_build_with_rosidls_own_error(tmp_path, capsys) -> 
     shown = capsys.readouterr().err
     assert "flaot64" in shown, "rosidl's message naming the bad type must be shown"
     assert not (tmp_path / "install").exists(), "nothing may be installed from a broken .msg"
+
+
+def test_activate_sets_what_the_ros2_cli_reads_and_deactivate_restores_it(tmp_path) -> None:
+    """ros2cli and ros2launch find packages through ament_index (AMENT_PREFIX_PATH): before,
+    every `ros2` verb failed after `source .venv/bin/activate` ("AMENT_PREFIX_PATH is not set
+    or empty"). Checked with the lookup itself, ament_index_python, in the activated shell."""
+    import subprocess
+    setup_env = load_setup_env()
+    venv = tmp_path / "venv"
+    subprocess.run([sys.executable, "-m", "venv", "--without-pip", str(venv)], check=True)
+    setup_env.ensure_activate_sets_ros_env(venv)
+    setup_env.ensure_activate_sets_ros_env(venv)  # idempotent
+    assert (venv / "bin" / "activate").read_text().count(setup_env.ACTIVATE_MARKER) == 1
+    # this suite's venv (made by the setup step) must resolve the project's packages
+    script = (f"export AMENT_PREFIX_PATH=/opt/ros/other; unset ROS_DISTRO\n"
+              f"source {venv}/bin/activate\n"
+              "echo \"in $AMENT_PREFIX_PATH $ROS_DISTRO $ROS_VERSION\"\n"
+              "deactivate\n"
+              "echo \"out $AMENT_PREFIX_PATH ${ROS_DISTRO-unset}\"\n"
+              f"source {VENV}/bin/activate\n"
+              "python -c 'from ament_index_python.packages import get_package_share_directory "
+              "as g; print(g(\"exucobot_bridge\"))'\n")
+    out = subprocess.run(["bash", "-c", script], capture_output=True, text=True, check=True)
+    lines = out.stdout.splitlines()
+    assert lines[0] == f"in {venv}:/opt/ros/other jazzy 2", out.stdout
+    assert lines[1] == "out /opt/ros/other unset", out.stdout
+    assert lines[2] == str(VENV / "share" / "exucobot_bridge"), out.stdout + out.stderr

@@ -6,6 +6,9 @@ of (5, 2, 0) N for 0.3 s, then keeps 1 s before to 1.5 s after the push of the r
 /franka/external_wrench (the mock's measured wrench: its sensor offsets and noise included) in a
 small MCAP written with the project's recording core.
 Usage: .venv/bin/python tools/make_push_recording.py
+       .venv/bin/python tools/make_push_recording.py --rewrite-schemas
+(the second keeps the file's messages and writes them again with the schemas the recorder
+writes now, e.g. after a change of their spelling.)
 """
 
 from __future__ import annotations
@@ -31,7 +34,11 @@ def main() -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--out", type=Path, default=ROOT / "exucobot_bridge" / "data"
                         / "user_push.mcap")
+    parser.add_argument("--rewrite-schemas", action="store_true",
+                        help="keep the messages of --out, write them with today's schemas")
     args = parser.parse_args()
+    if args.rewrite_schemas:
+        return rewrite_schemas(args.out)
     use_project_transport()
     with tempfile.TemporaryDirectory() as tmp:
         full = Path(tmp) / "session.mcap"
@@ -68,6 +75,25 @@ def main() -> int:
                            f"{TOPIC} from {BEFORE_S} s before to {AFTER_S} s after it",
             "generator": "tools/make_push_recording.py"}})
     print(f"wrote {args.out}: {len(kept)} messages, {args.out.stat().st_size} bytes")
+    return 0
+
+
+def rewrite_schemas(path: Path) -> int:
+    """Write `path` again: the same messages, channels and metadata, today's schemas."""
+    scan = ScanResult(path)
+    messages = list(iter_recording(path, [TOPIC], scan=scan))
+    info = scan.channels[TOPIC]
+    with tempfile.TemporaryDirectory() as tmp:
+        out = Path(tmp) / path.name
+        writer = SessionWriter(out)
+        writer.add_channel(ChannelSpec(TOPIC, info.schema_name,
+                                       info.metadata["offered_qos_profiles"],
+                                       info.metadata.get("topic_type_hash", "")))
+        for m in messages:
+            writer.write(TOPIC, m.log_time_ns, m.publish_time_ns, m.data)
+        writer.close(dict(scan.metadata))
+        out.replace(path)
+    print(f"rewrote {path}: {len(messages)} messages with today's schemas")
     return 0
 
 

@@ -292,6 +292,59 @@ def install_ament_layout(venv: Path, pkg: str) -> None:
         link.symlink_to(Path("..") / "lib" / pkg / exe.name)
 
 
+FOXGLOVE_DECODE = ROOT / "tools" / "foxglove_decode"
+
+
+def ensure_foxglove_decoder(force: bool) -> None:
+    """Foxglove's decoding libraries for the recording test (tools/foxglove_decode: `npm ci`
+    from its lock file, again when the lock file changes). Without npm the step is skipped
+    and named; the test that needs it says so."""
+    lock = FOXGLOVE_DECODE / "package-lock.json"
+    stamp = FOXGLOVE_DECODE / "node_modules" / ".exucobot-stamp"
+    value = digest(lock)
+    if not force and stamp_matches(stamp, value):
+        return
+    npm = shutil.which("npm")
+    if npm is None:
+        log("foxglove decoder: npm not found; the Foxglove decoding test is skipped")
+        return
+    log("foxglove decoder: npm ci (pinned by tools/foxglove_decode/package-lock.json)")
+    run([npm, "ci", "--no-audit", "--no-fund", "--loglevel=error"],
+        "installing Foxglove's decoders from the npm registry", cwd=FOXGLOVE_DECODE, quiet=True)
+    stamp.write_text(value)
+
+
+ACTIVATE_MARKER = "# exucobot: what the ros2 CLI and launch read (tools/setup_env.py)"
+ROS_ENV = ("AMENT_PREFIX_PATH", "ROS_DISTRO", "ROS_VERSION", "ROS_PYTHON_VERSION")
+
+
+def ensure_activate_sets_ros_env(venv: Path) -> None:
+    """`source .venv/bin/activate` also sets what a ROS 2 setup.bash sets for the tools
+    (ament_index: AMENT_PREFIX_PATH = the venv, prepended; ROS_DISTRO jazzy, ROS_VERSION 2,
+    ROS_PYTHON_VERSION 3), and `deactivate` restores the values from before. Bash/zsh's
+    activate script only; idempotent (a marker line)."""
+    activate = venv / "bin" / "activate"
+    text = activate.read_text()
+    if ACTIVATE_MARKER in text:
+        return
+    head = "deactivate () {\n"
+    if head not in text:
+        raise SetupError(f"{activate}: no 'deactivate () {{' to extend; is this a venv made by "
+                         "python -m venv?")
+    restore = "".join(
+        f'    if [ -n "${{_EXUCOBOT_OLD_{name}+x}}" ] ; then\n'
+        f'        if [ -n "${{_EXUCOBOT_OLD_{name}}}" ] ; then '
+        f'export {name}="$_EXUCOBOT_OLD_{name}"; else unset {name}; fi\n'
+        f"        unset _EXUCOBOT_OLD_{name}\n    fi\n" for name in ROS_ENV)
+    values = {"AMENT_PREFIX_PATH": f"{venv}${{AMENT_PREFIX_PATH:+:${{AMENT_PREFIX_PATH}}}}",
+              "ROS_DISTRO": "jazzy", "ROS_VERSION": "2", "ROS_PYTHON_VERSION": "3"}
+    sets = "".join(f'_EXUCOBOT_OLD_{name}="${{{name}-}}"\nexport {name}="{value}"\n'
+                   for name, value in values.items())
+    text = text.replace(head, head + restore, 1) + f"\n{ACTIVATE_MARKER}\n{sets}"
+    activate.write_text(text)
+    log("venv activate: sets AMENT_PREFIX_PATH and ROS_DISTRO for the ros2 CLI")
+
+
 def main() -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--venv", type=Path, default=ROOT / ".venv")
@@ -302,9 +355,11 @@ def main() -> int:
         ensure_system_packages()
         venv = args.venv.resolve()
         python = ensure_venv(venv)
+        ensure_activate_sets_ros_env(venv)
         ensure_dependencies(venv, python, args.force)
         ensure_interfaces(venv, python, args.force)
         ensure_python_packages(venv, python, args.force)
+        ensure_foxglove_decoder(args.force)
     except SetupError as exc:
         print(f"[setup] ERROR: {exc}", file=sys.stderr)
         return 1

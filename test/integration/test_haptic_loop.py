@@ -19,6 +19,7 @@ import numpy as np
 import pytest
 import yaml
 from rclpy.serialization import deserialize_message
+from support.foxglove import foxglove_counts
 
 from exucobot_bridge.analysis.tracking import tracking
 from exucobot_bridge.harness.processes import BIN
@@ -195,6 +196,12 @@ def test_every_recorded_message_decodes_back_to_its_type(recorded_session):
         package, kind, name = m.schema_name.split("/")
         msg_type = getattr(importlib.import_module(f"{package}.{kind}"), name)
         assert isinstance(deserialize_message(m.data, msg_type), msg_type)
+
+
+def test_foxglove_decodes_every_message_of_the_recording(recorded_session):
+    """The recorder's own file, message for message, with Foxglove's libraries (Node)."""
+    decoded = foxglove_counts(recorded_session)[str(recorded_session)]
+    assert decoded == scan_recording(recorded_session).counts
 
 
 def test_channels_carry_the_metadata_rosbag2_writes(recorded_session):

@@ -1,9 +1,12 @@
 """Dependency-expanded `ros2msg` message definitions, as rosbag2 writes them into MCAP schemas.
 
 The root type's .msg text comes first; every type it uses (transitively, each once, in order of
-first use) follows after a line of 80 '=' and a `MSG: pkg/msg/Type` line. The .msg files are read
-from the `share/<pkg>/msg/` directories of the ament prefixes (AMENT_PREFIX_PATH, then the
-running interpreter's prefix), where both a Jazzy install and the embedded venv keep them.
+first use) follows after a line of 80 '=' and a `MSG: pkg/Type` line — the dependency named as
+a .msg field spells a type, as rosbag2's LocalMessageDefinitionSource writes it (Foxglove's
+decoders look the dependencies up by that name and found none under `pkg/msg/Type`). The .msg
+files are read from the `share/<pkg>/msg/` directories of the ament prefixes
+(AMENT_PREFIX_PATH, then the running interpreter's prefix), where both a Jazzy install and the
+embedded venv keep them.
 """
 
 from __future__ import annotations
@@ -84,7 +87,7 @@ def _expanded(type_name: str, prefixes: tuple[Path, ...]) -> str:
             continue
         seen.add(dep)
         text = _msg_text(dep[0], dep[1], prefixes)
-        parts.append(f"{SEPARATOR}\nMSG: {dep[0]}/msg/{dep[1]}\n{text.rstrip(chr(10))}")
+        parts.append(f"{SEPARATOR}\nMSG: {dep[0]}/{dep[1]}\n{text.rstrip(chr(10))}")
         pending.extend(_field_types(dep[0], text))
     return "\n".join(parts) + "\n"
 

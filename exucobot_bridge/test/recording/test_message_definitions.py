@@ -26,14 +26,16 @@ def sections(text: str) -> list[str]:
 def test_wrench_stamped_lists_each_dependency_once_in_order_of_use() -> None:
     text = expanded_definition("geometry_msgs/msg/WrenchStamped")
     assert text.startswith("# A wrench with reference coordinate frame and timestamp")
-    assert sections(text) == ["std_msgs/msg/Header", "geometry_msgs/msg/Wrench",
-                              "builtin_interfaces/msg/Time", "geometry_msgs/msg/Vector3"]
+    # named as rosbag2 names them (as a .msg field spells the type): Foxglove's decoders
+    # found no std_msgs/Header under "MSG: std_msgs/msg/Header"
+    assert sections(text) == ["std_msgs/Header", "geometry_msgs/Wrench",
+                              "builtin_interfaces/Time", "geometry_msgs/Vector3"]
     assert text.count(SEPARATOR) == 4 and len(SEPARATOR) == 80
 
 
 def test_project_messages_expand_with_their_geometry_dependencies() -> None:
     text = expanded_definition("exucobot_interfaces/msg/ReferenceSample")
-    assert "geometry_msgs/msg/Vector3" in sections(text)
+    assert "geometry_msgs/Vector3" in sections(text)
     assert "float64 duration" in text
 
 
