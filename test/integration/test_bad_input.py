@@ -123,21 +123,27 @@ def test_the_bridge_names_a_sample_in_another_frame_and_ignores_a_wrench_with_na
     try:
         sample = ReferenceSample()
         sample.header.frame_id, sample.sequence = "world", 7
+        broken = ReferenceSample()  # the right frame, a NaN position: the streamer rejects it
+        broken.header.frame_id, broken.position.x = "panda_link0", math.nan
 
-        def named_both() -> bool:  # a stream, as a node sends it, until the bridge has seen it
+        def named_all() -> bool:  # a stream, as a node sends it, until the bridge has seen it
             samples.publish(sample)
+            broken.sequence += 1
+            samples.publish(broken)
             wrenches.publish(wrench(math.nan))
             log = bridge.log()
-            return (("expected 'panda_link0': dropped" in log and "NaN/inf" in log)
+            return (("expected 'panda_link0': dropped" in log and "NaN/inf" in log
+                     and "reference samples rejected" in log)
                     or bridge.popen.poll() is not None)
 
-        observer.wait_for(named_both, 60.0, "the bridge to name both")
+        observer.wait_for(named_all, 60.0, "the bridge to name all three")
     finally:
         code = bridge.stop()
         observer.close()
     log = bridge.log()
     assert "reference sample 7 in frame 'world', expected 'panda_link0': dropped" in log, log
     assert "user wrench with NaN/inf ignored" in log, log
+    assert "reference samples rejected:" in log and "in total" in log, log
     assert code == 0, log
 
 

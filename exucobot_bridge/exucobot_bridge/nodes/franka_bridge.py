@@ -27,6 +27,7 @@ from exucobot_bridge.loop import loop_layout as L
 from exucobot_bridge.loop.loop_config import BACKEND_LIMITS, LoopConfig, ScriptedPush
 from exucobot_bridge.loop.loop_process import LoopProcess
 from exucobot_bridge.loop.reference_intake import ReferenceIntake
+from exucobot_bridge.loop.rejection_report import RejectionReport
 from exucobot_bridge.loop.status_report import LoopPeriodWindows
 from exucobot_bridge.loop.user_wrench_intake import UserWrenchIntake
 from exucobot_bridge.loop.user_wrench_playout import CAPACITY as USER_WRENCH_RING_CAPACITY
@@ -102,6 +103,7 @@ class FrankaBridge(Node):
         self._references = ReferenceIntake(self.frame_id)
         self._user_wrenches = UserWrenchIntake.from_config(self.config)
         self._loop_periods = LoopPeriodWindows(self.loop.period_histogram())
+        self._rejections = RejectionReport()
         self._pose_pub = self.create_publisher(PoseStamped, "/franka/ee_pose", STATE_QOS)
         self._joint_pub = self.create_publisher(JointState, "/franka/joint_states", STATE_QOS)
         self._wrench_pub = self.create_publisher(WrenchStamped, "/franka/external_wrench",
@@ -225,6 +227,10 @@ class FrankaBridge(Node):
 
     def _publish_status(self) -> None:
         snap, text = self.loop.snapshot(), self.loop.text()
+        rejected = self._rejections.take(snap.int(L.S_REJECTED), text["last_reject_reason"],
+                                         time.monotonic())
+        if rejected is not None:
+            self.get_logger().warning(rejected)
         periods = self._loop_periods.take(self.loop.period_histogram())
         msg = conv.status_msg(snap, text, self.frame_id, periods, self._references.ring_full,
                               self._references.take_arrival_gap_max_s())
