@@ -6,12 +6,17 @@ from __future__ import annotations
 import re
 
 import pytest
+from geometry_msgs.msg import WrenchStamped
 from std_srvs.srv import Trigger
 
 from exucobot_bridge.harness.processes import Observer, start_node
 from exucobot_interfaces.msg import ReferenceSample, StreamerStatus
 
 pytestmark = pytest.mark.dds
+
+
+def stamp_ns(msg) -> int:
+    return msg.header.stamp.sec * 1_000_000_000 + msg.header.stamp.nanosec
 
 
 def logged_at_ns(log: str, text: str) -> int:
@@ -25,7 +30,8 @@ def logged_at_ns(log: str, text: str) -> int:
 
 
 def test_reflex_error_is_published_pauses_the_simulation_and_recovers_on_request(tmp_path):
-    observer = Observer({"/franka/status": StreamerStatus, "/exucobot/reference": ReferenceSample},
+    observer = Observer({"/franka/status": StreamerStatus, "/exucobot/reference": ReferenceSample,
+                         "/franka/external_wrench": WrenchStamped},
                         best_effort=("/exucobot/reference",))
     bridge = start_node("mock_panda", tmp_path, "-p", "mock.push_force_n:=[60.0, 0.0, 0.0]",
                         "-p", "mock.push_start_s:=1.0", "-p", "mock.push_duration_s:=0.2")
@@ -40,6 +46,15 @@ def test_reflex_error_is_published_pauses_the_simulation_and_recovers_on_request
         assert reflex.last_error.startswith("cartesian_reflex"), reflex.last_error
         observer.wait_for(lambda: "simulation paused" in sim.log(), 60.0, "mbs_sim to pause")
         paused_at = len(observer.get("/exucobot/reference"))
+        # recover once the push is over (a recovery under the 60 N push trips the reflex
+        # again, as on the robot): the loop's own wrench, stamped after the reflex, back below
+        # 10 N — whenever this process gets to see it
+        reflex_ns = logged_at_ns(bridge.log(), "robot error: cartesian_reflex")
+
+        def released() -> bool:
+            return any(stamp_ns(r.msg) > reflex_ns and abs(r.msg.wrench.force.x) < 10.0
+                       for r in observer.get("/franka/external_wrench")[-100:])
+        observer.wait_for(released, 60.0, "the push to end")
 
         client = observer.node.create_client(Trigger, "/franka/recover")
         assert client.wait_for_service(timeout_sec=60.0)
@@ -60,8 +75,7 @@ def test_reflex_error_is_published_pauses_the_simulation_and_recovers_on_request
     # (mbs_sim's clock) whenever this process took them, so a starved observer cannot blur it
     paused_ns = logged_at_ns(sim.log(), "simulation paused")
     resumed_ns = logged_at_ns(sim.log(), "re-synchronising the start pose")
-    stamps = [r.msg.header.stamp.sec * 1_000_000_000 + r.msg.header.stamp.nanosec
-              for r in observer.get("/exucobot/reference")]
+    stamps = [stamp_ns(r.msg) for r in observer.get("/exucobot/reference")]
     during = [t for t in stamps if paused_ns <= t <= resumed_ns]
     assert not during, (f"sim kept streaming: {len(during)} samples stamped in the "
                         f"{(resumed_ns - paused_ns) * 1e-9:.2f} s of the pause")
