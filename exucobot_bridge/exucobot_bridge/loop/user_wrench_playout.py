@@ -15,34 +15,24 @@ import numpy as np
 
 from exucobot_bridge.errors import ConfigError
 from exucobot_bridge.loop.user_wrench_intake import UserWrenchArrivals
+from exucobot_bridge.loop.wrench_history import RECORD_WORDS, StampedWrenchRing
 from exucobot_bridge.shared_memory.spsc_ring import SpscRing
 
 __all__ = ["CAPACITY", "UserWrenchArrivals", "UserWrenchPlayout", "UserWrenchRing"]
 # UserWrenchArrivals moved to user_wrench_intake.py (the node side); importable here too
 
-RECORD_WORDS = 8  # word 0: send time (int64 ns, wall clock), 1-3: force N, 4-6: torque N·m
 CAPACITY = 256  # ~1 s of wrenches at 250 Hz
 
 
-class UserWrenchRing(SpscRing):
+class UserWrenchRing(StampedWrenchRing):
     """SPSC ring of (send time, wrench in the base frame); one view per process."""
 
     def __init__(self, buffer: memoryview | bytearray, capacity: int = CAPACITY) -> None:
-        super().__init__(buffer, capacity, RECORD_WORDS, "UserWrenchRing")
+        super().__init__(buffer, capacity, "UserWrenchRing")
 
     @classmethod
     def nbytes(cls, capacity: int = CAPACITY, record_words: int = RECORD_WORDS) -> int:
         return SpscRing.nbytes(capacity, record_words)
-
-    def push(self, sent_wall_ns: int, wrench_base: np.ndarray) -> bool:
-        """Producer side: append; False (and counted) if the ring is full."""
-        slot = self.reserve()
-        if slot < 0:
-            return False
-        self.records[slot, 1:7] = wrench_base
-        self.record_ints[slot, 0] = sent_wall_ns
-        self.commit()
-        return True
 
 
 class UserWrenchPlayout:

@@ -26,29 +26,40 @@ from exucobot_bridge.errors import ConfigError
 from exucobot_bridge.shared_memory.spsc_ring import SpscRing
 
 HISTORY_CAPACITY = 2048
-RECORD_WORDS = 7  # wall-clock stamp (ns, int), wrench (6, base frame)
+RECORD_WORDS = 8  # word 0: stamp (int64 ns, wall clock), 1-3: force N, 4-6: torque N·m
 
 
-class WrenchHistoryRing(SpscRing):
-    """SPSC ring of (wall ns, wrench in the base frame): the loop produces one per tick, the
-    node consumes."""
+class StampedWrenchRing(SpscRing):
+    """SPSC ring of (wall-clock ns, wrench in the base frame): the node → loop user wrenches
+    (`UserWrenchRing`) and the loop → node history (`WrenchHistoryRing`)."""
 
-    def __init__(self, buffer: memoryview | bytearray, capacity: int = HISTORY_CAPACITY) -> None:
-        super().__init__(buffer, capacity, RECORD_WORDS, "WrenchHistoryRing")
+    def __init__(self, buffer: memoryview | bytearray, capacity: int, name: str) -> None:
+        super().__init__(buffer, capacity, RECORD_WORDS, name)
 
     @classmethod
-    def nbytes(cls, capacity: int = HISTORY_CAPACITY, record_words: int = RECORD_WORDS) -> int:
+    def nbytes(cls, capacity: int, record_words: int = RECORD_WORDS) -> int:
         return SpscRing.nbytes(capacity, record_words)
 
-    def push(self, wall_ns: int, wrench_base: np.ndarray) -> bool:
-        """Loop side: append; False (and counted) if the ring is full."""
+    def push(self, stamp_ns: int, wrench_base: np.ndarray) -> bool:
+        """Producer side: append; False (and counted) if the ring is full."""
         slot = self.reserve()
         if slot < 0:
             return False
         self.records[slot, 1:7] = wrench_base
-        self.record_ints[slot, 0] = wall_ns
+        self.record_ints[slot, 0] = stamp_ns
         self.commit()
         return True
+
+
+class WrenchHistoryRing(StampedWrenchRing):
+    """Every tick's wrench: the loop produces one per tick, the node consumes."""
+
+    def __init__(self, buffer: memoryview | bytearray, capacity: int = HISTORY_CAPACITY) -> None:
+        super().__init__(buffer, capacity, "WrenchHistoryRing")
+
+    @classmethod
+    def nbytes(cls, capacity: int = HISTORY_CAPACITY, record_words: int = RECORD_WORDS) -> int:
+        return SpscRing.nbytes(capacity, record_words)
 
     def drain(self) -> list[tuple[int, np.ndarray]]:
         """Node side: every record, oldest first (copies), the ring left empty."""
