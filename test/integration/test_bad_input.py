@@ -54,6 +54,21 @@ def test_node_refuses_to_start_on_invalid_input_and_names_it(tmp_path, executabl
     assert "Traceback" not in log, log
 
 
+@pytest.mark.parametrize("refusal", [
+    ("-p", "executor:=events"),
+    ("-p", "strict_parameters:=true", "-p", "compresion:=lz4"),
+])
+def test_a_refused_recorder_writes_no_file(tmp_path, refusal) -> None:
+    output = tmp_path / "refused.mcap"
+    proc = start_node("recorder", tmp_path, "-p", f"output:={output}", *refusal)
+    try:
+        code = proc.popen.wait(timeout=60)
+    finally:
+        proc.stop()
+    assert code == 2 and "refusing to start" in proc.log(), proc.log()
+    assert not output.exists(), f"a refused recorder left {output} behind"
+
+
 def test_model_file_that_fails_to_import_is_named(tmp_path) -> None:
     broken = tmp_path / "broken_model.py"
     broken.write_text("import exudyn\nraise RuntimeError('boom in the user model')\n")

@@ -8,6 +8,7 @@ import threading
 import traceback
 from collections.abc import Callable
 from types import FrameType
+from typing import Protocol, runtime_checkable
 
 import rclpy
 from rclpy.exceptions import ParameterException
@@ -28,6 +29,15 @@ from exucobot_bridge.nodes.params import check_parameters
 
 # how often the spin loop looks at the stop request (the longest a SIGINT waits to be seen)
 STOP_POLL_S = 0.05
+
+
+@runtime_checkable
+class StartsAfterChecks(Protocol):
+    """A node that opens what outlives it (the recorder's file) only once run_node has
+    accepted its parameters: `start()` runs after the executor and parameter checks, so a
+    refused start leaves nothing behind. It may raise ConfigError (a refusal, exit 2)."""
+
+    def start(self) -> None: ...
 
 
 class StopRequest:
@@ -115,8 +125,11 @@ def run_node(make_node: Callable[[], Node], args: list[str] | None = None,
             EXECUTOR_PARAMETER, default_executor).value), allowed=executors)
         for problem in check_parameters(node):
             node.get_logger().warning(problem)
-    except (ConfigError, ParameterException) as exc:
-        # a bad executor or strict_parameters: refuse, after closing what the node started
+        if isinstance(node, StartsAfterChecks):
+            node.start()
+    except (ConfigError, ValueError, ParameterException) as exc:
+        # a bad executor, strict_parameters or what start() opens: refuse, after closing
+        # what the node started
         print(f"refusing to start: {exc}", file=sys.stderr)
         _close(node, None)
         rclpy.try_shutdown()

@@ -94,9 +94,10 @@ class Recorder(Node):
         if self.queue_depth < 1:
             raise ConfigError(f"queue_depth must be >= 1, got {self.queue_depth}")
         try:
-            self.writer = SessionWriter(self.output, WriterConfig(**config_values))
+            self.writer_config = WriterConfig(**config_values)
         except RecordingError as exc:
             raise ConfigError(f"recorder output: {exc}") from exc
+        self.writer: SessionWriter | None = None
         self.received: dict[str, int] = {}
         self.failure = ""
         self._queue: deque[tuple[Any, ...]] = deque()
@@ -107,8 +108,17 @@ class Recorder(Node):
         self._skipped: set[str] = set()
         self._raw_subscriptions: list[Any] = []
         self._thread = threading.Thread(target=self._write_loop, name="mcap-writer")
+        self._discovery_s = discovery_s
+
+    def start(self) -> None:
+        """Open the file and start recording; run_node calls this once the parameters are
+        accepted, so a refused start (a bad executor, strict_parameters) writes no file."""
+        try:
+            self.writer = SessionWriter(self.output, self.writer_config)
+        except RecordingError as exc:
+            raise ConfigError(f"recorder output: {exc}") from exc
         self._thread.start()
-        self.create_timer(discovery_s, self._discover)
+        self.create_timer(self._discovery_s, self._discover)
         self.create_timer(0.2, self._check_failure)
         self._discover()
         which = ", ".join(self.topics) if self.topics else "every topic"
@@ -175,6 +185,7 @@ class Recorder(Node):
     # ------------------------------------------------------------------------------ writing
     def _write_loop(self) -> None:
         writer = self.writer
+        assert writer is not None, "the writer thread starts after the file is open"
         queue = self._queue
         while True:
             if not queue:
@@ -208,7 +219,8 @@ class Recorder(Node):
     def _fail(self, exc: Exception) -> None:
         self.failure = str(exc)
         self._accepting = False
-        self.writer.abandon()
+        if self.writer is not None:
+            self.writer.abandon()
 
     def _check_failure(self) -> None:
         if self.failure:
@@ -245,7 +257,9 @@ class Recorder(Node):
 
     def close(self) -> None:
         """Finish the file: take what was delivered, stop taking messages, write what is
-        queued, write the summary."""
+        queued, write the summary. A recorder refused before start() has no file to finish."""
+        if self.writer is None:
+            return
         try:
             self._drain()
         except Exception as exc:  # the context may already be down (a crash, a second signal)
