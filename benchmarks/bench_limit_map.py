@@ -1,0 +1,129 @@
+#!/usr/bin/env python3
+"""The translation the loop could render across the workspace (issue 13's per-configuration
+limit map), beside the fixed envelope the streamer plays in today; and what computing it costs.
+
+For a grid of end-effector positions around the Panda's ready pose (the knob's orientation
+held, joints found by damped least-squares IK from the ready pose), the worst-direction
+translation limits the robot's joint limits allow there (`kinematics/translation_envelope.py`,
+first order), and the acceleration along each base axis alone: min / median / max over the
+grid. Cost: `PandaKinematics.update(q)` + `translation_envelope` per call, µs of wall time
+(p50 / p99 of 5000 calls at configurations along a swing). Writes
+benchmarks/results/limit_map.json.
+
+Usage: python benchmarks/bench_limit_map.py [--step-m 0.05]
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+import time
+
+import numpy as np
+import pinocchio as pin
+from bench_common import machine_info, write_result
+
+from exucobot_bridge.kinematics.panda_kinematics import READY_Q_RAD, PandaKinematics
+from exucobot_bridge.kinematics.translation_envelope import translation_envelope
+from exucobot_bridge.loop.loop_config import LoopConfig
+from exucobot_bridge.trajectory.limit_profiles import FR3, PANDA, LimitProfile
+
+HALF_EXTENT_M = (0.15, 0.20, 0.15)  # the grid: ready pose ± these, base axes
+
+
+def solve_position(kin: PandaKinematics, target_base_m: np.ndarray,
+                   rotation_target: np.ndarray, q_start: np.ndarray) -> np.ndarray | None:
+    """Joints that put the EE at `target_base_m` with `rotation_target`, or None."""
+    q = q_start.copy()
+    for _ in range(200):
+        kin.update(q)
+        position, rotation = kin.ee_pose()
+        error = np.concatenate([target_base_m - position, pin.log3(rotation_target @ rotation.T)])
+        if np.linalg.norm(error) < 1e-7:
+            low, high = kin.q_min_rad, kin.q_max_rad
+            return q if bool(np.all((q > low) & (q < high))) else None
+        q = q + kin.joint_velocity_for(error, 1e-2)
+    return None
+
+
+def stats(values: list[float]) -> dict[str, float]:
+    return {"min": float(np.min(values)), "median": float(np.median(values)),
+            "max": float(np.max(values))}
+
+
+def limit_map(kin: PandaKinematics, profile: LimitProfile, step_m: float) -> dict[str, object]:
+    kin.update(READY_Q_RAD)
+    ready_position, ready_rotation = kin.ee_pose()
+    axes = [np.arange(-h, h + 1e-9, step_m) for h in HALF_EXTENT_M]
+    worst: dict[str, list[float]] = {"velocity_m_s": [], "acceleration_m_s2": [],
+                                     "jerk_m_s3": []}
+    along: list[list[float]] = [[], [], []]
+    unreached = 0
+    for dx in axes[0]:
+        q_row = READY_Q_RAD.copy()
+        for dy in axes[1]:
+            for dz in axes[2]:
+                target = ready_position + np.array([dx, dy, dz])
+                q = solve_position(kin, target, ready_rotation, q_row)
+                if q is None:
+                    unreached += 1
+                    continue
+                kin.update(q)
+                envelope = translation_envelope(kin, profile)
+                for key in worst:
+                    worst[key].append(getattr(envelope, key))
+                for axis in range(3):
+                    along[axis].append(envelope.axis_acceleration_m_s2[axis])
+    return {"poses": len(worst["velocity_m_s"]), "unreached": unreached,
+            "worst_direction": {k: stats(v) for k, v in worst.items()},
+            "axis_acceleration_m_s2": {name: stats(along[i]) for i, name in enumerate("xyz")}}
+
+
+def cost_us(kin: PandaKinematics, calls: int = 5000) -> dict[str, float]:
+    qs = [READY_Q_RAD + 0.3 * np.sin(2 * np.pi * i / calls) * np.ones(7) for i in range(calls)]
+    times = []
+    for q in qs:
+        start = time.perf_counter_ns()
+        kin.update(q)
+        translation_envelope(kin, PANDA)
+        times.append((time.perf_counter_ns() - start) * 1e-3)
+    return {"p50_us": float(np.percentile(times, 50)), "p99_us": float(np.percentile(times, 99)),
+            "calls": calls}
+
+
+def main() -> int:
+    parser = argparse.ArgumentParser()
+    parser.add_argument("--step-m", type=float, default=0.05)
+    args = parser.parse_args()
+    kin = PandaKinematics()
+    loop = LoopConfig()
+    maps = {p.name: limit_map(kin, p, args.step_m) for p in (PANDA, FR3)}
+    cost = cost_us(kin)
+    panda = maps["panda"]["worst_direction"]  # type: ignore[index]
+    axis = maps["panda"]["axis_acceleration_m_s2"]  # type: ignore[index]
+    table = [
+        ["Panda, worst-direction acceleration over the grid: min / median / max",
+         f"{panda['acceleration_m_s2']['min']:.2f} / {panda['acceleration_m_s2']['median']:.2f}"
+         f" / {panda['acceleration_m_s2']['max']:.2f} m/s² (fixed envelope "
+         f"{loop.envelope_acceleration_m_s2} m/s²)", ""],
+        ["Panda, worst-direction velocity: min / median / max",
+         f"{panda['velocity_m_s']['min']:.2f} / {panda['velocity_m_s']['median']:.2f} / "
+         f"{panda['velocity_m_s']['max']:.2f} m/s (fixed {loop.envelope_velocity_m_s} m/s)", ""],
+        ["Panda, acceleration along x / y / z alone (median)",
+         f"{axis['x']['median']:.2f} / {axis['y']['median']:.2f} / {axis['z']['median']:.2f}"
+         " m/s²", ""],
+        ["update(q) + translation_envelope: p50 / p99",
+         f"{cost['p50_us']:.1f} / {cost['p99_us']:.1f} µs", "once per tick fits 1 ms"],
+    ]
+    write_result("limit_map", {
+        "machine": machine_info(),
+        "configuration": {"grid_half_extent_m": HALF_EXTENT_M, "step_m": args.step_m,
+                          "orientation": "ready pose's, held", "first_order": True},
+        "maps": maps, "cost": cost, "table": table})
+    for row in table:
+        print(" | ".join(row))
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
