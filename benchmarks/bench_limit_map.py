@@ -46,6 +46,28 @@ def solve_position(kin: PandaKinematics, target_base_m: np.ndarray,
     return None
 
 
+def velocity_product_share(kin: PandaKinematics, q: np.ndarray, profile: LimitProfile,
+                           speed_m_s: float, rng: np.random.Generator,
+                           directions: int = 8) -> float:
+    """The joint acceleration the changing Jacobian adds at `speed_m_s` (dJ⁺/dt · v, by a
+    finite difference along the joint motion), as the largest share of a joint's acceleration
+    limit over random directions: what the first-order envelope leaves out."""
+    ddq = np.asarray(profile.joints.ddq_max_rad_s2)
+    kin.update(q)
+    rows = kin.damped_pinv(1e-3)[:, :3]
+    share = 0.0
+    h_s = 1e-5
+    for _ in range(directions):
+        d = rng.normal(size=3)
+        v = speed_m_s * d / np.linalg.norm(d)
+        dq = rows @ v
+        kin.update(q + dq * h_s)
+        term = (kin.damped_pinv(1e-3)[:, :3] - rows) / h_s @ v
+        share = max(share, float((np.abs(term) / ddq).max()))
+    kin.update(q)
+    return share
+
+
 def stats(values: list[float]) -> dict[str, float]:
     return {"min": float(np.min(values)), "median": float(np.median(values)),
             "max": float(np.max(values))}
@@ -59,6 +81,8 @@ def limit_map(kin: PandaKinematics, profile: LimitProfile, step_m: float) -> dic
                                      "jerk_m_s3": []}
     along: list[list[float]] = [[], [], []]
     unreached = 0
+    shares: list[float] = []
+    rng = np.random.default_rng(13)
     for dx in axes[0]:
         q_row = READY_Q_RAD.copy()
         for dy in axes[1]:
@@ -68,6 +92,7 @@ def limit_map(kin: PandaKinematics, profile: LimitProfile, step_m: float) -> dic
                 if q is None:
                     unreached += 1
                     continue
+                shares.append(velocity_product_share(kin, q, profile, 0.5, rng))
                 kin.update(q)
                 envelope = translation_envelope(kin, profile)
                 for key in worst:
@@ -76,6 +101,7 @@ def limit_map(kin: PandaKinematics, profile: LimitProfile, step_m: float) -> dic
                     along[axis].append(envelope.axis_acceleration_m_s2[axis])
     return {"poses": len(worst["velocity_m_s"]), "unreached": unreached,
             "worst_direction": {k: stats(v) for k, v in worst.items()},
+            "velocity_product_share_at_0_5_m_s": stats(shares),
             "axis_acceleration_m_s2": {name: stats(along[i]) for i, name in enumerate("xyz")}}
 
 
@@ -112,6 +138,10 @@ def main() -> int:
         ["Panda, acceleration along x / y / z alone (median)",
          f"{axis['x']['median']:.2f} / {axis['y']['median']:.2f} / {axis['z']['median']:.2f}"
          " m/s²", ""],
+        ["Panda, joint acceleration the changing Jacobian adds at 0.5 m/s, share of the "
+         "joint's limit: median / max over the grid",
+         f"{maps['panda']['velocity_product_share_at_0_5_m_s']['median']:.0%} / "  # type: ignore[index]
+         f"{maps['panda']['velocity_product_share_at_0_5_m_s']['max']:.0%}", ""],
         ["update(q) + translation_envelope: p50 / p99",
          f"{cost['p50_us']:.1f} / {cost['p99_us']:.1f} µs", "once per tick fits 1 ms"],
     ]

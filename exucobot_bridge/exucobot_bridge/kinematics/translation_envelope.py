@@ -12,8 +12,10 @@ columns of J⁺ with v. Over every direction of v with |v| ≤ V, joint j moves 
 — the *worst direction* bound, which the loop's guard can use as it limits norms. The
 direction-wise bounds (`along_axis`) say how much more a single axis allows.
 
-First order only: these bounds ignore the joint motion the changing Jacobian adds (dJ⁺/dt · v)
-and the mock's null-space pull; a caller keeps a margin for both.
+First order only: these bounds ignore the joint acceleration the changing Jacobian adds
+(dJ⁺/dt · v, which grows with the square of the speed; benchmarks/bench_limit_map.py measures
+its share of the joint limits) and the mock's null-space pull. They bound velocity exactly;
+for acceleration and jerk a caller must budget for both before playing at these values.
 """
 
 from __future__ import annotations
@@ -51,19 +53,22 @@ def translation_envelope(kinematics: PandaKinematics, profile: LimitProfile,
     damping: damping of the pseudo-inverse, as the robot model resolves commands (mock Panda).
     """
     translation_rows = kinematics.damped_pinv(damping)[:, :3]  # (7, 3) rad per m
-    row_norms = np.linalg.norm(translation_rows, axis=1)
+    inverse_norms = 1.0 / np.maximum(np.linalg.norm(translation_rows, axis=1), 1e-12)
     joints = profile.joints
-    bounds = []
-    for limits, cartesian in ((joints.dq_max_rad_s, profile.translation_velocity_m_s),
-                              (joints.ddq_max_rad_s2, profile.translation_acceleration_m_s2),
-                              (joints.dddq_max_rad_s3, profile.translation_jerk_m_s3)):
-        per_joint = np.asarray(limits, dtype=float) / np.maximum(row_norms, 1e-12)
-        bounds.append(min(float(per_joint.min()), cartesian))
-    ddq = np.asarray(joints.ddq_max_rad_s2, dtype=float)
-    per_axis = ddq[:, None] / np.maximum(np.abs(translation_rows), 1e-12)  # (7, 3)
+    velocity = min(float((_array(joints.dq_max_rad_s) * inverse_norms).min()),
+                   profile.translation_velocity_m_s)
+    per_joint = _array(joints.ddq_max_rad_s2) * inverse_norms
+    acceleration = min(float(per_joint.min()), profile.translation_acceleration_m_s2)
+    jerk = min(float((_array(joints.dddq_max_rad_s3) * inverse_norms).min()),
+               profile.translation_jerk_m_s3)
+    per_axis = _array(joints.ddq_max_rad_s2)[:, None] / np.maximum(
+        np.abs(translation_rows), 1e-12)  # (7, 3)
     axis = np.minimum(per_axis.min(axis=0), profile.translation_acceleration_m_s2)
-    acceleration_per_joint = ddq / np.maximum(row_norms, 1e-12)
-    limiting = (int(np.argmin(acceleration_per_joint)) + 1
-                if acceleration_per_joint.min() < profile.translation_acceleration_m_s2 else 0)
-    return TranslationEnvelope(bounds[0], bounds[1], bounds[2],
+    limiting = (int(np.argmin(per_joint)) + 1
+                if per_joint.min() < profile.translation_acceleration_m_s2 else 0)
+    return TranslationEnvelope(velocity, acceleration, jerk,
                                (float(axis[0]), float(axis[1]), float(axis[2])), limiting)
+
+
+def _array(values: tuple[float, ...]) -> np.ndarray:
+    return np.asarray(values, dtype=float)
