@@ -12,13 +12,18 @@ setup:
 demo: setup
 	@$(VPY) tools/demo.py
 
-# pytest exits 5 when it collected no tests: that is a failure here, not a pass.
-# One worker: with two (pytest -n 2 --dist loadfile, which the suite supports), real-time
-# sessions of both workers starve each other on 2 cores: 2 of 5 fresh clones and the run at a
-# 1.2-core quota failed on load-broken contracts (CHANGELOG); they are being made load-proof.
+# Two phases. First every test that starts no ROS 2 processes (simulated-time harness, cores,
+# lockstep franky-sim, Xvfb): deterministic or load-proof, on UNIT_WORKERS pytest-xdist
+# workers. Then the `dds` tests (real nodes over Fast DDS) on one worker, alone on the
+# machine: beside CPU-bound tests on a second worker, contracts of theirs broke on 2 cores
+# (CHANGELOG, "Measured, not adopted"). pytest exits 5 when it collected no tests: a failure.
+UNIT_WORKERS ?= 2
 test: setup lint
-	@$(VPY) -m pytest --durations=20; rc=$$?; \
-	if [ $$rc -eq 5 ]; then echo "make test: pytest collected no tests" >&2; exit 1; fi; exit $$rc
+	@$(VPY) -m pytest -m "not dds" -n $(UNIT_WORKERS) --dist loadgroup --durations=10; rc=$$?; \
+	if [ $$rc -eq 5 ]; then echo "make test: pytest collected no tests (not dds)" >&2; exit 1; fi; \
+	$(VPY) -m pytest -m dds --durations=10; rc2=$$?; \
+	if [ $$rc2 -eq 5 ]; then echo "make test: pytest collected no dds tests" >&2; exit 1; fi; \
+	[ $$rc -eq 0 ] && [ $$rc2 -eq 0 ]
 
 lint: setup
 	@$(VENV)/bin/ruff check .

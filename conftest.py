@@ -26,8 +26,11 @@ from pathlib import Path
 
 from hypothesis import settings
 
-settings.register_profile("ci", derandomize=True, database=None, print_blob=True)
-settings.register_profile("explore", derandomize=False)
+# no deadline: a per-example wall-clock limit (hypothesis' default 200 ms) is a timing verdict
+# on a shared machine — a property test failed on it (402 ms) with the other worker busy
+settings.register_profile("ci", derandomize=True, database=None, print_blob=True,
+                          deadline=None)
+settings.register_profile("explore", derandomize=False, deadline=None)
 settings.load_profile(os.environ.get("HYPOTHESIS_PROFILE", "ci"))
 
 
@@ -78,8 +81,9 @@ def pytest_collection_modifyitems(config: object, items: list) -> None:
     """Work units of `pytest -n 2 --dist loadgroup`: every test that starts real ROS 2
     processes (marker `dds`) runs on one worker, one after another, so two sessions never
     compete with each other for the 2 cores; every other file is a unit of its own (its module
-    fixtures run once) and shares the other worker. `make test` runs one worker: on this
-    2-core machine the DDS tests then took as long as the whole serial suite (CHANGELOG)."""
+    fixtures run once) and shares the other worker. `make test` does not use this grouping:
+    it runs the tests without `dds` on two workers, then the `dds` ones alone on one
+    (Makefile; on this 2-core machine real-process contracts broke beside CPU-bound tests)."""
     import pytest
     for item in items:
         group = (REAL_PROCESSES_GROUP if item.get_closest_marker("dds") is not None
