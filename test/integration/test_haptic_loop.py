@@ -173,7 +173,7 @@ def test_mbs_state_lets_a_mirror_show_the_tip_where_the_reference_puts_it(pushed
     offset = np.array([ref0.position.x, ref0.position.y, ref0.position.z]) - \
         mirror.uip_state().position_m  # the start-pose mapping (identity rotation)
     checked = 0
-    for state in states[::10]:
+    for state in states:  # every one (a stride made the count depend on the load's rate)
         ref = refs.get(round(state.sim_time, 6))
         if ref is None:
             continue

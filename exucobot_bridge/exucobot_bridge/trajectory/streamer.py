@@ -8,6 +8,11 @@ optional drift correction → limit guard → command. States:
     RAMPING_DOWN --sample arrives--> PLAYING   RAMPING_DOWN --at rest--> WAITING_FOR_FILL
     any --request_stop--> RAMPING_DOWN --at rest--> STOPPED (final; later samples ignored)
 
+Each state has one handler a tick calls (`_advance_playing`, `_advance_holding`,
+`_advance_ramping_down`, `_advance_idle` for WAITING_FOR_FILL and STOPPED); the steps after it
+(`_wish_into`, `_with_drift_correction`, `_limit_and_integrate`, `_regulate_fill`) are the
+same for every state.
+
 Time is passed in as integer ns of the loop's (robot's) clock. The reference advances by the
 elapsed time times the clock-skew factor; the guard judges every command at `tick_s`, as the
 robot does. Nothing here raises on bad samples: they are counted with their reason.
@@ -52,13 +57,11 @@ from exucobot_bridge.trajectory.validation import SampleValidator, Workspace
 
 __all__ = ["Streamer", "StreamerConfig", "StreamerState", "StreamerStats", "TickOutput"]
 
-_W, _P, _H, _R, _S = (
-    StreamerState.WAITING_FOR_FILL,
-    StreamerState.PLAYING,
-    StreamerState.HOLDING,
-    StreamerState.RAMPING_DOWN,
-    StreamerState.STOPPED,
-)
+WAITING_FOR_FILL = StreamerState.WAITING_FOR_FILL
+PLAYING = StreamerState.PLAYING
+HOLDING = StreamerState.HOLDING
+RAMPING_DOWN = StreamerState.RAMPING_DOWN
+STOPPED = StreamerState.STOPPED
 
 
 # A late tick (the robot held the last command) re-plans the blend from where the robot went
@@ -128,7 +131,14 @@ class Streamer:
         self._ref = [0.0] * 12  # reference p, v, a, j of this tick
         self._ref[0:3] = start
         self._cmd_position = list(start)
-        self._state = _W
+        self._state = WAITING_FOR_FILL
+        self._advance = {  # each state's handler: how a tick advances it
+            WAITING_FOR_FILL: self._advance_idle,
+            PLAYING: self._advance_playing,
+            HOLDING: self._advance_holding,
+            RAMPING_DOWN: self._advance_ramping_down,
+            STOPPED: self._advance_idle,
+        }
         self._segment: Segment = HoldSegment(start, (0.0, 0.0, 0.0), math.inf)
         self._segment_t_s = 0.0
         self._end_state: list[float] = [*start, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0]
@@ -177,97 +187,151 @@ class Streamer:
         """Ramp to zero velocity (jerk-limited); then STOPPED. Later samples are ignored."""
         self._stop_requested = True
         self._buffer.clear()
-        if self._state in (_W, _S) and not any(self._guard.command):
-            self._state = _S
+        if self._state in (WAITING_FOR_FILL, STOPPED) and not any(self._guard.command):
+            self._state = STOPPED
             return
         self._start_ramp()
 
     # ---------------------------------------------------------------- the 1 kHz tick
     def tick(self, now_ns: int, measured_position_base_m: np.ndarray | None = None) -> TickOutput:
-        """Advance to `now_ns` and return the command for this tick (never raises on data)."""
-        c = self.config
-        last = self._last_now_ns
-        dt = c.tick_s if last is None else min(max((now_ns - last) * 1e-9, 0.0), 1.0)
-        self._last_now_ns = now_ns
-        state = self._state
-        ref = self._ref
-        factor = self._skew.factor
-        missed = dt > 1.5 * c.tick_s  # the loop was late: the robot held the last command
+        """Advance to `now_ns` and return the command for this tick (never raises on data).
+
+        One tick: account for a late loop, advance the present state (its handler may change
+        state), start the playout once the fill is reached, then wish (reference + blend),
+        correct drift, limit and integrate the command, regulate the fill while playing."""
+        dt_s = self._elapsed_s(now_ns)
+        missed = dt_s > 1.5 * self.config.tick_s  # the loop was late: the robot held the command
         if missed:
-            held_s = dt - c.tick_s
-            cmd, p = self._guard.command, self._cmd_position
-            p[0] += cmd[0] * held_s
-            p[1] += cmd[1] * held_s
-            p[2] += cmd[2] * held_s
-        if state is _P:
-            self._segment_t_s += dt * factor
-            self._blend_t_s += dt
-            self._advance_segments()
-            if self._catch_up and self._state is _P:
-                excess = len(self._buffer) - c.capacity
-                if excess > 0:  # a burst beyond the capacity: skip the oldest, blended
-                    self._jump(excess * self._mean_duration_s, missed)
-                elif missed and not self._measured_drift and (
-                        self._blend is None or dt > _REPLAN_STALL_S):
-                    self._plan_blend(self._commanded_state())  # from where the robot went
-        elif state is _H or state is _R:
-            self._overdue_s += dt
-            self._segment_t_s += dt
-            if len(self._buffer) and not self._stop_requested:
-                self._resume()
-            elif state is _H and self._overdue_s >= c.hold_timeout_s:
-                self._start_ramp()
-            elif state is _R and self._segment_t_s >= self._segment.duration_s:
-                self._state = _S if self._stop_requested else _W
-        if self._state is _W and len(self._buffer) >= self._target_fill:
+            self._integrate_held_command(dt_s - self.config.tick_s)
+        self._advance[self._state](dt_s, missed)
+        if self._state is WAITING_FOR_FILL and len(self._buffer) >= self._target_fill:
             self._start_playout()
         state = self._state
-        if state is _W or state is _S:
+        vx, vy, vz = self._wish_into(self._ref, state)
+        vx, vy, vz = self._with_drift_correction(state, measured_position_base_m, vx, vy, vz)
+        clamped = self._limit_and_integrate(vx, vy, vz)
+        if state is PLAYING:
+            self._regulate_fill(dt_s)
+        return self._output(now_ns, state, clamped)
+
+    # ---------------------------------------------------------------- the tick's steps
+    def _elapsed_s(self, now_ns: int) -> float:
+        """Time since the last tick (one tick period on the first), clipped to [0, 1] s."""
+        last = self._last_now_ns
+        self._last_now_ns = now_ns
+        return self.config.tick_s if last is None else min(max((now_ns - last) * 1e-9, 0.0), 1.0)
+
+    def _integrate_held_command(self, held_s: float) -> None:
+        """The robot held the last command for `held_s` more: it went that much further."""
+        cmd, p = self._guard.command, self._cmd_position
+        p[0] += cmd[0] * held_s
+        p[1] += cmd[1] * held_s
+        p[2] += cmd[2] * held_s
+
+    def _advance_idle(self, dt_s: float, missed: bool) -> None:
+        """WAITING_FOR_FILL and STOPPED: nothing advances (the fill check follows)."""
+
+    def _advance_playing(self, dt_s: float, missed: bool) -> None:
+        """Play on along the segments (the reference at the skew-regulated rate); with
+        catch_up, skip a burst beyond the capacity, or re-plan the blend after a late tick."""
+        self._segment_t_s += dt_s * self._skew.factor
+        self._blend_t_s += dt_s
+        self._advance_segments()  # may underrun into HOLDING
+        if not self._catch_up or self._state is not PLAYING:
+            return
+        excess = len(self._buffer) - self.config.capacity
+        if excess > 0:  # a burst beyond the capacity: skip the oldest, blended
+            self._jump(excess * self._mean_duration_s, missed)
+        elif missed and not self._measured_drift and (
+                self._blend is None or dt_s > _REPLAN_STALL_S):
+            self._plan_blend(self._commanded_state())  # from where the robot went
+
+    def _advance_holding(self, dt_s: float, missed: bool) -> None:
+        """Hold the last velocity: resume on a sample, ramp down after hold_timeout_s."""
+        self._overdue_s += dt_s
+        self._segment_t_s += dt_s
+        if len(self._buffer) and not self._stop_requested:
+            self._resume()
+        elif self._overdue_s >= self.config.hold_timeout_s:
+            self._start_ramp()
+
+    def _advance_ramping_down(self, dt_s: float, missed: bool) -> None:
+        """Ramp to rest: resume on a sample; at rest wait for a fill again (or stop)."""
+        self._overdue_s += dt_s
+        self._segment_t_s += dt_s
+        if len(self._buffer) and not self._stop_requested:
+            self._resume()
+        elif self._segment_t_s >= self._segment.duration_s:
+            self._state = STOPPED if self._stop_requested else WAITING_FOR_FILL
+
+    def _wish_into(self, ref: list[float], state: StreamerState) -> tuple[float, float, float]:
+        """Write this tick's reference (p, v, a, j; blend included) into `ref`; return the
+        wished velocity. Waiting or stopped, the reference is the commanded position at rest."""
+        if state is WAITING_FOR_FILL or state is STOPPED:
             ref[0:3] = self._cmd_position
             ref[3:12] = [0.0] * 9
-            vx = vy = vz = 0.0
-        else:
-            self._reference_into(ref)
-            if self._blend is not None:
-                self._add_blend(ref)
-            vx, vy, vz = ref[3], ref[4], ref[5]
+            return 0.0, 0.0, 0.0
+        self._reference_into(ref)
+        if self._blend is not None:
+            self._add_blend(ref)
+        return ref[3], ref[4], ref[5]
+
+    def _with_drift_correction(self, state: StreamerState, measured_position_base_m:
+                               np.ndarray | None, vx: float, vy: float,
+                               vz: float) -> tuple[float, float, float]:
+        """Record the drift (reference − measured, or − commanded position); with
+        drift_policy 'measured', add the bounded correction while playing or holding."""
+        ref = self._ref
         est = self._cmd_position if measured_position_base_m is None else measured_position_base_m
         ex, ey, ez = ref[0] - est[0], ref[1] - est[1], ref[2] - est[2]
         self._drift_m = math.sqrt(ex * ex + ey * ey + ez * ez)
         corr = self._correction
-        if self._measured_drift and (state is _P or state is _H):
+        if self._measured_drift and (state is PLAYING or state is HOLDING):
+            c = self.config
             cx, cy, cz = drift_correction(ref, est, c.drift_gain_per_s, c.max_drift_correction_m_s)
-            vx, vy, vz = vx + cx, vy + cy, vz + cz
             corr[0], corr[1], corr[2] = cx, cy, cz
-        elif corr[0] or corr[1] or corr[2]:
+            return vx + cx, vy + cy, vz + cz
+        if corr[0] or corr[1] or corr[2]:
             corr[0] = corr[1] = corr[2] = 0.0
+        return vx, vy, vz
+
+    def _limit_and_integrate(self, vx: float, vy: float, vz: float) -> bool:
+        """The guard's feasible command for the wish; its integral is the commanded
+        position. True if the guard clamped."""
         guard = self._guard
         clamped = guard.limit(vx, vy, vz)
-        cmd = guard.command
-        p = self._cmd_position
-        p[0] += cmd[0] * c.tick_s
-        p[1] += cmd[1] * c.tick_s
-        p[2] += cmd[2] * c.tick_s
-        if state is _P:
-            d = self._segment.duration_s
-            fill = len(self._buffer) + (max(0.0, 1.0 - self._segment_t_s / d) if d > 0.0 else 0.0)
-            self._skew.update(fill, self._target_fill - 0.5, self._mean_duration_s, dt)
-            if self._skips:  # inline: this runs every tick
-                if fill < self._target_fill - 1 + c.skip_threshold:  # no excess: start over
-                    self._window_min, self._window_t_s = math.inf, 0.0
-                else:  # an excess: how long, and its lowest value
-                    if fill < self._window_min:
-                        self._window_min = fill
-                    self._window_t_s += dt
-                    if self._window_t_s >= self._window_s:
-                        self._skip_excess()
-        out = self._out
-        out.twist_base[:] = cmd
+        cmd, p, tick_s = guard.command, self._cmd_position, self.config.tick_s
+        p[0] += cmd[0] * tick_s
+        p[1] += cmd[1] * tick_s
+        p[2] += cmd[2] * tick_s
+        return clamped
+
+    def _regulate_fill(self, dt_s: float) -> None:
+        """While playing: regulate the playout rate on the fill (buffered + rest of the
+        segment) and, with skip windows, skip a persistent excess."""
+        c = self.config
+        d = self._segment.duration_s
+        fill = len(self._buffer) + (max(0.0, 1.0 - self._segment_t_s / d) if d > 0.0 else 0.0)
+        self._skew.update(fill, self._target_fill - 0.5, self._mean_duration_s, dt_s)
+        if not self._skips:
+            return
+        if fill < self._target_fill - 1 + c.skip_threshold:  # no excess: start over
+            self._window_min, self._window_t_s = math.inf, 0.0
+            return
+        if fill < self._window_min:  # an excess: how long, and its lowest value
+            self._window_min = fill
+        self._window_t_s += dt_s
+        if self._window_t_s >= self._window_s:
+            self._skip_excess()
+
+    def _output(self, now_ns: int, state: StreamerState, clamped: bool) -> TickOutput:
+        out, ref = self._out, self._ref
+        out.twist_base[:] = self._guard.command
         out.position_base_m[:] = ref[0:3]
         out.velocity_base_m_s[:] = ref[3:6]
         out.acceleration_base_m_s2[:] = ref[6:9]
         out.jerk_base_m_s3[:] = ref[9:12]
-        out.commanded_position_base_m[:] = p
+        out.commanded_position_base_m[:] = self._cmd_position
         out.state = state
         out.clamped = clamped
         out.now_ns = now_ns
@@ -296,7 +360,7 @@ class Streamer:
             overdue = self._segment_t_s - self._segment.duration_s
             if sample is None:
                 self._underruns += 1
-                self._state = _H
+                self._state = HOLDING
                 end = self._cmd_position if self._blend is not None else self._end_state
                 self._blend = None  # the hold extrapolates the command, blend included
                 self._segment = HoldSegment(end[0:3], self._wished_velocity(), math.inf)
@@ -310,7 +374,7 @@ class Streamer:
     def _start_playout(self) -> None:
         buffer = self._buffer
         self._end_sequence = None
-        self._state = _P
+        self._state = PLAYING
         self._skew.reset(float(self._target_fill))
         self._window_min, self._window_t_s = math.inf, 0.0
         if not self._catch_up:
@@ -422,7 +486,7 @@ class Streamer:
     def _resume(self) -> None:
         sample = self._buffer.pop()
         assert sample is not None
-        self._state = _P
+        self._state = PLAYING
         if self._catch_up:  # on schedule (never below target − 1), blended from where it is
             current = self._commanded_state()
             self._segment = self._segment_to(sample, self._end_state)
@@ -443,7 +507,7 @@ class Streamer:
         current = [*self._cmd_position, *g.command[0:3], *g.acceleration[0:3]]
         plan = self._planner.ramp_to_zero(current)
         self._blend = None  # the ramp starts from the commanded state, blend included
-        self._state = _R
+        self._state = RAMPING_DOWN
         self._segment = plan if plan is not None else HoldSegment(current[0:3], (0, 0, 0), 0.0)
         self._segment_t_s = 0.0
 
