@@ -47,6 +47,7 @@ from exucobot_bridge.trajectory.limit_guard import LimitGuard
 from exucobot_bridge.trajectory.limit_profiles import LimitProfile
 from exucobot_bridge.trajectory.quintic import Segment, cubic_segment, quintic_segment
 from exucobot_bridge.trajectory.reference_sample import ReferenceSample
+from exucobot_bridge.trajectory.reference_tracking import ReferenceTracker, TrackingEpisode
 from exucobot_bridge.trajectory.streamer_config import (
     StreamerConfig,
     StreamerState,
@@ -90,6 +91,7 @@ class Streamer:
         config: StreamerConfig,
         profile: LimitProfile,
         start_position_base_m: Sequence[float] | np.ndarray,
+        admission_profile: LimitProfile | None = None,
     ) -> None:
         self.config = config
         self.profile = profile
@@ -101,7 +103,7 @@ class Streamer:
         # them); the buffer itself drops the oldest only beyond twice that.
         self._buffer = JitterBuffer(2 * c.capacity if self._catch_up else c.capacity)
         self._validator = SampleValidator(
-            profile,
+            profile if admission_profile is None else admission_profile,
             Workspace(
                 c.workspace_box_min_base_m,
                 c.workspace_box_max_base_m,
@@ -113,6 +115,13 @@ class Streamer:
             c.start_tolerance_m,
         )
         self._guard = LimitGuard(profile, c.tick_s, c.limit_scale)
+        self._rejoin = c.over_limit_policy == "rejoin"
+        self._off_since_ns: int | None = None  # 'rejoin': the first clamp of this episode
+        self._off_max_m = 0.0
+        self._episodes = 0
+        self._last_episode: TrackingEpisode | None = None
+        self._tracker = (ReferenceTracker(profile, c.tick_s, c.tracking_fraction)
+                         if c.over_limit_policy == "track" else None)
         self._planner = RuckigPlanner(profile, c.ruckig_fraction)
         self._blender = RuckigPlanner(profile, c.blend_fraction)
         self._blend: Segment | None = None
@@ -208,8 +217,18 @@ class Streamer:
             self._start_playout()
         state = self._state
         vx, vy, vz = self._wish_into(self._ref, state)
+        tracker = self._tracker
+        if tracker is not None and tracker.active:
+            if state is PLAYING:
+                vx, vy, vz = tracker.wish(now_ns, self._last_command_state(), self._ref)
+            else:
+                tracker.stop(now_ns)  # a hold, ramp or stop takes over from here
         vx, vy, vz = self._with_drift_correction(state, measured_position_base_m, vx, vy, vz)
         clamped = self._limit_and_integrate(vx, vy, vz)
+        if clamped and tracker is not None and state is PLAYING and not tracker.active:
+            tracker.start(now_ns)
+        if self._rejoin and state is PLAYING:
+            self._rejoin_after_clamps(clamped, now_ns)
         if state is PLAYING:
             self._regulate_fill(dt_s)
         return self._output(now_ns, state, clamped)
@@ -305,6 +324,24 @@ class Streamer:
         p[1] += cmd[1] * tick_s
         p[2] += cmd[2] * tick_s
         return clamped
+
+    def _rejoin_after_clamps(self, clamped: bool, now_ns: int) -> None:
+        """'rejoin': while the guard clamps, the command is off the reference (how far, how
+        long: the episode); on the first tick it does not, blend from the command onto the
+        reference (a Ruckig plan of the offset to zero, as after a skip)."""
+        if clamped:
+            if self._off_since_ns is None:
+                self._off_since_ns, self._off_max_m = now_ns, 0.0
+                self._episodes += 1
+            self._off_max_m = max(self._off_max_m,
+                                  math.dist(self._cmd_position, self._ref[0:3]))
+            return
+        if self._off_since_ns is None:
+            return
+        self._last_episode = TrackingEpisode(
+            self._off_since_ns, (now_ns - self._off_since_ns) * 1e-9, self._off_max_m)
+        self._off_since_ns = None
+        self._plan_blend(self._commanded_state())
 
     def _regulate_fill(self, dt_s: float) -> None:
         """While playing: regulate the playout rate on the fill (buffered + rest of the
@@ -407,6 +444,11 @@ class Streamer:
         and carried into a blend's or a hold's velocity it would count twice."""
         v, k = self._guard.command, self._correction
         return [v[0] - k[0], v[1] - k[1], v[2] - k[2]]
+
+    def _last_command_state(self) -> list[float]:
+        """Where the last command left the robot: position (its integral, at this tick), the
+        last wished velocity and its backward-Euler acceleration, as the robot judges them."""
+        return [*self._cmd_position, *self._wished_velocity(), *self._guard.acceleration[0:3]]
 
     def _commanded_state(self) -> list[float]:
         """The command continued to this tick, without its drift correction: position
@@ -538,4 +580,8 @@ class Streamer:
             sequence_gaps=self._gaps,
             ignored_after_stop=self._ignored,
             skipped=self._skipped,
+            tracking_episodes=(self._episodes if self._tracker is None
+                               else self._tracker.episodes),
+            last_tracking_episode=(self._last_episode if self._tracker is None
+                                   else self._tracker.last_episode),
         )

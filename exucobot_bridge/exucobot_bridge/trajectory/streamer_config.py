@@ -9,6 +9,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from exucobot_bridge.errors import ConfigError
+from exucobot_bridge.trajectory.reference_tracking import TrackingEpisode
 
 Vector3 = tuple[float, float, float]
 
@@ -53,12 +54,22 @@ class StreamerConfig:
         (target − 1) for this long (and at least 5 sample periods), its lowest excess over that
         time is skipped (oldest first) with a blend onto the newer reference. 0 = never skip
         (the skew regulation alone then recovers, at skew_bound).
+    over_limit_policy: what the streamer does when the guard has to clamp the wish while
+        playing (a reference livelier than the envelope): 'rejoin' (play the clamped wish;
+        once the guard no longer clamps, blend from the command onto the reference within
+        `blend_fraction`, as after a skip; the episode is counted with how far and how
+        long), 'track' (trajectory/reference_tracking.py: re-plan every tick with Ruckig from
+        the command to the moving reference, within `tracking_fraction` of the limits per
+        axis, until back on it) or 'clamp' (play the clamped wish; the offset it leaves stays
+        until a blend or the drift correction takes it). CHANGELOG compares them.
     workspace_*: admissible sample positions, a box and a sphere (Panda reach ~0.855 m from
         the shoulder at z = 0.333 m). start_tolerance_m: first sample's distance to start.
     """
 
     target_fill: int = 3
     capacity: int = 16
+    over_limit_policy: str = "rejoin"
+    tracking_fraction: float = 0.9
     hold_timeout_s: float = 0.1
     resume_policy: str = "catch_up"
     drift_policy: str = "reference"
@@ -91,6 +102,10 @@ class StreamerConfig:
             f"integer in [1, capacity={self.capacity}]",
         )
         _check(1 <= self.capacity <= 4096, "capacity", self.capacity, "integer in [1, 4096]")
+        _check(self.over_limit_policy in ("track", "clamp", "rejoin"), "over_limit_policy",
+               self.over_limit_policy, "'rejoin', 'track' or 'clamp'")
+        _check(0.0 < self.tracking_fraction <= 1.0, "tracking_fraction", self.tracking_fraction,
+               "(0, 1]")
         _check(0.0 <= self.hold_timeout_s <= 5.0, "hold_timeout_s", self.hold_timeout_s, "[0, 5] s")
         _check(
             self.resume_policy in ("full_duration", "catch_up"),
@@ -207,6 +222,9 @@ class StreamerStats:
     sequence_gaps: int
     ignored_after_stop: int
     skipped: int = 0
+    tracking_episodes: int = 0
+    """Times the command left a reference the limits could not follow (over_limit 'track')."""
+    last_tracking_episode: TrackingEpisode | None = None
 
 
 @dataclass

@@ -39,10 +39,12 @@ def test_an_invalid_config_value_names_the_field_and_the_valid_range(field, valu
         StreamerConfig(**{field: value})
 
 
-def _lag_error(resume: str, drift: str, wave: Sinusoid) -> tuple[np.ndarray, Streamer, dict]:
+def _lag_error(resume: str, drift: str, wave: Sinusoid,
+               over_limit: str = "rejoin") -> tuple[np.ndarray, Streamer, dict]:
     """|commanded - reference 3 periods earlier| per tick over 4 s of a 30 Hz stream."""
     period = 1 / 30
-    config = StreamerConfig(resume_policy=resume, drift_policy=drift)
+    config = StreamerConfig(resume_policy=resume, drift_policy=drift,
+                            over_limit_policy=over_limit)
     streamer = Streamer(config, PANDA, CENTER_BASE_M)
     arrivals = [(round(k * period * 1e9), wave.sample(k, period)) for k in range(1, 125)]
     run = run_streamer(streamer, arrivals, 4000)
@@ -63,8 +65,9 @@ def test_playout_waits_for_the_target_fill_then_follows_the_reference_three_peri
 def test_a_start_in_motion_blends_onto_the_moving_reference_while_full_duration_drifts():
     wave = Sinusoid(0.1, 1.0)  # already at 0.63 m/s when the robot starts from rest
     catch_up, s1, _ = _lag_error("catch_up", "reference", wave)
-    full, s2, _ = _lag_error("full_duration", "reference", wave)
-    corrected, _, _ = _lag_error("full_duration", "measured", wave)
+    full, s2, _ = _lag_error("full_duration", "reference", wave, over_limit="clamp")
+    corrected, _, _ = _lag_error("full_duration", "measured", wave, over_limit="clamp")
+    rejoined, s3, _ = _lag_error("full_duration", "reference", wave)
     assert s1.stats.clamps == 0 and s1.stats.catch_ups == 1
     assert catch_up[200] > 0.02  # from rest, the robot first falls behind the moving reference
     # the blend (0.4 s at half the limits) ends on the reference, played on schedule: no time
@@ -73,6 +76,10 @@ def test_a_start_in_motion_blends_onto_the_moving_reference_while_full_duration_
     assert s2.stats.clamps > 0  # the velocity step of principle 2 is absorbed by the guard
     assert np.min(full[1000:3900]) > 0.01  # and leaves a drift that stays (thesis)
     assert np.max(corrected[2500:3900]) < 0.002  # the bounded correction removes it
+    # over_limit_policy 'rejoin' (the default): once the guard stops clamping, a blend from
+    # the command takes the drift out, within the limits
+    assert s3.stats.tracking_episodes >= 1 and s3.stats.last_tracking_episode is not None
+    assert np.max(rejoined[2500:3900]) < 0.002
 
 
 def test_tick_returns_the_same_output_object_and_copy_detaches_it(sinusoid):
