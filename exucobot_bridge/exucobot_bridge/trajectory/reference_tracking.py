@@ -43,11 +43,14 @@ class ReferenceTracker:
 
     profile: the envelope (its translation limits). tick_s: the control cycle, s.
     fraction: share of each norm limit given to every axis (the guard clamps the norm).
-    rejoin_s: a plan to the reference this short means the command is back on it, s.
+    rejoin_s: a plan to the reference this short means the command is back on it, s; so does
+    a position within `rejoin_offset_m` with a velocity within `rejoin_speed_m_s` of the
+    reference's (the guard's discrete steps leave Ruckig a residual it keeps planning for).
     """
 
     def __init__(self, profile: LimitProfile, tick_s: float, fraction: float = 0.9,
-                 rejoin_s: float = 0.002) -> None:
+                 rejoin_s: float = 0.002, rejoin_offset_m: float = 1e-4,
+                 rejoin_speed_m_s: float = 1e-3) -> None:
         if not 0.0 < fraction <= 1.0:
             raise ConfigError(f"tracking fraction must be in (0, 1], got {fraction}")
         if not rejoin_s > 0.0:
@@ -62,6 +65,8 @@ class ReferenceTracker:
         self._input.max_acceleration = [self._amax] * 3
         self._input.max_jerk = [fraction * profile.translation_jerk_m_s3] * 3
         self._rejoin_s = rejoin_s
+        self._rejoin_offset_m = rejoin_offset_m
+        self._rejoin_speed_m_s = rejoin_speed_m_s
         self.failures = 0
         self.episodes = 0
         self.active = False
@@ -83,6 +88,10 @@ class ReferenceTracker:
         plan is no longer than `rejoin_s`; then the reference's own velocity is returned."""
         offset = math.dist(commanded[0:3], reference[0:3])
         self._max_offset_m = max(self._max_offset_m, offset)
+        if (offset <= self._rejoin_offset_m
+                and math.dist(commanded[3:6], reference[3:6]) <= self._rejoin_speed_m_s):
+            self._end(now_ns)
+            return reference[3], reference[4], reference[5]
         inp = self._input
         inp.current_position = list(commanded[0:3])
         inp.current_velocity = list(commanded[3:6])
