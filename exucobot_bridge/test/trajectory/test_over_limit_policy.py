@@ -1,7 +1,7 @@
 """A reference livelier than the envelope (a ±15 mm sinusoid asking 3 m/s² against 1.5 m/s²,
 the issue's stiffer model): every policy stays within the envelope and admits every sample
 (judged against the robot's own limits); 'rejoin' and 'track' are back on the reference once it
-is at rest, 'clamp' keeps the offset it lost."""
+is at rest ('track' within its rejoin tolerance), 'clamp' keeps the offset it lost."""
 
 from __future__ import annotations
 
@@ -64,8 +64,10 @@ def test_every_policy_stays_within_the_envelope_and_admits_every_sample(runs, po
 @pytest.mark.parametrize("policy", ["rejoin", "track"])
 def test_rejoin_and_track_are_back_on_the_reference_once_it_rests(runs, policy) -> None:
     streamer, _, offsets = runs[policy]
-    at_rest = offsets[int((SWING_S + 0.5) * 1000):]
-    assert at_rest.max() < 5e-5
+    # rejoin blends the offset out; track ends within its rejoin tolerance (0.1 mm) and keeps
+    # what is left
+    bound_m = 5e-5 if policy == "rejoin" else 1e-4
+    assert offsets[int((SWING_S + 0.5) * 1000):].max() < bound_m
     episode = streamer.stats.last_tracking_episode
     assert streamer.stats.tracking_episodes >= 1 and episode is not None
     assert episode.duration_s > 0.0 and episode.max_offset_m > 0.0
