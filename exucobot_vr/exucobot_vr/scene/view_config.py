@@ -21,10 +21,12 @@ class ViewConfig:
     """
 
     window_size_px: tuple[int, int] = (1024, 768)
-    rotation: tuple[float, ...] = (1.0, 0.0, 0.0, 0.0, 0.0, 1.0, 0.0, -1.0, 0.0)
-    """Row-major 3x3; default: looking along +y of the MBS frame (x right, z up)."""
-    center_m: tuple[float, float, float] = (0.0, 0.25, 0.0)
-    """Screen-frame point at the window centre (Exudyn's initialCenterPoint), m."""
+    rotation: tuple[float, ...] = (1.0, 0.0, 0.0, 0.0, 0.0, -1.0, 0.0, 1.0, 0.0)
+    """Row-major 3x3; default: looking along +y of the MBS frame, MBS x right and MBS z
+    (against gravity) up: screen (x, y, z) = MBS (x, z, -y)."""
+    center_m: tuple[float, float, float] = (0.0, -0.25, 0.0)
+    """Screen-frame point at the window centre (Exudyn's initialCenterPoint), m; default: half
+    way down a 0.5 m pendulum hanging from the MBS origin."""
     zoom_m: float = 1.0
     """Half the visible height, m."""
     max_scene_size_m: float = 20.0
