@@ -314,6 +314,37 @@ def ensure_foxglove_decoder(force: bool) -> None:
     stamp.write_text(value)
 
 
+WEB_VIEWER = ROOT / "exucobot_vr" / "web"
+
+
+def web_viewer_sources() -> list[Path]:
+    """What the built page depends on: the lock file, the build script, the page's sources."""
+    return [WEB_VIEWER / "package-lock.json", WEB_VIEWER / "package.json",
+            WEB_VIEWER / "build.mjs", WEB_VIEWER / "index.html",
+            *sorted((WEB_VIEWER / "src").glob("*.js"))]
+
+
+def ensure_web_viewer(force: bool) -> None:
+    """The headset view's page (exucobot_vr/web): `npm ci` from its lock file (three.js,
+    esbuild), then `npm run build` into exucobot_vr/web/dist, which vr_sync serves; again when
+    a source or the lock file changes. Without npm the step is skipped and named; vr_sync's
+    web viewer then refuses to start, naming the missing bundle."""
+    stamp = WEB_VIEWER / "dist" / ".exucobot-stamp"
+    value = digest(*web_viewer_sources())
+    if not force and stamp_matches(stamp, value):
+        return
+    npm = shutil.which("npm")
+    if npm is None:
+        log("web viewer: npm not found; the page is not built (vr_sync web.enable refuses)")
+        return
+    log("web viewer: npm ci and build (pinned by exucobot_vr/web/package-lock.json)")
+    run([npm, "ci", "--no-audit", "--no-fund", "--loglevel=error"],
+        "installing three.js and esbuild from the npm registry", cwd=WEB_VIEWER, quiet=True)
+    run([npm, "run", "build", "--silent"], "building the web viewer", cwd=WEB_VIEWER,
+        quiet=True)
+    stamp.write_text(value)
+
+
 ACTIVATE_MARKER = "# exucobot: what the ros2 CLI and launch read (tools/setup_env.py)"
 ROS_ENV = ("AMENT_PREFIX_PATH", "ROS_DISTRO", "ROS_VERSION", "ROS_PYTHON_VERSION")
 
@@ -360,6 +391,7 @@ def main() -> int:
         ensure_interfaces(venv, python, args.force)
         ensure_python_packages(venv, python, args.force)
         ensure_foxglove_decoder(args.force)
+        ensure_web_viewer(args.force)
     except SetupError as exc:
         print(f"[setup] ERROR: {exc}", file=sys.stderr)
         return 1

@@ -47,6 +47,10 @@ from exucobot_vr.scene.room_config import RoomConfig
 from exucobot_vr.scene.scene_renderer import SceneRenderer
 from exucobot_vr.scene.view_config import ViewConfig
 from exucobot_vr.tracking import RigidTransform, TrackingChain, TrackingConfig
+from exucobot_vr.web.scene_export import SceneExportError
+from exucobot_vr.web.viewer_server import WebViewerError
+from exucobot_vr.web.web_viewer import WebViewer
+from exucobot_vr.web.web_viewer_config import WebViewerConfig
 
 EE_SOURCES = ("pose", "joint_states", "none")
 MISMATCH_LOG_PERIOD_NS = 5_000_000_000
@@ -89,6 +93,7 @@ class VrSync(Node):
             "static_serials": tuple(declare_str_list(self, "devices.static_serials", [])),
             "static_poses": tuple(self._double_list("devices.static_poses")),
         })
+        self.web = declare_config(self, "web", WebViewerConfig)
         qos = requested_state_qos(state_rate_hz, deadline_periods, lease_s)
         self.clock: FrameClock[SystemStateArrays] = FrameClock(FrameClockConfig.at_fps(
             self.tracking.vr_fps, stale_after_s, apply_on_arrival))
@@ -111,6 +116,9 @@ class VrSync(Node):
                 self.renderer.start()
             except RendererUnavailableError as exc:
                 raise StartupError(str(exc)) from exc
+        self.web_viewer: WebViewer | None = None
+        if self.web.enable:
+            self.web_viewer = self._start_web_viewer()
         self.kinematics: Any = None
         if self.ee_source == "joint_states":
             from exucobot_bridge.kinematics.panda_kinematics import PandaKinematics
@@ -118,6 +126,7 @@ class VrSync(Node):
 
         self._ee_position_base_m: np.ndarray | None = None
         self._T_mbs_vr: RigidTransform | None = None
+        self._T_vr_mbs: RigidTransform | None = None
         self._counts = {"deadline_missed": 0, "liveliness_lost": 0, "mismatched": 0,
                         "incompatible_qos": 0, "received": 0}
         self._mismatch_log = LogThrottle(MISMATCH_LOG_PERIOD_NS)
@@ -223,6 +232,20 @@ class VrSync(Node):
                 self.renderer.set_stale(change.stale, change.text)
         if self.renderer is not None:
             self.renderer.frame()
+        if self.web_viewer is not None:
+            self.web_viewer.frame(frame, self._T_vr_mbs, self.chain.T_vr_robotbase)
+
+    def _start_web_viewer(self) -> WebViewer:
+        logger = self.get_logger()
+        try:
+            viewer = WebViewer(self.web, self.scene, self.view, info=logger.info,
+                               warning=logger.warning)
+            viewer.start()
+        except (WebViewerError, SceneExportError) as exc:
+            raise StartupError(str(exc)) from exc
+        logger.info(f"web viewer: serving {viewer.url} ({viewer.description}; clients from "
+                    f"{self.web.client_range.describe()})")
+        return viewer
 
     def _fits(self, msg: MbsState, state: SystemStateArrays) -> bool:
         """True if a received state fits the local model; a refusal is counted and logged."""
@@ -296,6 +319,7 @@ class VrSync(Node):
                 return
             T_vr_mbs = self.chain.mbs_placement(ee, self.scene.uip_position_mbs_m())
             self._T_mbs_vr = T_vr_mbs.inverse()
+            self._T_vr_mbs = T_vr_mbs
             self.scene.place_room(self._T_mbs_vr @ self.chain.T_vr_room)
             self.get_logger().info(
                 f"placed the model: MBS origin at "
@@ -314,14 +338,20 @@ class VrSync(Node):
                 "other_stream": gate.other_stream,
                 "applied": self.scene.applied_states, "frames": frames.frames,
                 "missed_frames": frames.missed_frames, "skipped_states": frames.skipped_states,
-                "remote_model": self.remote_model}
+                "remote_model": self.remote_model,
+                **({"web": self.web_viewer.counters()} if self.web_viewer is not None else {})}
 
     def _log_summary(self) -> None:
         self.get_logger().info(f"vr_sync: {self.counters()}")
 
     def close(self) -> None:
+        if self.web_viewer is not None:
+            self.web_viewer.close()
         if self._frame_log_path is not None:
-            self.clock.log.write(self._frame_log_path, self.counters())
+            extra: dict[str, object] = {}
+            if self.web_viewer is not None:
+                extra = {"web_shown": self.web_viewer.shown_ns()}
+            self.clock.log.write(self._frame_log_path, {**self.counters(), **extra})
         if self.renderer is not None:
             if self._snapshot_path is not None:
                 try:

@@ -17,6 +17,7 @@ from collections.abc import Mapping
 from types import ModuleType
 from typing import Any
 
+import exudyn as exu
 import numpy as np
 from exudyn.itemInterface import ObjectGround, VObjectGround
 from numpy.typing import NDArray
@@ -28,8 +29,12 @@ from exucobot_vr.scene.hand_marker import hand_graphics, knob_graphics
 from exucobot_vr.scene.room_config import RoomConfig
 from exucobot_vr.scene.room_geometry import room_graphics
 from exucobot_vr.tracking.rigid_transform import RigidTransform
+from exucobot_vr.web.scene_export import GraphicsItem
 
 ARRAY_NAMES = ("ode2", "ode2_t", "ode1", "algebraic", "data")
+_BODY_TYPES = ("RigidBody", "MassPoint", "Ground")
+"""Object types whose graphics the web viewer shows, moved by the body's pose (a ground: its
+reference pose)."""
 
 
 def _with_scene_objects(module: ModuleType, room: RoomConfig,
@@ -156,6 +161,54 @@ class MirrorScene:
             return None
         return RigidTransform(np.asarray(info["referenceRotation"]),
                               np.asarray(info["referencePosition"]))
+
+    # ------------------------------------------------------------------ web export
+    def graphics_items(self) -> list[GraphicsItem]:
+        """Every ground and body that carries graphics data, in its own frame: the model's
+        bodies ('object <index>'), its scenery and the room, hand and knob (by name)."""
+        names = {index: name for name, index in self._objects.items()}
+        items = []
+        for index in self._graphics_objects():
+            info = self._mbs.GetObject(index, addGraphicsData=True)
+            items.append(GraphicsItem(names.get(index, f"object {index}"),
+                                      list(info["VgraphicsData"])))
+        return items
+
+    def item_poses(self) -> dict[str, RigidTransform | None]:
+        """Each graphics item's pose in the MBS frame for the shown state (None: hidden)."""
+        names = {index: name for name, index in self._objects.items()}
+        poses: dict[str, RigidTransform | None] = {}
+        for index in self._graphics_objects():
+            poses[names.get(index, f"object {index}")] = self._object_pose_mbs(index)
+        return poses
+
+    def _graphics_objects(self) -> list[int]:
+        if not hasattr(self, "_graphics_indices"):
+            indices = []
+            for index in range(self._mbs.systemData.NumberOfObjects()):
+                info = self._mbs.GetObject(index, addGraphicsData=True)
+                if info["objectType"] in _BODY_TYPES and info.get("VgraphicsData"):
+                    indices.append(index)
+            self._graphics_indices = indices
+        return self._graphics_indices
+
+    def _object_pose_mbs(self, index: int) -> RigidTransform | None:
+        info = self._mbs.GetObject(index)
+        if not info["Vshow"]:
+            return None
+        if info["objectType"] == "Ground":
+            return RigidTransform(np.asarray(info["referenceRotation"]),
+                                  np.asarray(info["referencePosition"]))
+        current = exu.ConfigurationType.Current
+        position = self._mbs.GetObjectOutputBody(index, exu.OutputVariableType.Position,
+                                                 localPosition=[0.0, 0.0, 0.0],
+                                                 configuration=current)
+        if info["objectType"] == "MassPoint":
+            return RigidTransform.from_translation(np.asarray(position))
+        rotation = self._mbs.GetObjectOutputBody(index, exu.OutputVariableType.RotationMatrix,
+                                                 localPosition=[0.0, 0.0, 0.0],
+                                                 configuration=current)
+        return RigidTransform(np.reshape(rotation, (3, 3)), np.asarray(position))
 
     def redraw(self) -> None:
         self._mbs.SendRedrawSignal()
