@@ -16,6 +16,14 @@ Page → server:
 
 * ``shown``: ``seq`` and ``stamp_ns`` of a frame the page drew, ``shown_unix_ns`` when (its
   requestAnimationFrame / XR frame time on the wall clock): the latency figures.
+* ``registration``: ``controller``, the pose of the controller touching the knob in the XR
+  space (``local-floor``): ``{"position_m": [x, y, z], "orientation_xyzw": [x, y, z, w]}``
+  (:mod:`~exucobot_vr.web.registration`).
+* ``devices``: ``poses``, the tracked devices in the XR space by name (one of
+  ``DEVICE_NAMES``), each a pose as above; published, registered, as ROS topics.
+
+Server → page, besides: ``registration`` with ``accepted`` and ``text`` (the reason of a
+refusal, or the registered robot base).
 
 Anything else (not JSON, not an object, an unknown type, wrong fields) is a
 :class:`ClientMessageError`; the server drops the client that sent it.
@@ -39,7 +47,8 @@ PROTOCOL_VERSION = 1
 WORLD_FROM_MBS_UNPLACED = RigidTransform(
     np.array([[1.0, 0.0, 0.0], [0.0, 0.0, 1.0], [0.0, -1.0, 0.0]]), np.zeros(3))
 """Before the model is placed in the VR frame: MBS z (against gravity) is the world's y (up)."""
-CLIENT_TYPES = ("shown",)
+CLIENT_TYPES = ("shown", "registration", "devices")
+DEVICE_NAMES = ("headset", "controller_left", "controller_right", "hand_left", "hand_right")
 
 
 class ClientMessageError(ExucobotVrError):
@@ -100,6 +109,27 @@ class ShownFrame:
     shown_unix_ns: int
 
 
+@dataclass(frozen=True)
+class RegistrationRequest:
+    """The controller's pose (XR space) while it touches the knob."""
+
+    controller_xr: RigidTransform
+
+
+@dataclass(frozen=True)
+class DevicePoses:
+    """Tracked devices in the XR space, by name."""
+
+    poses_xr: Mapping[str, RigidTransform]
+
+
+ClientMessage = ShownFrame | RegistrationRequest | DevicePoses
+
+
+def registration_message(accepted: bool, text: str) -> str:
+    return json.dumps({"type": "registration", "accepted": accepted, "text": text})
+
+
 def _int_field(message: Mapping[str, Any], name: str) -> int:
     value = message.get(name)
     if isinstance(value, bool) or not isinstance(value, int) or value < 0:
@@ -108,7 +138,24 @@ def _int_field(message: Mapping[str, Any], name: str) -> int:
     return value
 
 
-def parse_client_message(text: str | bytes) -> ShownFrame:
+def _pose_field(value: Any, what: str) -> RigidTransform:
+    if not isinstance(value, dict):
+        raise ClientMessageError(f"{what} must be an object with position_m and "
+                                 f"orientation_xyzw, got {value!r}"[:200])
+    position, orientation = value.get("position_m"), value.get("orientation_xyzw")
+    if not (isinstance(position, list) and len(position) == 3
+            and isinstance(orientation, list) and len(orientation) == 4
+            and all(isinstance(v, int | float) and not isinstance(v, bool)
+                    for v in (*position, *orientation))):
+        raise ClientMessageError(f"{what}: position_m must be 3 numbers and orientation_xyzw 4, "
+                                 f"got {value!r}"[:200])
+    try:
+        return RigidTransform.from_quaternion(position, orientation)
+    except ValueError as exc:
+        raise ClientMessageError(f"{what}: {exc}"[:200]) from exc
+
+
+def parse_client_message(text: str | bytes) -> ClientMessage:
     """Raises ClientMessageError saying what is wrong (binary, not JSON, unknown type, ...)."""
     if isinstance(text, bytes):
         raise ClientMessageError(f"a binary message ({len(text)} bytes); the protocol is JSON "
@@ -123,5 +170,16 @@ def parse_client_message(text: str | bytes) -> ShownFrame:
     if kind not in CLIENT_TYPES:
         raise ClientMessageError(f"unknown message type {kind!r}"[:120]
                                  + f"; the page sends one of: {', '.join(CLIENT_TYPES)}")
+    if kind == "registration":
+        return RegistrationRequest(_pose_field(message.get("controller"),
+                                               "registration: controller"))
+    if kind == "devices":
+        poses = message.get("poses")
+        if not isinstance(poses, dict) or not set(poses) <= set(DEVICE_NAMES):
+            raise ClientMessageError(f"devices: poses must map names among "
+                                     f"{', '.join(DEVICE_NAMES)} to poses, got "
+                                     f"{str(poses)[:80]}")
+        return DevicePoses({name: _pose_field(value, f"devices: {name}")
+                            for name, value in poses.items()})
     return ShownFrame(_int_field(message, "seq"), _int_field(message, "stamp_ns"),
                       _int_field(message, "shown_unix_ns"))

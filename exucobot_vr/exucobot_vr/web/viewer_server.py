@@ -30,12 +30,21 @@ from websockets.http11 import Request, Response
 from exucobot_vr.errors import ExucobotVrError
 from exucobot_vr.web.latest_slot import LatestSlot
 from exucobot_vr.web.message_budget import MessageBudget
-from exucobot_vr.web.viewer_messages import ClientMessageError, ShownFrame, parse_client_message
+from exucobot_vr.web.viewer_messages import (
+    ClientMessage,
+    ClientMessageError,
+    ShownFrame,
+    parse_client_message,
+)
 from exucobot_vr.web.web_viewer_config import WebViewerConfig
 
 WS_PATH = "/ws"
 SHOWN_KEPT = 100_000
 """How many 'shown' reports are kept (for the latency figures)."""
+REQUESTS_KEPT = 64
+"""Registration and device messages waiting for the node (the oldest go first)."""
+CONTROL_KEPT = 16
+"""Messages to a page besides frames (registration answers) waiting to be sent."""
 MESSAGE_TOO_BIG = 1009
 POLICY_VIOLATION = 1008
 
@@ -60,6 +69,7 @@ class _Client:
     stats: ClientStats
     connection: ServerConnection
     slot: LatestSlot[str] = field(default_factory=LatestSlot)
+    control: deque[str] = field(default_factory=lambda: deque(maxlen=CONTROL_KEPT))
     wakeup: asyncio.Event = field(default_factory=asyncio.Event)
     budget: MessageBudget | None = None
 
@@ -108,6 +118,7 @@ class ViewerServer:
         self._lock = threading.Lock()
         self._closed: list[ClientStats] = []
         self.shown: deque[Shown] = deque(maxlen=SHOWN_KEPT)
+        self._requests: deque[tuple[str, ClientMessage]] = deque(maxlen=REQUESTS_KEPT)
         self.refused = 0
         self.dropped_clients = 0
         self.frames_published = 0
@@ -149,6 +160,22 @@ class ViewerServer:
         try:
             self._loop.call_soon_threadsafe(self._offer, frame_text)
         except RuntimeError:  # the loop closed meanwhile
+            return
+
+    def take_requests(self) -> list[tuple[str, ClientMessage]]:
+        """Registration and device messages received since the last call: (client, message)."""
+        taken = []
+        while self._requests:
+            taken.append(self._requests.popleft())
+        return taken
+
+    def broadcast(self, text: str) -> None:
+        """Send ``text`` to every page, besides the frames (never dropped for a newer frame)."""
+        if self._stopped is None or self._loop.is_closed():
+            return
+        try:
+            self._loop.call_soon_threadsafe(self._offer_control, text)
+        except RuntimeError:
             return
 
     def stop(self) -> None:
@@ -233,6 +260,11 @@ class ViewerServer:
             client.slot.offer(text)
             client.wakeup.set()
 
+    def _offer_control(self, text: str) -> None:
+        for client in self._clients.values():
+            client.control.append(text)
+            client.wakeup.set()
+
     async def _handle(self, connection: ServerConnection) -> None:
         peer = _peer(connection)
         rate = self._config.max_client_messages_per_s
@@ -260,6 +292,10 @@ class ViewerServer:
             while True:
                 await client.wakeup.wait()
                 client.wakeup.clear()
+                while client.control:
+                    control = client.control.popleft()
+                    await client.connection.send(control)
+                    client.stats.bytes_sent += len(control)
                 text = client.slot.take()
                 if text is None:
                     continue
@@ -283,7 +319,10 @@ class ViewerServer:
                 except ClientMessageError as exc:
                     await self._drop(client, str(exc))
                     return
-                self.shown.append(Shown(peer, report, time.time_ns()))
+                if isinstance(report, ShownFrame):
+                    self.shown.append(Shown(peer, report, time.time_ns()))
+                else:
+                    self._requests.append((peer, report))
         except ConnectionClosed as exc:
             if exc.sent is not None and exc.sent.code == MESSAGE_TOO_BIG:
                 self.dropped_clients += 1

@@ -10,6 +10,7 @@ import contextlib
 import json
 import os
 import socket
+import time
 import urllib.error
 import urllib.request
 from collections.abc import Iterator
@@ -35,6 +36,13 @@ class Logs:
 
     def having(self, text: str) -> list[str]:
         return [line for line in self.lines if text in line]
+
+    def wait_for(self, text: str) -> list[str]:
+        """The lines with ``text``, waiting for the server's thread to log them (a wait)."""
+        deadline = time.monotonic() + WAIT_S
+        while not self.having(text) and time.monotonic() < deadline:
+            time.sleep(0.01)
+        return self.having(text)
 
 
 @pytest.fixture
@@ -116,7 +124,8 @@ def test_a_client_outside_the_allowed_range_is_refused_with_a_log_line(bundle: P
 
 @pytest.mark.parametrize(("message", "logged"), [
     ("hello", "not JSON: 'hello'"),
-    ('{"type": "registration", "pose": "here"}', "unknown message type 'registration'"),
+    ('{"type": "teleport"}', "unknown message type 'teleport'"),
+    ('{"type": "registration", "pose": "here"}', "registration: controller must be an object"),
     (b"\x00" * 16, "a binary message (16 bytes)"),
 ])
 def test_a_client_sending_garbage_is_dropped_with_a_log_line_naming_it(
@@ -135,7 +144,7 @@ def test_a_client_sending_an_oversized_message_is_dropped_with_a_log_line(served
         port = client.local_address[1]
         client.send("x" * 70_000)
         assert _closed_code(client) == 1009
-    assert logs.having(f"web viewer: dropped client 127.0.0.1:{port}: a message longer than "
+    assert logs.wait_for(f"web viewer: dropped client 127.0.0.1:{port}: a message longer than "
                        "web.max_client_message_bytes=65536")
 
 
@@ -144,7 +153,7 @@ def test_a_client_sending_too_many_messages_is_dropped_with_a_log_line(served) -
     shown = json.dumps({"type": "shown", "seq": 1, "stamp_ns": 1, "shown_unix_ns": 2})
     with _client(server) as client:
         port = client.local_address[1]
-        with pytest.raises(ConnectionClosed):
+        with contextlib.suppress(ConnectionClosed):  # the drop may come before the last send
             for _ in range(1000):
                 client.send(shown)
         assert _closed_code(client) == 1008
