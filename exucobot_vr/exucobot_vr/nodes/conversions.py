@@ -29,6 +29,18 @@ def pose_from_msg(msg: PoseStamped) -> RigidTransform:
     return RigidTransform.from_quaternion([p.x, p.y, p.z], [q.x, q.y, q.z, q.w])
 
 
+def pose_to_msg(T: RigidTransform, stamp_ns: int, frame_id: str) -> PoseStamped:
+    msg = PoseStamped()
+    msg.header.stamp = Time(sec=stamp_ns // 1_000_000_000, nanosec=stamp_ns % 1_000_000_000)
+    msg.header.frame_id = frame_id
+    x, y, z = (float(v) for v in T.translation_m)
+    msg.pose.position.x, msg.pose.position.y, msg.pose.position.z = x, y, z
+    qx, qy, qz, qw = (float(v) for v in T.quaternion_xyzw())
+    o = msg.pose.orientation
+    o.x, o.y, o.z, o.w = qx, qy, qz, qw
+    return msg
+
+
 def joint_positions_from_msg(msg: JointState) -> np.ndarray | None:
     """The 7 Panda joint positions (rad) in joint order, None if one is missing."""
     index = {name: i for i, name in enumerate(msg.name)}

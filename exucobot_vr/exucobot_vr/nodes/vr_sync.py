@@ -47,6 +47,7 @@ from exucobot_vr.scene.room_config import RoomConfig
 from exucobot_vr.scene.scene_renderer import SceneRenderer
 from exucobot_vr.scene.view_config import ViewConfig
 from exucobot_vr.tracking import RigidTransform, TrackingChain, TrackingConfig
+from exucobot_vr.web.registration import RegistrationError
 from exucobot_vr.web.scene_export import SceneExportError
 from exucobot_vr.web.viewer_server import WebViewerError
 from exucobot_vr.web.web_viewer import WebViewer
@@ -117,6 +118,7 @@ class VrSync(Node):
             except RendererUnavailableError as exc:
                 raise StartupError(str(exc)) from exc
         self.web_viewer: WebViewer | None = None
+        self._device_publishers: dict[str, Any] = {}
         if self.web.enable:
             self.web_viewer = self._start_web_viewer()
         self.kinematics: Any = None
@@ -234,6 +236,20 @@ class VrSync(Node):
             self.renderer.frame()
         if self.web_viewer is not None:
             self.web_viewer.frame(frame, self._T_vr_mbs, self.chain.T_vr_robotbase)
+            devices = self.web_viewer.handle_requests(self._ee_position_base_m,
+                                                      self.chain.T_vr_robotbase, now_ns)
+            for name, T_vr_device in devices.items():
+                self._device_publisher(name).publish(conv.pose_to_msg(T_vr_device, now_ns, "vr"))
+
+    def _device_publisher(self, name: str) -> Any:
+        """The registered device's topic (PoseStamped, VR frame), created when first seen."""
+        publisher = self._device_publishers.get(name)
+        if publisher is None:
+            topic = f"{self.web.device_topic_prefix}{name}"
+            publisher = self.create_publisher(PoseStamped, topic, QoSProfile(depth=10))
+            self._device_publishers[name] = publisher
+            self.get_logger().info(f"web viewer: publishing the registered {name} on {topic}")
+        return publisher
 
     def _start_web_viewer(self) -> WebViewer:
         logger = self.get_logger()
@@ -241,10 +257,14 @@ class VrSync(Node):
             viewer = WebViewer(self.web, self.scene, self.view, info=logger.info,
                                warning=logger.warning)
             viewer.start()
-        except (WebViewerError, SceneExportError) as exc:
+        except (WebViewerError, SceneExportError, RegistrationError) as exc:
             raise StartupError(str(exc)) from exc
+        stored = viewer.registration
         logger.info(f"web viewer: serving {viewer.url} ({viewer.description}; clients from "
-                    f"{self.web.client_range.describe()})")
+                    f"{self.web.client_range.describe()}); registration: "
+                    + ("none yet" if stored is None else
+                       f"robot base at {np.round(stored.T_xr_robotbase.translation_m, 4).tolist()}"
+                       f" m in the headset's space, from {self.web.registration_path}"))
         return viewer
 
     def _fits(self, msg: MbsState, state: SystemStateArrays) -> bool:

@@ -71,6 +71,25 @@ class RigidTransform:
         ])
         return cls(rotation, np.asarray(translation_m, dtype=float))
 
+    def quaternion_xyzw(self) -> NDArray[np.float64]:
+        """The rotation as a unit quaternion (x, y, z, w), w >= 0 (from_quaternion's inverse)."""
+        m = self.rotation
+        trace = float(np.trace(m))
+        if trace > 0.0:
+            s = 2.0 * np.sqrt(trace + 1.0)
+            q = [(m[2, 1] - m[1, 2]) / s, (m[0, 2] - m[2, 0]) / s, (m[1, 0] - m[0, 1]) / s, s / 4]
+        else:
+            i = int(np.argmax(np.diag(m)))
+            j, k = (i + 1) % 3, (i + 2) % 3
+            s = 2.0 * np.sqrt(1.0 + m[i, i] - m[j, j] - m[k, k])
+            q = [0.0, 0.0, 0.0, (m[k, j] - m[j, k]) / s]
+            q[i] = s / 4
+            q[j] = (m[j, i] + m[i, j]) / s
+            q[k] = (m[k, i] + m[i, k]) / s
+        quaternion = np.asarray(q, dtype=float)
+        quaternion /= np.linalg.norm(quaternion)
+        return -quaternion if quaternion[3] < 0.0 else quaternion
+
     def __matmul__(self, other: RigidTransform) -> RigidTransform:
         """``T_a_b @ T_b_c -> T_a_c``."""
         return RigidTransform(

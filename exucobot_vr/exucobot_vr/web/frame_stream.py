@@ -29,18 +29,22 @@ class FrameStream:
 
     def content(self, frame: Frame[Any], sim_time_s: float,
                 poses: Mapping[str, RigidTransform | None],
-                T_vr_mbs: RigidTransform | None,
-                T_vr_robotbase: RigidTransform) -> FrameContent:
+                T_vr_mbs: RigidTransform | None, T_vr_robotbase: RigidTransform,
+                T_world_vr: RigidTransform | None = None) -> FrameContent:
         """The frame tick's content: ``frame`` from FrameClock.frame, the item poses (MBS
-        frame) of the applied state, the placement (None before it) and the robot base (VR)."""
+        frame) of the applied state, the placement (None before it), the robot base (VR) and
+        the VR frame in the page's world (None: the world is the VR frame; a registration
+        makes it the headset's space)."""
         self.observe(frame)
         self._seq += 1
         shown = frame.shown
         placed = T_vr_mbs is not None
+        T_world_vr = RigidTransform.identity() if T_world_vr is None else T_world_vr
         return FrameContent(
             seq=self._seq, step=NO_STATE if shown is None else shown.step,
             stamp_ns=0 if shown is None else shown.stamp_ns, sim_time_s=sim_time_s,
             stale=frame.stale, stale_text=self._stale_text if frame.stale else "",
             poses=poses,
-            world_from_mbs=T_vr_mbs if T_vr_mbs is not None else WORLD_FROM_MBS_UNPLACED,
-            frames={"robot_base": T_vr_robotbase} if placed else {})
+            world_from_mbs=(T_world_vr @ T_vr_mbs if T_vr_mbs is not None
+                            else WORLD_FROM_MBS_UNPLACED),
+            frames={"robot_base": T_world_vr @ T_vr_robotbase} if placed else {})

@@ -11,6 +11,8 @@ from exucobot_vr.web.client_range import ClientRange
 
 DEFAULT_BUNDLE_DIR = Path(__file__).resolve().parents[2] / "web" / "dist"
 """Where the setup step builds the front end (exucobot_vr/web, `npm run build`)."""
+DEFAULT_REGISTRATION_FILE = Path.home() / ".local" / "state" / "exucobot" / "web_registration.json"
+"""Where the last registration is kept for the next session."""
 
 
 @dataclass(frozen=True)
@@ -36,6 +38,12 @@ class WebViewerConfig:
     """A client sending more messages than this (averaged over a second) is dropped."""
     page_stale_after_s: float = 1.0
     """The page shows stale when no frame arrived for this long (the stream stopped)."""
+    registration_file: str = ""
+    """The last accepted registration (JSON), loaded at start; empty: DEFAULT_REGISTRATION_FILE."""
+    max_registration_distance_m: float = 2.0
+    """A registration whose knob is farther than this from the robot base is refused."""
+    device_topic_prefix: str = "/vr/device/"
+    """Registered device poses go out as PoseStamped on <prefix><name> (VR frame)."""
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "allowed_clients", tuple(str(c) for c in self.allowed_clients))
@@ -47,7 +55,12 @@ class WebViewerConfig:
         if self.max_client_message_bytes < 256:
             raise VrConfigError(f"web.max_client_message_bytes={self.max_client_message_bytes} "
                                 "must be >= 256")
-        for name in ("max_client_messages_per_s", "page_stale_after_s"):
+        if not self.device_topic_prefix.startswith("/") or not self.device_topic_prefix.endswith(
+                "/"):
+            raise VrConfigError(f"web.device_topic_prefix={self.device_topic_prefix!r} must "
+                                "start and end with '/', e.g. /vr/device/")
+        for name in ("max_client_messages_per_s", "page_stale_after_s",
+                     "max_registration_distance_m"):
             value = getattr(self, name)
             if not math.isfinite(value) or value <= 0.0:
                 raise VrConfigError(f"web.{name}={value!r} must be > 0")
@@ -55,6 +68,11 @@ class WebViewerConfig:
     @property
     def client_range(self) -> ClientRange:
         return ClientRange.parse(self.allowed_clients)
+
+    @property
+    def registration_path(self) -> Path:
+        return Path(self.registration_file) if self.registration_file else \
+            DEFAULT_REGISTRATION_FILE
 
     @property
     def bundle_path(self) -> Path:

@@ -52,3 +52,12 @@ def test_non_unit_quaternion_and_reflection_are_refused() -> None:
         RigidTransform.from_quaternion([0, 0, 0], [0, 0, 0, 2])
     with pytest.raises(ValueError, match="reflection"):
         RigidTransform(np.diag([1.0, 1.0, -1.0]), [0, 0, 0])
+
+
+@given(st.tuples(*[st.floats(-1.0, 1.0)] * 4).filter(lambda q: np.linalg.norm(q) > 0.1))
+def test_quaternion_xyzw_gives_back_the_rotation_it_was_built_from(q: tuple[float, ...]) -> None:
+    quaternion = np.asarray(q) / np.linalg.norm(q)
+    T = RigidTransform.from_quaternion(np.zeros(3), quaternion)
+    back = RigidTransform.from_quaternion(np.zeros(3), T.quaternion_xyzw())
+    assert np.allclose(back.rotation, T.rotation, atol=1e-9)
+    assert T.quaternion_xyzw()[3] >= 0.0
