@@ -315,34 +315,39 @@ def ensure_foxglove_decoder(force: bool) -> None:
 
 
 WEB_VIEWER = ROOT / "exucobot_vr" / "web"
+EMULATED_HEADSET = ROOT / "exucobot_vr" / "test" / "vr_web_browser" / "emulated_headset"
 
 
-def web_viewer_sources() -> list[Path]:
-    """What the built page depends on: the lock file, the build script, the page's sources."""
-    return [WEB_VIEWER / "package-lock.json", WEB_VIEWER / "package.json",
-            WEB_VIEWER / "build.mjs", WEB_VIEWER / "index.html",
-            *sorted((WEB_VIEWER / "src").glob("*.js"))]
+def web_sources(directory: Path) -> list[Path]:
+    """What a built page depends on: the lock file, the build script, the page's sources."""
+    return [p for p in (directory / "package-lock.json", directory / "package.json",
+                        directory / "build.mjs", directory / "index.html") if p.is_file()] + \
+        sorted((directory / "src").glob("*.js"))
 
 
 def ensure_web_viewer(force: bool) -> None:
-    """The headset view's page (exucobot_vr/web): `npm ci` from its lock file (three.js,
-    esbuild), then `npm run build` into exucobot_vr/web/dist, which vr_sync serves; again when
-    a source or the lock file changes. Without npm the step is skipped and named; vr_sync's
-    web viewer then refuses to start, naming the missing bundle."""
-    stamp = WEB_VIEWER / "dist" / ".exucobot-stamp"
-    value = digest(*web_viewer_sources())
-    if not force and stamp_matches(stamp, value):
-        return
-    npm = shutil.which("npm")
-    if npm is None:
-        log("web viewer: npm not found; the page is not built (vr_sync web.enable refuses)")
-        return
-    log("web viewer: npm ci and build (pinned by exucobot_vr/web/package-lock.json)")
-    run([npm, "ci", "--no-audit", "--no-fund", "--loglevel=error"],
-        "installing three.js and esbuild from the npm registry", cwd=WEB_VIEWER, quiet=True)
-    run([npm, "run", "build", "--silent"], "building the web viewer", cwd=WEB_VIEWER,
-        quiet=True)
-    stamp.write_text(value)
+    """The headset view's page (exucobot_vr/web: three.js, esbuild) and the browser tests'
+    emulated headset (iwer, for the page under test only): `npm ci` from each lock file, then
+    `npm run build` into its dist/ (vr_sync serves exucobot_vr/web/dist); again when a source
+    or a lock file changes. Without npm the step is skipped and named; vr_sync's web viewer
+    then refuses to start, naming the missing bundle, and the browser tests fail saying so."""
+    for directory, what in ((WEB_VIEWER, "web viewer (three.js)"),
+                            (EMULATED_HEADSET, "emulated headset for the tests (iwer)")):
+        stamp = directory / "dist" / ".exucobot-stamp"
+        value = digest(*web_sources(directory))
+        if not force and stamp_matches(stamp, value):
+            continue
+        npm = shutil.which("npm")
+        if npm is None:
+            log(f"{what}: npm not found; not built")
+            continue
+        log(f"{what}: npm ci and build (pinned by "
+            f"{(directory / 'package-lock.json').relative_to(ROOT)})")
+        run([npm, "ci", "--no-audit", "--no-fund", "--loglevel=error"],
+            f"installing the {what} from the npm registry", cwd=directory, quiet=True)
+        run([npm, "run", "build", "--silent"], f"building the {what}", cwd=directory,
+            quiet=True)
+        stamp.write_text(value)
 
 
 ACTIVATE_MARKER = "# exucobot: what the ros2 CLI and launch read (tools/setup_env.py)"

@@ -3,6 +3,8 @@ liveliness), for tests that want a known state on the screen rather than a runni
 
 ``hold(state)`` sets what is published; a thread publishes it at ``rate_hz`` with a new step
 each time (the mirror drops repeated steps) until ``pause()``; ``close()`` ends it all.
+``hold_ee(position)`` also publishes the robot's end effector (``/franka/ee_pose``, robot base
+frame) at the same rate.
 """
 
 from __future__ import annotations
@@ -11,7 +13,9 @@ import threading
 import time
 
 import rclpy
+from geometry_msgs.msg import PoseStamped
 from rclpy.executors import SingleThreadedExecutor
+from rclpy.qos import QoSProfile
 
 from exucobot_bridge.model import SystemStateArrays
 from exucobot_bridge.nodes.conversions import mbs_state_to_msg
@@ -27,6 +31,9 @@ class StatePublisher:
         self.executor = SingleThreadedExecutor(context=self.context)
         self.executor.add_node(self.node)
         self.publisher = self.node.create_publisher(MbsState, topic, mbs_state_qos(rate_hz))
+        self.ee_publisher = self.node.create_publisher(PoseStamped, "/franka/ee_pose",
+                                                       QoSProfile(depth=10))
+        self._ee: PoseStamped | None = None
         self.period_s = 1.0 / rate_hz
         self._lock = threading.Lock()
         self._state: SystemStateArrays | None = None
@@ -43,6 +50,14 @@ class StatePublisher:
             self._state = state
             self._publishing = True
             return self.step + 1
+
+    def hold_ee(self, position_base_m: tuple[float, float, float]) -> None:
+        msg = PoseStamped()
+        msg.header.frame_id = "panda_link0"
+        msg.pose.position.x, msg.pose.position.y, msg.pose.position.z = position_base_m
+        msg.pose.orientation.w = 1.0
+        with self._lock:
+            self._ee = msg
 
     def pause(self) -> None:
         """Stop publishing (the writer stays alive: the mirror turns stale by its own timer)."""
@@ -62,6 +77,8 @@ class StatePublisher:
                     self.last_stamp_ns = time.time_ns()
                     self.publisher.publish(mbs_state_to_msg(state, self.step,
                                                             self.last_stamp_ns, "mbs"))
+                if self._ee is not None:
+                    self.ee_publisher.publish(self._ee)
             self.executor.spin_once(timeout_sec=0.0)
             next_s += self.period_s
             time.sleep(max(0.0, next_s - time.monotonic()))

@@ -27,6 +27,8 @@ export class Stream {
     if (msg.type === "scene") {
       this.staleAfterMs = 1000 * msg.page_stale_after_s;
       this.handlers.scene(msg);
+    } else if (msg.type === "registration") {
+      this.handlers.registration(msg);
     } else if (msg.type === "frame") {
       this.framesReceived += 1;
       this.lastFrameMs = performance.now();

@@ -9,7 +9,9 @@ const canvas = document.getElementById("view");
 const statusLine = document.getElementById("status");
 const enterButton = document.getElementById("enter");
 
-const renderer = new THREE.WebGLRenderer({ canvas, antialias: true, preserveDrawingBuffer: true });
+const renderer = new THREE.WebGLRenderer({
+  canvas, antialias: true, alpha: true, preserveDrawingBuffer: true,
+});
 renderer.setPixelRatio(1);
 renderer.xr.enabled = true;
 const world = new THREE.Scene(); // the VR frame (y up) once vr_sync placed the model
@@ -33,8 +35,12 @@ let staleColour = srgb([0.55, 0.55, 0.9]);
 // what the tests and the benchmark read (Runtime.evaluate): contracts, not internals
 const exposed = {
   state: "connecting", statusText: "connecting", sceneItems: [], framesReceived: 0,
-  framesDrawn: 0, lastSeq: -1, lastStep: -1, xr: false,
+  framesDrawn: 0, lastSeq: -1, lastStep: -1, xr: false, xrMode: null, xrFrames: 0,
+  registration: null, registrationSent: null, devicesSent: 0, knobWorld: null,
 };
+const xrCamera = new THREE.PerspectiveCamera(); // the headset: three.js poses it, not a parent
+const DEVICE_PERIOD_MS = 1000 / 30; // registered device poses go to vr_sync at 30 Hz
+let lastDevicesMs = -Infinity;
 window.exucobotViewer = exposed;
 
 function onScene(msg) {
@@ -58,6 +64,13 @@ function applyFrame(msg) {
     if (pose !== null) setPose(group.matrix, pose);
   }
   mbs.updateMatrixWorld(true);
+  const knob = items.knob; // the end effector, where the user touches to register
+  if (knob && knob.visible) {
+    const e = new THREE.Matrix4().multiplyMatrices(mbs.matrix, knob.matrix).elements;
+    exposed.knobWorld = [e[12], e[13], e[14]];
+  } else {
+    exposed.knobWorld = null;
+  }
 }
 
 function onStatus(state, text) {
@@ -72,6 +85,10 @@ const stream = new Stream(`${scheme}//${location.host}/ws`, {
   scene: onScene,
   frame: (msg) => { pendingFrame = msg; exposed.framesReceived += 1; },
   status: onStatus,
+  registration: (msg) => {
+    exposed.registration = { accepted: msg.accepted, text: msg.text };
+    statusLine.textContent = `${msg.accepted ? "registered" : "registration refused"}: ${msg.text}`;
+  },
 });
 stream.connect();
 
@@ -84,14 +101,62 @@ function resize() {
   }
 }
 
-function draw(timeMs) {
+function poseOf(transform) {
+  const p = transform.position;
+  const q = transform.orientation;
+  return { position_m: [p.x, p.y, p.z], orientation_xyzw: [q.x, q.y, q.z, q.w] };
+}
+
+function sendDevices(xrFrame, timeMs) {
+  if (timeMs - lastDevicesMs < DEVICE_PERIOD_MS) return;
+  const space = renderer.xr.getReferenceSpace();
+  const poses = {};
+  const viewer = xrFrame.getViewerPose(space);
+  if (viewer) poses.headset = poseOf(viewer.transform);
+  for (const source of xrFrame.session.inputSources) {
+    if (!["left", "right"].includes(source.handedness)) continue;
+    const kind = source.hand ? "hand" : "controller";
+    const pose = xrFrame.getPose(touchSpace(source), space);
+    if (pose) poses[`${kind}_${source.handedness}`] = poseOf(pose.transform);
+  }
+  lastDevicesMs = timeMs;
+  exposed.devicesSent += 1;
+  stream.send({ type: "devices", poses });
+}
+
+// a controller's tip and pointing direction is its target ray; a hand's pose is its palm (grip)
+function touchSpace(source) {
+  return source.hand && source.gripSpace ? source.gripSpace : source.targetRaySpace;
+}
+
+// the trigger (or a pinch) while the controller's tip touches the knob: that pose registers
+function onSelectStart(event) {
+  const space = renderer.xr.getReferenceSpace();
+  const pose = event.frame.getPose(touchSpace(event.inputSource), space);
+  if (pose) {
+    exposed.registrationSent = poseOf(pose.transform);
+    stream.send({ type: "registration", controller: exposed.registrationSent });
+  }
+}
+
+function draw(timeMs, xrFrame) {
   stream.check(performance.now());
   resize();
   const frame = pendingFrame;
   pendingFrame = null;
   if (frame) applyFrame(frame);
-  renderer.setClearColor(exposed.state === "live" ? liveColour : staleColour);
-  if (camera) renderer.render(world, camera); // in a WebXR session three.js uses the headset
+  if (exposed.xrMode === "immersive-ar") {
+    renderer.setClearColor(0x000000, 0); // passthrough: the room itself is the background
+  } else {
+    renderer.setClearColor(exposed.state === "live" ? liveColour : staleColour, 1);
+  }
+  if (xrFrame) {
+    exposed.xrFrames += 1;
+    sendDevices(xrFrame, timeMs);
+    renderer.render(world, xrCamera); // three.js draws both eyes from the headset's pose
+  } else if (camera) {
+    renderer.render(world, camera);
+  }
   if (frame) {
     exposed.framesDrawn += 1;
     exposed.lastSeq = frame.seq;
@@ -104,20 +169,28 @@ function draw(timeMs) {
 }
 renderer.setAnimationLoop(draw);
 
+async function enter(mode) {
+  const session = await navigator.xr.requestSession(mode,
+    { requiredFeatures: ["local-floor"], optionalFeatures: ["hand-tracking"] });
+  renderer.xr.setReferenceSpaceType("local-floor");
+  await renderer.xr.setSession(session);
+  session.addEventListener("selectstart", onSelectStart);
+  session.addEventListener("end", () => { exposed.xr = false; exposed.xrMode = null; });
+  exposed.xr = true;
+  exposed.xrMode = mode;
+}
+
+// immersive-ar (passthrough) where the headset offers it, else immersive-vr
 async function offerImmersive() {
   if (!navigator.xr) return;
   for (const mode of ["immersive-ar", "immersive-vr"]) {
     if (await navigator.xr.isSessionSupported(mode).catch(() => false)) {
       enterButton.textContent = mode === "immersive-ar" ? "Enter AR" : "Enter VR";
+      enterButton.dataset.mode = mode;
       enterButton.style.display = "block";
-      enterButton.onclick = async () => {
-        const session = await navigator.xr.requestSession(mode,
-          { optionalFeatures: ["local-floor", "hand-tracking"] });
-        renderer.xr.setReferenceSpaceType("local-floor");
-        await renderer.xr.setSession(session);
-        exposed.xr = true;
-        session.addEventListener("end", () => { exposed.xr = false; });
-      };
+      enterButton.onclick = () => enter(mode).catch((error) => {
+        statusLine.textContent = `cannot enter ${mode}: ${error}`;
+      });
       return;
     }
   }
