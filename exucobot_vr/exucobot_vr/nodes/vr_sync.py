@@ -47,6 +47,7 @@ from exucobot_vr.scene.room_config import RoomConfig
 from exucobot_vr.scene.scene_renderer import SceneRenderer
 from exucobot_vr.scene.view_config import ViewConfig
 from exucobot_vr.tracking import RigidTransform, TrackingChain, TrackingConfig
+from exucobot_vr.web.certificate import CertificateError, ensure_certificate, server_context
 from exucobot_vr.web.registration import RegistrationError
 from exucobot_vr.web.scene_export import SceneExportError
 from exucobot_vr.web.viewer_server import WebViewerError
@@ -254,10 +255,16 @@ class VrSync(Node):
     def _start_web_viewer(self) -> WebViewer:
         logger = self.get_logger()
         try:
+            tls = None
+            if self.web.https:
+                cert, key = ensure_certificate(self.web.certificate_path, self.web.host)
+                tls = server_context(cert, key)
+                logger.info(f"web viewer: HTTPS with the certificate {cert} (accept it once in "
+                            "the headset's browser)")
             viewer = WebViewer(self.web, self.scene, self.view, info=logger.info,
-                               warning=logger.warning)
+                               warning=logger.warning, tls=tls)
             viewer.start()
-        except (WebViewerError, SceneExportError, RegistrationError) as exc:
+        except (WebViewerError, SceneExportError, RegistrationError, CertificateError) as exc:
             raise StartupError(str(exc)) from exc
         stored = viewer.registration
         logger.info(f"web viewer: serving {viewer.url} ({viewer.description}; clients from "

@@ -11,8 +11,11 @@ from exucobot_vr.web.client_range import ClientRange
 
 DEFAULT_BUNDLE_DIR = Path(__file__).resolve().parents[2] / "web" / "dist"
 """Where the setup step builds the front end (exucobot_vr/web, `npm run build`)."""
-DEFAULT_REGISTRATION_FILE = Path.home() / ".local" / "state" / "exucobot" / "web_registration.json"
+STATE_DIR = Path.home() / ".local" / "state" / "exucobot"
+DEFAULT_REGISTRATION_FILE = STATE_DIR / "web_registration.json"
 """Where the last registration is kept for the next session."""
+DEFAULT_CERTIFICATE_DIR = STATE_DIR / "web_tls"
+"""Where the generated certificate is kept (cert.pem, key.pem)."""
 
 
 @dataclass(frozen=True)
@@ -28,6 +31,11 @@ class WebViewerConfig:
     """Address the server binds to (loopback by default)."""
     port: int = 8765
     """TCP port of the page and of its WebSocket (``/ws``); 0 picks a free one (logged)."""
+    https: bool = False
+    """Serve HTTPS and WSS with the certificate in ``certificate_dir`` (generated if missing):
+    WebXR on a headset on the LAN needs a secure context; loopback works without."""
+    certificate_dir: str = ""
+    """cert.pem and key.pem; empty: DEFAULT_CERTIFICATE_DIR."""
     allowed_clients: tuple[str, ...] = ("127.0.0.0/8", "::1/128")
     """Networks whose clients are served; any other is refused with a log line."""
     bundle_dir: str = ""
@@ -73,6 +81,10 @@ class WebViewerConfig:
     def registration_path(self) -> Path:
         return Path(self.registration_file) if self.registration_file else \
             DEFAULT_REGISTRATION_FILE
+
+    @property
+    def certificate_path(self) -> Path:
+        return Path(self.certificate_dir) if self.certificate_dir else DEFAULT_CERTIFICATE_DIR
 
     @property
     def bundle_path(self) -> Path:

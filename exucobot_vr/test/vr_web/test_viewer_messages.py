@@ -10,7 +10,9 @@ from exucobot_vr.tracking.rigid_transform import RigidTransform
 from exucobot_vr.web.scene_export import ExportedScene
 from exucobot_vr.web.viewer_messages import (
     ClientMessageError,
+    DevicePoses,
     FrameContent,
+    RegistrationRequest,
     ShownFrame,
     frame_message,
     parse_client_message,
@@ -57,3 +59,33 @@ def test_a_message_outside_the_protocol_is_refused_saying_why(text: str | bytes,
                                                               message: str) -> None:
     with pytest.raises(ClientMessageError, match=message):
         parse_client_message(text)
+
+
+def test_a_registration_carries_the_controllers_pose() -> None:
+    request = parse_client_message(json.dumps({"type": "registration", "controller": {
+        "position_m": [0.3, 1.1, -0.6], "orientation_xyzw": [0.0, 0.0, 0.0, 1.0]}}))
+    assert isinstance(request, RegistrationRequest)
+    assert np.allclose(request.controller_xr.translation_m, [0.3, 1.1, -0.6])
+
+
+@pytest.mark.parametrize(("controller", "message"), [
+    (None, r"registration: controller must be an object"),
+    ({"position_m": [0, 1], "orientation_xyzw": [0, 0, 0, 1]},
+     r"position_m must be 3 numbers and orientation_xyzw 4"),
+    ({"position_m": [0, 1, 2], "orientation_xyzw": [0, 0, 0, 3]}, r"must have unit norm"),
+    ({"position_m": [0, 1, True], "orientation_xyzw": [0, 0, 0, 1]},
+     r"position_m must be 3 numbers"),
+])
+def test_a_malformed_registration_is_refused_saying_why(controller: object,
+                                                        message: str) -> None:
+    with pytest.raises(ClientMessageError, match=message):
+        parse_client_message(json.dumps({"type": "registration", "controller": controller}))
+
+
+def test_device_poses_outside_the_known_names_are_refused() -> None:
+    pose = {"position_m": [0, 1, 2], "orientation_xyzw": [0, 0, 0, 1]}
+    parsed = parse_client_message(json.dumps({"type": "devices",
+                                              "poses": {"controller_left": pose}}))
+    assert isinstance(parsed, DevicePoses) and set(parsed.poses_xr) == {"controller_left"}
+    with pytest.raises(ClientMessageError, match=r"devices: poses must map names among headset"):
+        parse_client_message(json.dumps({"type": "devices", "poses": {"tail": pose}}))
