@@ -37,3 +37,13 @@ vr_sync:
       static_serials: []
       static_poses: []           # 7 per serial: x y z (VR, m), quaternion x y z w
       replay_file: ""            # devices.source: replay -> MCAP of PoseStamped on /vr/device/<serial>
+    web:                         # the headset view: a WebXR page served by vr_sync (README)
+      enable: false
+      host: 127.0.0.1            # loopback; a headset on the LAN: this PC's address on the link
+      port: 8765
+      https: false               # true off loopback (WebXR needs a secure context)
+      certificate_dir: ""        # "" = ~/.local/state/exucobot/web_tls (generated once)
+      allowed_clients: ["127.0.0.0/8", "::1/128"]   # add the headset's network, e.g. 192.168.10.0/24
+      registration_file: ""      # "" = ~/.local/state/exucobot/web_registration.json
+      max_registration_distance_m: 2.0
+      device_topic_prefix: /vr/device/

@@ -377,7 +377,9 @@ class VrSync(Node):
         if self._frame_log_path is not None:
             extra: dict[str, object] = {}
             if self.web_viewer is not None:
-                extra = {"web_shown": self.web_viewer.shown_ns()}
+                extra = {"web_shown": self.web_viewer.shown_ns(),
+                         "web_clients": [vars(s) for s in self.web_viewer.server.client_stats()],
+                         "web_closed_ns": time.time_ns()}
             self.clock.log.write(self._frame_log_path, {**self.counters(), **extra})
         if self.renderer is not None:
             if self._snapshot_path is not None:

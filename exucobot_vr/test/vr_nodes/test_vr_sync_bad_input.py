@@ -21,6 +21,10 @@ CASES = [
     (("-p", "devices.source:=vive"), "unknown devices.source 'vive'"),
     (("-p", "deadline_periods:=1.0"), "deadline_periods"),
     (("-p", "render:=true"), "no DISPLAY for the Exudyn renderer"),
+    (("-p", "web.enable:=true", "-p", "web.allowed_clients:=[everyone]"),
+     "'everyone' is not an address or network"),
+    (("-p", "web.enable:=true", "-p", "web.port:=0", "-p", "web.bundle_dir:=/nonexistent"),
+     "web viewer: no built front end at /nonexistent"),
 ]
 if not openvr.isRuntimeInstalled():
     CASES.append((("-p", "devices.source:=openvr", "-p", "render:=false"),
