@@ -2,11 +2,11 @@
 added to a copy of the page under test only) in headless Chromium, vr_sync a real process
 placing the model from the end-effector pose this test publishes. The page enters the session
 and renders XR frames; the emulated controller's tip is put at a known pose and its trigger
-pressed; vr_sync registers the robot base in the headset's space from it, stores the
-registration in its file, answers the page, and publishes the registered controller as
-/vr/device/controller_right (VR frame). A touch with a knob 2.5 m from the base is refused with
-the reason. What only real hardware can show (a headset's tracking, its browser's WebXR, hand
-tracking, passthrough): not here.
+pressed (then the tracked right hand pinches); vr_sync registers the robot base in the
+headset's space from it, stores the registration in its file, answers the page, and publishes
+the registered controller (hand) as /vr/device/controller_right (hand_right), VR frame. A touch
+with a knob 2.5 m from the base is refused with the reason. What only real hardware can show
+(a headset's tracking, its browser's WebXR, real hand tracking, passthrough): not here.
 """
 
 from __future__ import annotations
@@ -87,7 +87,8 @@ def session() -> Iterator[Session]:
                           "-p", f"web.registration_file:={registration_file}",
                           params_file=None)
         publisher = StatePublisher()
-        observer = Observer({"/vr/device/controller_right": PoseStamped})
+        observer = Observer({"/vr/device/controller_right": PoseStamped,
+                             "/vr/device/hand_right": PoseStamped})
         browser = None
         try:
             wait_for_log(node, "mirroring model", START_S)
@@ -208,3 +209,34 @@ def test_a_touch_of_the_knob_registers_stores_and_publishes_the_controller(
         f"v.knobWorld[2] - {TIP_XR_M[2]}) < 1e-3 && v.knobWorld; }})()", EVENT_S,
         "the knob drawn at the controller's tip in the headset's space")
     assert np.allclose(knob_world, TIP_XR_M, atol=1e-3)
+
+
+def test_a_pinch_with_a_tracked_hand_registers_at_the_pinch_and_publishes_the_hand(
+        session: Session) -> None:
+    browser = session.browser
+    browser.evaluate("window.exucobotViewer.registration = null")
+    x, y, z = TIP_XR_M
+    browser.evaluate("(() => { const d = window.emulatedHeadset; d.primaryInputMode = 'hand';"
+                     f" const h = d.hands.right; h.position.set({x}, {y}, {z});"
+                     f" h.quaternion.set(0, {np.sin(YAW_RAD / 2)}, 0, {np.cos(YAW_RAD / 2)});"
+                     " return true; })()")
+    frames = browser.evaluate("window.exucobotViewer.xrFrames")
+    browser.wait_until(f"window.exucobotViewer.xrFrames > {frames + 5}", EVENT_S,
+                       "five XR frames with hands")
+    for value in (1, 0):
+        frames = browser.evaluate("window.exucobotViewer.xrFrames")
+        browser.evaluate(f"window.emulatedHeadset.hands.right.updatePinchValue({value})")
+        browser.wait_until(f"window.exucobotViewer.xrFrames > {frames + 5}", EVENT_S,
+                           "five XR frames with the pinch " + ("closed" if value else "open"))
+    answer = browser.wait_until("window.exucobotViewer.registration", EVENT_S,
+                                "vr_sync's answer to the pinch")
+    assert answer["accepted"] is True, answer
+    pinch = np.array(browser.evaluate("window.exucobotViewer.registrationSent.position_m"))
+    assert np.linalg.norm(pinch - TIP_XR_M) < 0.25  # between thumb and index, near the hand
+    stored = RegistrationStore(session.registration_file).load()
+    assert stored is not None
+    assert np.allclose(stored.T_xr_robotbase.apply(np.array(EE_BASE_M)), pinch, atol=1e-6)
+    observer = session.observer
+    observer.wait_for(lambda: len(observer.get("/vr/device/hand_right")) > 0, EVENT_S,
+                      "a registered hand pose")
+    assert observer.get("/vr/device/hand_right")[-1].msg.header.frame_id == "vr"

@@ -129,13 +129,27 @@ function touchSpace(source) {
   return source.hand && source.gripSpace ? source.gripSpace : source.targetRaySpace;
 }
 
+// a controller touches with its tip; a hand pinches the knob between thumb and index tips
+function touchPose(frame, source, space) {
+  const pose = frame.getPose(touchSpace(source), space);
+  if (!pose || !source.hand) return pose ? poseOf(pose.transform) : null;
+  const thumb = frame.getJointPose(source.hand.get("thumb-tip"), space);
+  const index = frame.getJointPose(source.hand.get("index-finger-tip"), space);
+  const touch = poseOf(pose.transform);
+  if (thumb && index) {
+    const a = thumb.transform.position;
+    const b = index.transform.position;
+    touch.position_m = [(a.x + b.x) / 2, (a.y + b.y) / 2, (a.z + b.z) / 2];
+  }
+  return touch;
+}
+
 // the trigger (or a pinch) while the controller's tip touches the knob: that pose registers
 function onSelectStart(event) {
-  const space = renderer.xr.getReferenceSpace();
-  const pose = event.frame.getPose(touchSpace(event.inputSource), space);
-  if (pose) {
-    exposed.registrationSent = poseOf(pose.transform);
-    stream.send({ type: "registration", controller: exposed.registrationSent });
+  const touch = touchPose(event.frame, event.inputSource, renderer.xr.getReferenceSpace());
+  if (touch) {
+    exposed.registrationSent = touch;
+    stream.send({ type: "registration", controller: touch });
   }
 }
 
