@@ -188,14 +188,16 @@ def table_rows(results: list[dict[str, object]]) -> list[list[str]]:
     rows = []
     for r in results:
         what = (f"web viewer, pendulum, {RATE_HZ:.0f} Hz states and frames, loopback, "
-                f"{r['configuration']}: state → browser frame p50 / p99; bytes/s per page; "
+                f"{r['configuration']}: state → browser frame p50 / p99, states the page "
+                "drew/s; bytes/s per page; "
                 "vr_sync CPU; states applied/s")
         if "failed" in r:
             rows.append([what, f"failed ({r['failed']})", ""])
             continue
         pages = r["pages_measured"]
-        latency = "; ".join(f"{p['latency_ms']['p50']:.1f} / {p['latency_ms']['p99']:.1f} ms"
-                            for p in pages) or "—"  # type: ignore[index, union-attr]
+        latency = "; ".join(f"{p['latency_ms']['p50']:.1f} / {p['latency_ms']['p99']:.1f} ms, "
+                            f"{p['states_drawn'] / r['duration_s']:.0f}/s"
+                            for p in pages) or "—"  # type: ignore[index, union-attr, operator]
         bandwidth = "; ".join(f"{p['bytes_per_s'] / 1e3:.1f} kB/s" for p in pages) or "—"  # type: ignore[index, union-attr]
         stalled = r["stalled"]
         extra = (f"; the stalled client: {stalled[0]['frames_sent']} frames sent, "  # type: ignore[index]
@@ -209,7 +211,15 @@ def table_rows(results: list[dict[str, object]]) -> list[list[str]]:
 def main() -> int:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("--duration", type=float, default=10.0, help="measured s per session")
+    parser.add_argument("--retable", action="store_true",
+                        help="only rewrite the summary table of the stored result (no session)")
     args = parser.parse_args()
+    if args.retable:
+        path = Path(__file__).parent / "results" / "web_viewer.json"
+        stored = json.loads(path.read_text())
+        stored["table"] = table_rows(stored["results"])
+        path.write_text(json.dumps(stored, indent=2) + "\n")
+        return 0
     from exucobot_bridge.harness.dds_domain import fresh_domain
     from exucobot_bridge.model import InteractiveModel
 
@@ -242,8 +252,9 @@ def main() -> int:
         "machine": machine_info(), "load_before": load_before, "load_after": os.getloadavg(),
         "results": results, "table": table_rows(results),
         "circumstances": "Chromium renders with SwiftShader (software WebGL, --disable-gpu) on "
-        "the same cores as vr_sync and the publisher, so a page's own drawing rate (about "
-        "15–45 frames/s here) is part of its latency; a headset's browser draws on its own GPU. "
+        "the same cores as vr_sync and the publisher, so a page's own drawing rate (the states "
+        "it drew per second, in the table) is part of its latency; a headset's browser draws "
+        "on its own GPU. "
         f"Load average {load_before[0]:.1f} before, {os.getloadavg()[0]:.1f} after "
         f"({os.cpu_count()} cores, shared). The stalled client never reads: the kernel's "
         "loopback socket buffers take its frames (hundreds of kB) before the server's frame "
