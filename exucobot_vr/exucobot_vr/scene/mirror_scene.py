@@ -80,6 +80,7 @@ class MirrorScene:
         self.local_sizes = initial.sizes()
         self._mbs: Any = self._model.system_container.GetSystem(0)
         self._applied = 0
+        self._graphics_indices: list[int] | None = None
 
     # ------------------------------------------------------------------ the model
     @property
@@ -183,7 +184,8 @@ class MirrorScene:
         return poses
 
     def _graphics_objects(self) -> list[int]:
-        if not hasattr(self, "_graphics_indices"):
+        """Indices of the objects with graphics (found once: the build does not change)."""
+        if self._graphics_indices is None:
             indices = []
             for index in range(self._mbs.systemData.NumberOfObjects()):
                 info = self._mbs.GetObject(index, addGraphicsData=True)

@@ -1,7 +1,10 @@
 """The headset view: a WebXR page served by vr_sync, streaming the mirrored scene.
 
-ROS-free: ``web_viewer_config`` (parameters), ``client_range`` (who may connect),
-``scene_export`` (Exudyn graphics data → JSON primitives), ``viewer_messages`` (the protocol),
-``latest_slot`` and ``message_budget`` (per-client decisions, time passed in) and
-``viewer_server`` (HTTP + WebSocket on a thread of its own).
+ROS-free. What the page gets: ``scene_export`` (Exudyn graphics data → JSON primitives, once),
+``frame_stream`` (each frame tick's content), ``viewer_messages`` (the protocol, both ways).
+Who may connect and how much: ``web_viewer_config`` (the ``web.*`` parameters),
+``client_range``, ``message_budget``, ``latest_slot`` (time passed in). Serving:
+``viewer_server`` (HTTP + WebSocket on a thread of its own), ``certificate`` (HTTPS).
+The headset's space: ``registration`` (one touch of the knob → robot base). ``web_viewer``
+ties them to the mirror scene for vr_sync.
 """
