@@ -9,15 +9,17 @@ from exucobot_vr.devices.device_source import DeviceSource
 from exucobot_vr.devices.openvr_source import OpenVRSource
 from exucobot_vr.devices.replay_source import ReplaySource
 from exucobot_vr.devices.static_source import StaticSource
+from exucobot_vr.devices.web_source import WebDeviceSource
 from exucobot_vr.errors import DeviceUnavailableError, VrConfigError
 
-SOURCES = ("auto", "openvr", "static", "replay")
+SOURCES = ("auto", "openvr", "static", "replay", "web")
 
 
 @dataclass(frozen=True)
 class DeviceConfig:
     source: str = "auto"
-    """'openvr', 'static', 'replay', or 'auto' (OpenVR when a runtime runs, else static)."""
+    """'openvr', 'static', 'replay', 'web' (the headset view's registered devices, needs
+    web.enable), or 'auto' (OpenVR when a runtime runs, else static)."""
     hhc_serial: str = ""
     hand_tracker_serial: str = ""
     static_serials: tuple[str, ...] = ()
@@ -46,4 +48,6 @@ def open_source(config: DeviceConfig, warn: Callable[[str], None]) -> DeviceSour
             warn(f"{exc}; falling back to the static device poses")
     if config.source == "replay":
         return ReplaySource(config.replay_file)
+    if config.source == "web":
+        return WebDeviceSource()
     return StaticSource(config.static_serials, config.static_poses)

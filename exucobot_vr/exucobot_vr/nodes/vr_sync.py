@@ -31,6 +31,7 @@ from exucobot_bridge.nodes.node_main import run_node
 from exucobot_bridge.nodes.params import declare_config, declare_str_list
 from exucobot_interfaces.msg import MbsState
 from exucobot_vr.devices import DeviceConfig, DeviceSelection, open_source
+from exucobot_vr.devices.web_source import WebDeviceSource
 from exucobot_vr.errors import (
     DeviceUnavailableError,
     RendererUnavailableError,
@@ -106,6 +107,9 @@ class VrSync(Node):
             raise StartupError(f"parameter model={self.model!r}: {exc}") from exc
         self.chain = TrackingChain(self.tracking, self.scene.rotation_base_mbs)
         self.selection = DeviceSelection(self.devices.hhc_serial, self.devices.hand_tracker_serial)
+        if self.devices.source == "web" and not self.web.enable:
+            raise StartupError("devices.source:=web takes the devices of the headset view: it "
+                               "needs web.enable:=true")
         try:
             self.source = open_source(self.devices, self.get_logger().warning)
         except DeviceUnavailableError as exc:
@@ -241,6 +245,8 @@ class VrSync(Node):
                                                       self.chain.T_vr_robotbase, now_ns)
             for name, T_vr_device in devices.items():
                 self._device_publisher(name).publish(conv.pose_to_msg(T_vr_device, now_ns, "vr"))
+            if isinstance(self.source, WebDeviceSource):
+                self.source.update(devices, now_ns)
 
     def _device_publisher(self, name: str) -> Any:
         """The registered device's topic (PoseStamped, VR frame), created when first seen."""

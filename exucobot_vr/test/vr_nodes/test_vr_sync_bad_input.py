@@ -25,6 +25,7 @@ CASES = [
      "'everyone' is not an address or network"),
     (("-p", "web.enable:=true", "-p", "web.port:=0", "-p", "web.bundle_dir:=/nonexistent"),
      "web viewer: no built front end at /nonexistent"),
+    (("-p", "devices.source:=web"), "devices.source:=web takes the devices of the headset view"),
 ]
 if not openvr.isRuntimeInstalled():
     CASES.append((("-p", "devices.source:=openvr", "-p", "render:=false"),

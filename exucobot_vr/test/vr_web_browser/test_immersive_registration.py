@@ -4,7 +4,8 @@ placing the model from the end-effector pose this test publishes. The page enter
 and renders XR frames; the emulated controller's tip is put at a known pose and its trigger
 pressed (then the tracked right hand pinches); vr_sync registers the robot base in the
 headset's space from it, stores the registration in its file, answers the page, and publishes
-the registered controller (hand) as /vr/device/controller_right (hand_right), VR frame. A touch
+the registered controller (hand) as /vr/device/controller_right (hand_right), VR frame, and
+draws the hand from it (devices.source web, hand_right as the hand tracker). A touch
 with a knob 2.5 m from the base is refused with the reason. What only real hardware can show
 (a headset's tracking, its browser's WebXR, real hand tracking, passthrough): not here.
 """
@@ -82,7 +83,9 @@ def session() -> Iterator[Session]:
         _page_with_emulated_headset(page)
         registration_file = root / "state" / "registration.json"
         node = start_node("vr_sync", root, "-p", "render:=false", "-p", "ee_source:=pose",
-                          "-p", "devices.source:=static", "-p", "web.enable:=true",
+                          "-p", "devices.source:=web",
+                          "-p", "devices.hand_tracker_serial:=hand_right",
+                          "-p", "web.enable:=true",
                           "-p", "web.port:=0", "-p", f"web.bundle_dir:={page}",
                           "-p", f"web.registration_file:={registration_file}",
                           params_file=None)
@@ -240,3 +243,6 @@ def test_a_pinch_with_a_tracked_hand_registers_at_the_pinch_and_publishes_the_ha
     observer.wait_for(lambda: len(observer.get("/vr/device/hand_right")) > 0, EVENT_S,
                       "a registered hand pose")
     assert observer.get("/vr/device/hand_right")[-1].msg.header.frame_id == "vr"
+    # devices.source web: the tracking chain takes the registered hand as the hand tracker
+    browser.wait_until("window.exucobotViewer.handVisible", EVENT_S,
+                       "the hand model drawn from the registered hand")

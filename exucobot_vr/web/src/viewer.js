@@ -37,6 +37,7 @@ const exposed = {
   state: "connecting", statusText: "connecting", sceneItems: [], framesReceived: 0,
   framesDrawn: 0, lastSeq: -1, lastStep: -1, xr: false, xrMode: null, xrFrames: 0,
   registration: null, registrationSent: null, devicesSent: 0, knobWorld: null,
+  handVisible: false,
 };
 const xrCamera = new THREE.PerspectiveCamera(); // the headset: three.js poses it, not a parent
 const DEVICE_PERIOD_MS = 1000 / 30; // registered device poses go to vr_sync at 30 Hz
@@ -71,6 +72,7 @@ function applyFrame(msg) {
   } else {
     exposed.knobWorld = null;
   }
+  exposed.handVisible = Boolean(items.hand && items.hand.visible); // the tracked hand's model
 }
 
 function onStatus(state, text) {
