@@ -14,6 +14,7 @@
   <depend>exucobot_interfaces</depend>
   <depend>exucobot_bridge</depend>
   <exec_depend>python3-numpy</exec_depend>
+  <exec_depend>python3-websockets</exec_depend>
 
   <!-- pip, not in rosdep: exudyn, openvr, mcap-ros2-support (pins in the workspace pyproject) -->
   <test_depend>python3-pytest</test_depend>

@@ -1,5 +1,7 @@
 """ament_python package exucobot_vr (colcon on a Jazzy install, pip -e in the embedded venv)."""
 
+from pathlib import Path
+
 from setuptools import find_packages, setup
 
 PACKAGE = "exucobot_vr"
@@ -13,6 +15,9 @@ setup(
         ("share/ament_index/resource_index/packages", [f"resource/{PACKAGE}"]),
         (f"share/{PACKAGE}", ["package.xml"]),
         (f"share/{PACKAGE}/config", ["config/thesis_lab.yaml"]),
+        # the headset view's page, when the setup step (npm) built it
+        (f"share/{PACKAGE}/web", sorted(str(p) for p in Path("web/dist").glob("*")
+                                        if p.is_file() and not p.name.startswith("."))),
     ],
     install_requires=["setuptools"],
     zip_safe=True,

@@ -3,14 +3,20 @@
 from __future__ import annotations
 
 import math
+import sys
 from dataclasses import dataclass
 from pathlib import Path
 
 from exucobot_vr.errors import VrConfigError
 from exucobot_vr.web.client_range import ClientRange
 
-DEFAULT_BUNDLE_DIR = Path(__file__).resolve().parents[2] / "web" / "dist"
+SOURCE_BUNDLE_DIR = Path(__file__).resolve().parents[2] / "web" / "dist"
 """Where the setup step builds the front end (exucobot_vr/web, `npm run build`)."""
+INSTALLED_BUNDLE_DIR = Path(sys.prefix) / "share" / "exucobot_vr" / "web"
+"""Where a colcon install puts the built page (setup.py's data_files)."""
+DEFAULT_BUNDLE_DIR = SOURCE_BUNDLE_DIR if (SOURCE_BUNDLE_DIR / "index.html").is_file() or not (
+    INSTALLED_BUNDLE_DIR / "index.html").is_file() else INSTALLED_BUNDLE_DIR
+"""The source tree's build (the venv's editable install), else the installed one."""
 STATE_DIR = Path.home() / ".local" / "state" / "exucobot"
 DEFAULT_REGISTRATION_FILE = STATE_DIR / "web_registration.json"
 """Where the last registration is kept for the next session."""
