@@ -1,7 +1,8 @@
-"""A headset on the LAN gets the page over HTTPS (WebXR's secure context): served with the
-generated certificate, the page opens its stream over WSS and goes live. The server runs in
-this process with the real built page and the pendulum's exported scene; Chromium is told to
-accept the self-signed certificate, as the user does once on the headset."""
+"""The page against a server in this process (the real built page, the pendulum's exported
+scene, frames from a ticker): over HTTPS with the generated certificate it streams over WSS
+and goes live (a headset on the LAN: WebXR's secure context; Chromium accepts the self-signed
+certificate as the user does once on the headset); and when the frames stop while the
+connection stays open, the page turns stale by its own timer."""
 
 from __future__ import annotations
 
@@ -24,28 +25,50 @@ from exucobot_vr.web.web_viewer_config import DEFAULT_BUNDLE_DIR, WebViewerConfi
 EVENT_S = 60.0
 
 
-def test_the_page_served_over_https_streams_over_wss_and_goes_live(tmp_path: Path) -> None:
+class Ticker:
+    """Frames as vr_sync's frame tick sends them, at 30 Hz, until paused or stopped."""
+
+    def __init__(self, server: ViewerServer, scene: MirrorScene) -> None:
+        self.running = threading.Event()
+        self.running.set()
+        self._stop = threading.Event()
+
+        def tick() -> None:
+            seq = 0
+            while not self._stop.wait(1 / 30):
+                if not self.running.is_set():
+                    continue
+                seq += 1
+                server.publish(frame_message(FrameContent(
+                    seq=seq, step=seq, stamp_ns=1, sim_time_s=0.0, stale=False,
+                    stale_text="", poses=scene.item_poses(), frames={},
+                    world_from_mbs=RigidTransform(np.eye(3), np.zeros(3)))))
+
+        self._thread = threading.Thread(target=tick, daemon=True)
+        self._thread.start()
+
+    def stop(self) -> None:
+        self._stop.set()
+        self._thread.join(5)
+
+
+def _scene_text(scene: MirrorScene) -> str:
+    return scene_message(export_scene(scene.graphics_items()), ViewConfig(), 1.0)
+
+
+def _require_browser() -> None:
     if chromium_executable() is None or not (DEFAULT_BUNDLE_DIR / "index.html").is_file():
         pytest.fail("chromium or the built page is missing; `make setup` as root installs both")
+
+
+def test_the_page_served_over_https_streams_over_wss_and_goes_live(tmp_path: Path) -> None:
+    _require_browser()
     scene = MirrorScene("pendulum")
-    text = scene_message(export_scene(scene.graphics_items()), ViewConfig(), 1.0)
     cert, key = ensure_certificate(tmp_path / "tls", "127.0.0.1")
-    server = ViewerServer(WebViewerConfig(enable=True, port=0), text, info=print,
+    server = ViewerServer(WebViewerConfig(enable=True, port=0), _scene_text(scene), info=print,
                           warning=print, tls=server_context(cert, key))
     server.start()
-    stop = threading.Event()
-
-    def frames() -> None:  # a frame tick at 30 Hz, as vr_sync's would send them
-        seq = 0
-        while not stop.wait(1 / 30):
-            seq += 1
-            server.publish(frame_message(FrameContent(
-                seq=seq, step=seq, stamp_ns=1, sim_time_s=0.0, stale=False, stale_text="",
-                poses=scene.item_poses(), frames={},
-                world_from_mbs=RigidTransform(np.eye(3), np.zeros(3)))))
-
-    ticker = threading.Thread(target=frames, daemon=True)
-    ticker.start()
+    ticker = Ticker(server, scene)
     browser = HeadlessChromium(extra_flags=("--ignore-certificate-errors",))
     try:
         browser.navigate(f"https://127.0.0.1:{server.port}/")
@@ -55,6 +78,30 @@ def test_the_page_served_over_https_streams_over_wss_and_goes_live(tmp_path: Pat
         assert "object 1" in browser.evaluate("window.exucobotViewer.sceneItems")
     finally:
         browser.close()
-        stop.set()
-        ticker.join(5)
+        ticker.stop()
+        server.stop()
+
+
+def test_the_page_turns_stale_when_frames_stop_on_an_open_connection() -> None:
+    _require_browser()
+    scene = MirrorScene("pendulum")
+    server = ViewerServer(WebViewerConfig(enable=True, port=0), _scene_text(scene), info=print,
+                          warning=print)
+    server.start()
+    ticker = Ticker(server, scene)
+    browser = HeadlessChromium()
+    try:
+        browser.navigate(f"http://127.0.0.1:{server.port}/")
+        browser.wait_until("window.exucobotViewer && window.exucobotViewer.state === 'live'",
+                           EVENT_S, "live")
+        ticker.running.clear()  # vr_sync hangs: no frame, the socket stays open
+        text = browser.wait_until("window.exucobotViewer.state === 'stale' && "
+                                  "window.exucobotViewer.statusText", EVENT_S, "stale")
+        assert "no frame from vr_sync for" in text, text
+        assert server.clients == 1  # the connection was not what ended
+        ticker.running.set()
+        browser.wait_until("window.exucobotViewer.state === 'live'", EVENT_S, "live again")
+    finally:
+        browser.close()
+        ticker.stop()
         server.stop()
