@@ -1,13 +1,18 @@
 """Registration: the headset's space (WebXR ``local-floor``) ↔ the robot base, from one touch.
 
 Replaces the thesis's measured ``HHC_POS_IN_VR_FRAME``: the user touches the knob on the flange
-with the controller, holding it level and pointing along the robot base's +x axis (away from
-the robot), and presses the trigger. The page sends the controller's grip pose in its XR space;
-with the end effector's position in the robot base frame at that moment:
+with the controller's tip, standing in front of the robot and holding the controller level,
+pointing at the robot (along the robot base's −x axis), and presses the trigger (or pinches
+the knob with a tracked hand). The page sends the tip's pose (the target ray; a hand: the
+point between thumb and index tips with the palm's orientation) in its XR space; with the end
+effector's position in the robot base frame at that moment:
 
 * the base's z axis is the XR space's up (+y; both spaces are levelled by gravity),
-* the base's x axis is the controller's pointing direction (its −z), projected on the floor,
-* the base's origin follows from the touch: ``p_xr(base) = p_xr(touch) − R_xr_base · p_base(EE)``.
+* the base's x axis is against the controller's pointing direction (its −z) on the floor,
+* the knob's centre is the tip moved on by the knob's radius along the pointing direction (the
+  tip touches the knob's surface from the +x side); a pinch holds the knob: its centre is the
+  pinch,
+* the base's origin follows: ``p_xr(base) = p_xr(knob) − R_xr_base · p_base(EE)``.
 
 Refused with the reason (:class:`RegistrationError`): no end-effector position yet, a knob
 farther than ``max_distance_m`` (2 m) from the robot base (not the robot's workspace: a wrong
@@ -32,6 +37,8 @@ from exucobot_vr.tracking.rigid_transform import RigidTransform
 
 MAX_DISTANCE_M = 2.0
 """A knob farther than this from the robot base is not in the robot's workspace."""
+KNOB_RADIUS_M = 0.035
+"""The knob on the flange (thesis §6.2: a 70 mm sphere)."""
 MIN_LEVEL = 0.5
 """The controller's pointing direction must have at least this much of its length on the floor
 (within 60° of horizontal) to give the base's x axis."""
@@ -79,8 +86,11 @@ def _xyz(values: object) -> tuple[float, float, float]:
 
 
 def register(controller_xr: RigidTransform, ee_base_m: NDArray[np.float64] | None,
-             stamp_ns: int, max_distance_m: float = MAX_DISTANCE_M) -> Registration:
-    """The registration from one touch; Raises RegistrationError with the reason."""
+             stamp_ns: int, max_distance_m: float = MAX_DISTANCE_M,
+             knob_radius_m: float = KNOB_RADIUS_M) -> Registration:
+    """The registration from one touch: ``controller_xr`` the tip's pose (XR space),
+    ``knob_radius_m`` how far the knob's centre lies beyond it (0 for a pinch). Raises
+    RegistrationError with the reason."""
     if ee_base_m is None:
         raise RegistrationError("no end-effector position yet (is the robot's pose topic "
                                 "published, ee_source pose or joint_states?)")
@@ -101,11 +111,13 @@ def register(controller_xr: RigidTransform, ee_base_m: NDArray[np.float64] | Non
         tilt_deg = math.degrees(math.acos(min(1.0, length)))
         raise RegistrationError(
             f"the controller points {tilt_deg:.0f}° out of the horizontal; hold it level "
-            "(within 60°), pointing along the robot base's +x axis")
-    x_axis = level / length
+            "(within 60°), pointing at the robot (along the robot base's -x axis)")
+    toward_robot = level / length
+    x_axis = -toward_robot
     y_axis = np.cross(UP_XR, x_axis)
     rotation = np.column_stack([x_axis, y_axis, UP_XR])  # columns: base axes in XR space
-    position = touch - rotation @ ee
+    knob_xr = touch + knob_radius_m * toward_robot
+    position = knob_xr - rotation @ ee
     return Registration(RigidTransform(rotation, position), _xyz(touch), _xyz(ee), stamp_ns)
 
 

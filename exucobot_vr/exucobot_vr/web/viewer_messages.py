@@ -16,9 +16,10 @@ Page → server:
 
 * ``shown``: ``seq`` and ``stamp_ns`` of a frame the page drew, ``shown_unix_ns`` when (its
   requestAnimationFrame / XR frame time on the wall clock): the latency figures.
-* ``registration``: ``controller``, the pose of the controller touching the knob in the XR
-  space (``local-floor``): ``{"position_m": [x, y, z], "orientation_xyzw": [x, y, z, w]}``
-  (:mod:`~exucobot_vr.web.registration`).
+* ``registration``: ``controller``, the pose of the controller's tip touching the knob in the
+  XR space (``local-floor``): ``{"position_m": [x, y, z], "orientation_xyzw": [x, y, z, w]}``,
+  and ``touch``: ``"tip"`` (a controller's tip on the knob's surface) or ``"pinch"`` (a hand
+  holding it) (:mod:`~exucobot_vr.web.registration`).
 * ``devices``: ``poses``, the tracked devices in the XR space by name (one of
   ``DEVICE_NAMES``), each a pose as above; published, registered, as ROS topics.
 
@@ -109,11 +110,16 @@ class ShownFrame:
     shown_unix_ns: int
 
 
+TOUCHES = ("tip", "pinch")
+
+
 @dataclass(frozen=True)
 class RegistrationRequest:
-    """The controller's pose (XR space) while it touches the knob."""
+    """The controller tip's pose (XR space) while it touches the knob; ``touch``: 'tip' (on the
+    knob's surface) or 'pinch' (a hand around it)."""
 
     controller_xr: RigidTransform
+    touch: str = "tip"
 
 
 @dataclass(frozen=True)
@@ -171,8 +177,12 @@ def parse_client_message(text: str | bytes) -> ClientMessage:
         raise ClientMessageError(f"unknown message type {kind!r}"[:120]
                                  + f"; the page sends one of: {', '.join(CLIENT_TYPES)}")
     if kind == "registration":
+        touch = message.get("touch", "tip")
+        if touch not in TOUCHES:
+            raise ClientMessageError(f"registration: touch {str(touch)[:20]!r} is not one of: "
+                                     f"{', '.join(TOUCHES)}")
         return RegistrationRequest(_pose_field(message.get("controller"),
-                                               "registration: controller"))
+                                               "registration: controller"), touch)
     if kind == "devices":
         poses = message.get("poses")
         if not isinstance(poses, dict) or not set(poses) <= set(DEVICE_NAMES):

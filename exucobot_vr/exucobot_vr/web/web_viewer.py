@@ -20,6 +20,7 @@ from exucobot_vr.scene.view_config import ViewConfig
 from exucobot_vr.tracking.rigid_transform import RigidTransform
 from exucobot_vr.web.frame_stream import FrameStream
 from exucobot_vr.web.registration import (
+    KNOB_RADIUS_M,
     Registration,
     RegistrationError,
     RegistrationStore,
@@ -105,7 +106,8 @@ class WebViewer:
                   ee_position_base_m: NDArray[np.float64] | None, now_ns: int) -> None:
         try:
             registration = register(request.controller_xr, ee_position_base_m, now_ns,
-                                    self._config.max_registration_distance_m)
+                                    self._config.max_registration_distance_m,
+                                    0.0 if request.touch == "pinch" else KNOB_RADIUS_M)
         except RegistrationError as exc:
             self.refused_registrations += 1
             self._warning(f"web viewer: registration from {client} refused: {exc}")

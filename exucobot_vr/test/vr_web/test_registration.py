@@ -25,26 +25,36 @@ def _yaw_xr(angle_rad: float) -> np.ndarray:
 @given(yaw=st.floats(-math.pi, math.pi), pitch=st.floats(-0.9, 0.9),
        ee=st.tuples(*[st.floats(-0.8, 0.8)] * 3),
        touch=st.tuples(*[st.floats(-3.0, 3.0)] * 3))
-def test_the_registered_base_puts_the_knob_where_it_was_touched_with_base_z_up(
+def test_the_registered_base_puts_the_knobs_centre_one_radius_beyond_the_tip_with_base_z_up(
         yaw: float, pitch: float, ee: tuple[float, float, float],
         touch: tuple[float, float, float]) -> None:
     c, s = math.cos(pitch), math.sin(pitch)
     tilt = np.array([[1.0, 0.0, 0.0], [0.0, c, -s], [0.0, s, c]])  # pitched up or down
     controller = RigidTransform(_yaw_xr(yaw) @ tilt, np.array(touch))
-    registration = register(controller, np.array(ee), stamp_ns=1)
+    registration = register(controller, np.array(ee), stamp_ns=1, knob_radius_m=0.035)
     T = registration.T_xr_robotbase
-    assert np.allclose(T.apply(np.array(ee)), touch, atol=1e-9)
-    assert np.allclose(T.rotation[:, 2], [0.0, 1.0, 0.0])  # base z is the XR space's up
     pointing = -controller.rotation[:, 2]
     level = pointing - np.array([0.0, pointing[1], 0.0])
-    assert np.allclose(T.rotation[:, 0], level / np.linalg.norm(level))  # base x: pointing
+    toward_robot = level / np.linalg.norm(level)
+    assert np.allclose(T.rotation[:, 0], -toward_robot)  # base x: against the pointing
+    assert np.allclose(T.rotation[:, 2], [0.0, 1.0, 0.0])  # base z is the XR space's up
+    assert np.allclose(T.apply(np.array(ee)), np.array(touch) + 0.035 * toward_robot,
+                       atol=1e-9)
 
 
-def test_a_controller_pointing_along_xr_minus_z_makes_that_the_base_x_axis() -> None:
+def test_a_pinch_puts_the_knobs_centre_at_the_pinch() -> None:
+    pinch = np.array([0.2, 1.0, -0.4])
+    registration = register(RigidTransform(_yaw_xr(1.0), pinch), np.array([0.4, 0.1, 0.3]),
+                            stamp_ns=1, knob_radius_m=0.0)
+    assert np.allclose(registration.T_xr_robotbase.apply(np.array([0.4, 0.1, 0.3])), pinch)
+
+
+def test_a_controller_pointing_along_xr_minus_z_makes_xr_plus_z_the_base_x_axis() -> None:
     registration = register(RigidTransform.identity(), np.array([0.5, 0.0, 0.4]), stamp_ns=1)
     assert np.allclose(registration.T_xr_robotbase.rotation,
-                       [[0, -1, 0], [0, 0, 1], [-1, 0, 0]])
-    assert np.allclose(registration.T_xr_robotbase.translation_m, [0.0, -0.4, 0.5])
+                       [[0, 1, 0], [0, 0, 1], [1, 0, 0]])
+    # the knob's centre 35 mm beyond the tip along -z: (0, 0, -0.035); the base 0.5 m behind it
+    assert np.allclose(registration.T_xr_robotbase.translation_m, [0.0, -0.4, -0.535])
 
 
 def test_a_knob_farther_than_2_m_from_the_base_is_refused_with_the_reason() -> None:

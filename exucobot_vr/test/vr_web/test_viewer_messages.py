@@ -64,8 +64,15 @@ def test_a_message_outside_the_protocol_is_refused_saying_why(text: str | bytes,
 def test_a_registration_carries_the_controllers_pose() -> None:
     request = parse_client_message(json.dumps({"type": "registration", "controller": {
         "position_m": [0.3, 1.1, -0.6], "orientation_xyzw": [0.0, 0.0, 0.0, 1.0]}}))
-    assert isinstance(request, RegistrationRequest)
+    assert isinstance(request, RegistrationRequest) and request.touch == "tip"
     assert np.allclose(request.controller_xr.translation_m, [0.3, 1.1, -0.6])
+
+
+def test_a_registration_with_an_unknown_kind_of_touch_is_refused() -> None:
+    with pytest.raises(ClientMessageError, match=r"registration: touch 'kick' is not one of: "
+                                                 r"tip, pinch"):
+        parse_client_message(json.dumps({"type": "registration", "touch": "kick", "controller": {
+            "position_m": [0, 1, 2], "orientation_xyzw": [0, 0, 0, 1]}}))
 
 
 @pytest.mark.parametrize(("controller", "message"), [

@@ -29,7 +29,7 @@ from vr_support.state_publisher import StatePublisher
 from exucobot_bridge.harness.processes import NodeProcess, Observer, start_node
 from exucobot_bridge.model import InteractiveModel
 from exucobot_vr.tracking import TrackingChain, TrackingConfig
-from exucobot_vr.web.registration import RegistrationStore
+from exucobot_vr.web.registration import KNOB_RADIUS_M, RegistrationStore
 from exucobot_vr.web.web_viewer_config import DEFAULT_BUNDLE_DIR
 
 pytestmark = pytest.mark.dds
@@ -42,7 +42,8 @@ EE_BASE_M = (0.45, 0.05, 0.40)
 TIP_XR_M = (0.3, 1.1, -0.6)
 """Where the test puts the controller's tip (its target ray's origin) in the headset's space."""
 YAW_RAD = 0.4
-"""The controller points this far from the XR space's -z, about its up axis (+y), level."""
+"""The controller points (at the robot) this far from the XR space's -z, about its up axis
+(+y), level."""
 
 
 @dataclass
@@ -189,13 +190,14 @@ def test_a_touch_of_the_knob_registers_stores_and_publishes_the_controller(
     stored = RegistrationStore(session.registration_file).load()
     assert stored is not None
     T_xr_base = stored.T_xr_robotbase
-    assert np.allclose(T_xr_base.apply(np.array(EE_BASE_M)), TIP_XR_M, atol=1e-6)
-    assert np.allclose(T_xr_base.rotation[:, 2], [0.0, 1.0, 0.0], atol=1e-6)  # base z up
     pointing = np.array([-np.sin(YAW_RAD), 0.0, -np.cos(YAW_RAD)])  # the controller's -z
-    assert np.allclose(T_xr_base.rotation[:, 0], pointing, atol=1e-6)
+    knob_xr = np.array(TIP_XR_M) + KNOB_RADIUS_M * pointing  # the tip touched its surface
+    assert np.allclose(T_xr_base.apply(np.array(EE_BASE_M)), knob_xr, atol=1e-6)
+    assert np.allclose(T_xr_base.rotation[:, 2], [0.0, 1.0, 0.0], atol=1e-6)  # base z up
+    assert np.allclose(T_xr_base.rotation[:, 0], -pointing, atol=1e-6)  # pointing at the robot
     assert json.loads(session.registration_file.read_text())["ee_base_m"] == list(EE_BASE_M)
 
-    # the registered controller, VR frame: the tip sits on the knob as the chain places it
+    # the registered controller, VR frame: its tip one knob radius before the knob's centre
     observer = session.observer
     observer.wait_for(lambda: len(observer.get("/vr/device/controller_right")) > 0, EVENT_S,
                       "a registered controller pose")
@@ -204,14 +206,15 @@ def test_a_touch_of_the_knob_registers_stores_and_publishes_the_controller(
     knob_vr = chain.ee_position_vr_m(np.array(EE_BASE_M))
     p = msg.pose.position
     assert msg.header.frame_id == "vr"
-    assert np.allclose([p.x, p.y, p.z], knob_vr, atol=1e-4), ([p.x, p.y, p.z], knob_vr)
+    gap_m = np.linalg.norm(np.array([p.x, p.y, p.z]) - knob_vr)
+    assert abs(gap_m - KNOB_RADIUS_M) < 1e-4, ([p.x, p.y, p.z], knob_vr)
     # ... and the page's world is now the headset's space: the knob drawn at the tip
     knob_world = browser.wait_until(
         "(() => { const v = window.exucobotViewer; return v.knobWorld && "
-        f"Math.hypot(v.knobWorld[0] - {TIP_XR_M[0]}, v.knobWorld[1] - {TIP_XR_M[1]}, "
-        f"v.knobWorld[2] - {TIP_XR_M[2]}) < 1e-3 && v.knobWorld; }})()", EVENT_S,
-        "the knob drawn at the controller's tip in the headset's space")
-    assert np.allclose(knob_world, TIP_XR_M, atol=1e-3)
+        f"Math.hypot(v.knobWorld[0] - {knob_xr[0]}, v.knobWorld[1] - {knob_xr[1]}, "
+        f"v.knobWorld[2] - {knob_xr[2]}) < 1e-3 && v.knobWorld; }})()", EVENT_S,
+        "the knob drawn against the controller's tip in the headset's space")
+    assert np.allclose(knob_world, knob_xr, atol=1e-3)
 
 
 def test_a_pinch_with_a_tracked_hand_registers_at_the_pinch_and_publishes_the_hand(

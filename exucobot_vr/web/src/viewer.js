@@ -151,7 +151,8 @@ function onSelectStart(event) {
   const touch = touchPose(event.frame, event.inputSource, renderer.xr.getReferenceSpace());
   if (touch) {
     exposed.registrationSent = touch;
-    stream.send({ type: "registration", controller: touch });
+    stream.send({ type: "registration", controller: touch,
+      touch: event.inputSource.hand ? "pinch" : "tip" });
   }
 }
 
