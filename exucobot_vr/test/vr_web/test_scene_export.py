@@ -60,3 +60,23 @@ def test_the_pendulum_mirror_exports_its_body_scenery_room_hand_and_knob() -> No
     poses = scene.item_poses()
     assert poses["room"] is None and poses["hand"] is None  # hidden until placed
     assert np.allclose(poses["object 1"].translation_m, [0.0, 0.0, -0.5])
+
+
+def test_the_chains_mass_points_are_posed_where_the_state_puts_them() -> None:
+    from exucobot_bridge.model import InteractiveModel
+
+    sim = InteractiveModel.load("chain")
+    sim.set_wrench([0.0, 5.0, 0.0])
+    sim.step(200)
+    scene = MirrorScene("chain", room=RoomConfig(show=False))
+    scene.apply(sim.system_state())
+    exported = export_scene(scene.graphics_items())
+    poses = scene.item_poses()
+    masses = [item["name"] for item in exported.items  # the model's, not the knob
+              if item["primitives"][0]["kind"] == "spheres" and item["name"].startswith("object")]
+    assert len(masses) >= 10
+    tip = poses[masses[-1]]  # the last mass point is the UIP (red)
+    assert tip is not None
+    assert np.allclose(tip.translation_m, sim.uip_state().position_m, atol=1e-9)
+    assert exported.items[[i["name"] for i in exported.items].index(masses[-1])][
+        "primitives"][0]["colors"] == [1.0, 0.0, 0.0, 1.0]
