@@ -314,6 +314,42 @@ def ensure_foxglove_decoder(force: bool) -> None:
     stamp.write_text(value)
 
 
+WEB_VIEWER = ROOT / "exucobot_vr" / "web"
+EMULATED_HEADSET = ROOT / "exucobot_vr" / "test" / "vr_web_browser" / "emulated_headset"
+
+
+def web_sources(directory: Path) -> list[Path]:
+    """What a built page depends on: the lock file, the build script, the page's sources."""
+    return [p for p in (directory / "package-lock.json", directory / "package.json",
+                        directory / "build.mjs", directory / "index.html") if p.is_file()] + \
+        sorted((directory / "src").glob("*.js"))
+
+
+def ensure_web_viewer(force: bool) -> None:
+    """The headset view's page (exucobot_vr/web: three.js, esbuild) and the browser tests'
+    emulated headset (iwer, for the page under test only): `npm ci` from each lock file, then
+    `npm run build` into its dist/ (vr_sync serves exucobot_vr/web/dist); again when a source
+    or a lock file changes. Without npm the step is skipped and named; vr_sync's web viewer
+    then refuses to start, naming the missing bundle, and the browser tests fail saying so."""
+    for directory, what in ((WEB_VIEWER, "web viewer (three.js)"),
+                            (EMULATED_HEADSET, "emulated headset for the tests (iwer)")):
+        stamp = directory / "dist" / ".exucobot-stamp"
+        value = digest(*web_sources(directory))
+        if not force and stamp_matches(stamp, value):
+            continue
+        npm = shutil.which("npm")
+        if npm is None:
+            log(f"{what}: npm not found; not built")
+            continue
+        log(f"{what}: npm ci and build (pinned by "
+            f"{(directory / 'package-lock.json').relative_to(ROOT)})")
+        run([npm, "ci", "--no-audit", "--no-fund", "--loglevel=error"],
+            f"installing the {what} from the npm registry", cwd=directory, quiet=True)
+        run([npm, "run", "build", "--silent"], f"building the {what}", cwd=directory,
+            quiet=True)
+        stamp.write_text(value)
+
+
 ACTIVATE_MARKER = "# exucobot: what the ros2 CLI and launch read (tools/setup_env.py)"
 ROS_ENV = ("AMENT_PREFIX_PATH", "ROS_DISTRO", "ROS_VERSION", "ROS_PYTHON_VERSION")
 
@@ -360,6 +396,7 @@ def main() -> int:
         ensure_interfaces(venv, python, args.force)
         ensure_python_packages(venv, python, args.force)
         ensure_foxglove_decoder(args.force)
+        ensure_web_viewer(args.force)
     except SetupError as exc:
         print(f"[setup] ERROR: {exc}", file=sys.stderr)
         return 1

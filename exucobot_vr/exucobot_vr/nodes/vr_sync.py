@@ -31,6 +31,7 @@ from exucobot_bridge.nodes.node_main import run_node
 from exucobot_bridge.nodes.params import declare_config, declare_str_list
 from exucobot_interfaces.msg import MbsState
 from exucobot_vr.devices import DeviceConfig, DeviceSelection, open_source
+from exucobot_vr.devices.web_source import WebDeviceSource
 from exucobot_vr.errors import (
     DeviceUnavailableError,
     RendererUnavailableError,
@@ -47,6 +48,12 @@ from exucobot_vr.scene.room_config import RoomConfig
 from exucobot_vr.scene.scene_renderer import SceneRenderer
 from exucobot_vr.scene.view_config import ViewConfig
 from exucobot_vr.tracking import RigidTransform, TrackingChain, TrackingConfig
+from exucobot_vr.web.certificate import CertificateError, ensure_certificate, server_context
+from exucobot_vr.web.registration import RegistrationError
+from exucobot_vr.web.scene_export import SceneExportError
+from exucobot_vr.web.viewer_server import WebViewerError
+from exucobot_vr.web.web_viewer import WebViewer
+from exucobot_vr.web.web_viewer_config import WebViewerConfig
 
 EE_SOURCES = ("pose", "joint_states", "none")
 MISMATCH_LOG_PERIOD_NS = 5_000_000_000
@@ -89,6 +96,7 @@ class VrSync(Node):
             "static_serials": tuple(declare_str_list(self, "devices.static_serials", [])),
             "static_poses": tuple(self._double_list("devices.static_poses")),
         })
+        self.web = declare_config(self, "web", WebViewerConfig)
         qos = requested_state_qos(state_rate_hz, deadline_periods, lease_s)
         self.clock: FrameClock[SystemStateArrays] = FrameClock(FrameClockConfig.at_fps(
             self.tracking.vr_fps, stale_after_s, apply_on_arrival))
@@ -99,6 +107,9 @@ class VrSync(Node):
             raise StartupError(f"parameter model={self.model!r}: {exc}") from exc
         self.chain = TrackingChain(self.tracking, self.scene.rotation_base_mbs)
         self.selection = DeviceSelection(self.devices.hhc_serial, self.devices.hand_tracker_serial)
+        if self.devices.source == "web" and not self.web.enable:
+            raise StartupError("devices.source:=web takes the devices of the headset view: it "
+                               "needs web.enable:=true")
         try:
             self.source = open_source(self.devices, self.get_logger().warning)
         except DeviceUnavailableError as exc:
@@ -111,6 +122,10 @@ class VrSync(Node):
                 self.renderer.start()
             except RendererUnavailableError as exc:
                 raise StartupError(str(exc)) from exc
+        self.web_viewer: WebViewer | None = None
+        self._device_publishers: dict[str, Any] = {}
+        if self.web.enable:
+            self.web_viewer = self._start_web_viewer()
         self.kinematics: Any = None
         if self.ee_source == "joint_states":
             from exucobot_bridge.kinematics.panda_kinematics import PandaKinematics
@@ -118,6 +133,7 @@ class VrSync(Node):
 
         self._ee_position_base_m: np.ndarray | None = None
         self._T_mbs_vr: RigidTransform | None = None
+        self._T_vr_mbs: RigidTransform | None = None
         self._counts = {"deadline_missed": 0, "liveliness_lost": 0, "mismatched": 0,
                         "incompatible_qos": 0, "received": 0}
         self._mismatch_log = LogThrottle(MISMATCH_LOG_PERIOD_NS)
@@ -223,6 +239,46 @@ class VrSync(Node):
                 self.renderer.set_stale(change.stale, change.text)
         if self.renderer is not None:
             self.renderer.frame()
+        if self.web_viewer is not None:
+            self.web_viewer.frame(frame, self._T_vr_mbs, self.chain.T_vr_robotbase)
+            devices = self.web_viewer.handle_requests(self._ee_position_base_m,
+                                                      self.chain.T_vr_robotbase, now_ns)
+            for name, T_vr_device in devices.items():
+                self._device_publisher(name).publish(conv.pose_to_msg(T_vr_device, now_ns, "vr"))
+            if isinstance(self.source, WebDeviceSource):
+                self.source.update(devices, now_ns)
+
+    def _device_publisher(self, name: str) -> Any:
+        """The registered device's topic (PoseStamped, VR frame), created when first seen."""
+        publisher = self._device_publishers.get(name)
+        if publisher is None:
+            topic = f"{self.web.device_topic_prefix}{name}"
+            publisher = self.create_publisher(PoseStamped, topic, QoSProfile(depth=10))
+            self._device_publishers[name] = publisher
+            self.get_logger().info(f"web viewer: publishing the registered {name} on {topic}")
+        return publisher
+
+    def _start_web_viewer(self) -> WebViewer:
+        logger = self.get_logger()
+        try:
+            tls = None
+            if self.web.https:
+                cert, key = ensure_certificate(self.web.certificate_path, self.web.host)
+                tls = server_context(cert, key)
+                logger.info(f"web viewer: HTTPS with the certificate {cert} (accept it once in "
+                            "the headset's browser)")
+            viewer = WebViewer(self.web, self.scene, self.view, info=logger.info,
+                               warning=logger.warning, tls=tls)
+            viewer.start()
+        except (WebViewerError, SceneExportError, RegistrationError, CertificateError) as exc:
+            raise StartupError(str(exc)) from exc
+        stored = viewer.registration
+        logger.info(f"web viewer: serving {viewer.url} ({viewer.description}; clients from "
+                    f"{self.web.client_range.describe()}); registration: "
+                    + ("none yet" if stored is None else
+                       f"robot base at {np.round(stored.T_xr_robotbase.translation_m, 4).tolist()}"
+                       f" m in the headset's space, from {self.web.registration_path}"))
+        return viewer
 
     def _fits(self, msg: MbsState, state: SystemStateArrays) -> bool:
         """True if a received state fits the local model; a refusal is counted and logged."""
@@ -296,6 +352,7 @@ class VrSync(Node):
                 return
             T_vr_mbs = self.chain.mbs_placement(ee, self.scene.uip_position_mbs_m())
             self._T_mbs_vr = T_vr_mbs.inverse()
+            self._T_vr_mbs = T_vr_mbs
             self.scene.place_room(self._T_mbs_vr @ self.chain.T_vr_room)
             self.get_logger().info(
                 f"placed the model: MBS origin at "
@@ -314,14 +371,22 @@ class VrSync(Node):
                 "other_stream": gate.other_stream,
                 "applied": self.scene.applied_states, "frames": frames.frames,
                 "missed_frames": frames.missed_frames, "skipped_states": frames.skipped_states,
-                "remote_model": self.remote_model}
+                "remote_model": self.remote_model,
+                **({"web": self.web_viewer.counters()} if self.web_viewer is not None else {})}
 
     def _log_summary(self) -> None:
         self.get_logger().info(f"vr_sync: {self.counters()}")
 
     def close(self) -> None:
+        if self.web_viewer is not None:
+            self.web_viewer.close()
         if self._frame_log_path is not None:
-            self.clock.log.write(self._frame_log_path, self.counters())
+            extra: dict[str, object] = {}
+            if self.web_viewer is not None:
+                extra = {"web_shown": self.web_viewer.shown_ns(),
+                         "web_clients": [vars(s) for s in self.web_viewer.server.client_stats()],
+                         "web_closed_ns": time.time_ns()}
+            self.clock.log.write(self._frame_log_path, {**self.counters(), **extra})
         if self.renderer is not None:
             if self._snapshot_path is not None:
                 try:
