@@ -103,8 +103,11 @@ class ControlLoop:
 
     # ------------------------------------------------------------------------------------------
     def _new_streamer(self) -> Streamer:
+        # samples are admitted against the robot's own limits: one livelier than the envelope
+        # is followed within it (over_limit_policy), not dropped
         return Streamer(self.config.streamer, envelope_profile(self.config),
-                        start_position_base_m=self.state.position_base_m)
+                        start_position_base_m=self.state.position_base_m,
+                        admission_profile=robot_limits(self.config))
 
     @property
     def published_wrench_base(self) -> np.ndarray:

@@ -126,6 +126,31 @@ def test_a_three_axis_model_decays_at_its_predicted_log_decrement_on_every_axis(
                                                                              rel=0.05), name
 
 
+STIFF_SPRING = {"mass_kg": 1.0, "stiffness_x_n_m": 200.0, "stiffness_y_n_m": 200.0,
+                "stiffness_z_n_m": 200.0, "damping_x_ns_m": 2.0, "damping_y_ns_m": 2.0,
+                "damping_z_ns_m": 2.0}
+"""A model livelier than the envelope (issue 13): 2.25 Hz, a 4 N push asks about 4 m/s²."""
+
+
+@pytest.mark.parametrize("axis", [0, 2])
+def test_a_model_livelier_than_the_envelope_is_followed_within_it_and_rejoined(axis) -> None:
+    force = [0.0, 0.0, 0.0]
+    force[axis] = 4.0
+    loop = Scenario().loop
+    r = run(Scenario(duration_s=6.0, model="mass_spring_damper", model_params=STIFF_SPRING,
+                     push=ScriptedPush((force[0], force[1], force[2]), 0.5, 0.3)))
+    assert_inside_the_envelope(r, loop)  # and no robot error
+    assert r.counters["rejected"] == 0  # admitted against the robot's limits, none dropped
+    assert r.counters["clamps"] > 0  # it does ask for more than the envelope
+    # back on the reference: in the last second the robot is off by no more than the mock's
+    # velocity lag times the speed (and a tenth of a millimetre)
+    last = r.t_s > r.t_s[-1] - 1.0
+    speed = np.linalg.norm(np.diff(r.reference_base_m[last], axis=0), axis=1) / 1e-3
+    offset = np.linalg.norm(r.reference_base_m[last] - r.measured_base_m[last], axis=1)
+    lag_s = MockPandaConfig().velocity_lag_s
+    assert offset.max() <= lag_s * speed.max() + 1e-4, (offset.max(), speed.max())
+
+
 def test_the_same_scenario_is_bit_identical_and_another_seed_is_not() -> None:
     lossy = replace(THESIS_NETWORK, loss_probability=0.05)
     scenario = Scenario(duration_s=2.0, seed=7, push=ScriptedPush((5.0, 0.0, 0.0), 0.3, 0.3),
