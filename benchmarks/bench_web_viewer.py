@@ -23,14 +23,12 @@ as a figure. Writes benchmarks/results/web_viewer.json.
 from __future__ import annotations
 
 import argparse
-import base64
 import contextlib
 import json
 import os
 import re
 import shutil
 import signal
-import socket
 import subprocess
 import sys
 import tempfile
@@ -61,22 +59,6 @@ def cpu_s(pid: int) -> float:
     return (int(fields[11]) + int(fields[12])) / CLOCK_TICKS
 
 
-def stalled_client(port: int) -> socket.socket:
-    """A WebSocket client that completes the handshake and never reads."""
-    sock = socket.create_connection(("127.0.0.1", port), timeout=30)
-    sock.setsockopt(socket.SOL_SOCKET, socket.SO_RCVBUF, 4096)
-    key = base64.b64encode(os.urandom(16)).decode()
-    sock.sendall((f"GET /ws HTTP/1.1\r\nHost: 127.0.0.1:{port}\r\nUpgrade: websocket\r\n"
-                  f"Connection: Upgrade\r\nSec-WebSocket-Key: {key}\r\n"
-                  "Sec-WebSocket-Version: 13\r\n\r\n").encode())
-    reply = b""
-    while b"\r\n\r\n" not in reply:
-        reply += sock.recv(1)
-    if b" 101 " not in reply:
-        raise RuntimeError(f"the stalled client's handshake failed: {reply[:80]!r}")
-    return sock
-
-
 def wait_log(path: Path, pattern: str, timeout_s: float, proc: subprocess.Popen[bytes]) -> str:
     deadline = time.monotonic() + timeout_s
     while time.monotonic() < deadline:
@@ -93,6 +75,7 @@ def wait_log(path: Path, pattern: str, timeout_s: float, proc: subprocess.Popen[
 def run_session(name: str, pages: int, stalled: bool, duration_s: float, work: Path,
                 states: list[object]) -> dict[str, object]:
     from vr_support.chromium import HeadlessChromium
+    from vr_support.stalled_client import stalled_client
     from vr_support.state_publisher import StatePublisher
 
     tag = name.replace(" ", "_").replace("+", "and")

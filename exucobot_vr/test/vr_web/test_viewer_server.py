@@ -5,10 +5,8 @@ another client receives every newest frame."""
 
 from __future__ import annotations
 
-import base64
 import contextlib
 import json
-import os
 import socket
 import time
 import urllib.error
@@ -17,6 +15,7 @@ from collections.abc import Iterator
 from pathlib import Path
 
 import pytest
+from vr_support.stalled_client import stalled_client
 from websockets.exceptions import ConnectionClosed
 from websockets.sync.client import ClientConnection, connect
 
@@ -161,24 +160,9 @@ def test_a_client_sending_too_many_messages_is_dropped_with_a_log_line(served) -
                        "240 messages/s")
 
 
-def _stalled_client(port: int) -> socket.socket:
-    """A WebSocket client that completes the handshake and then never reads."""
-    sock = socket.create_connection(("127.0.0.1", port), timeout=WAIT_S)
-    sock.setsockopt(socket.SOL_SOCKET, socket.SO_RCVBUF, 4096)
-    key = base64.b64encode(os.urandom(16)).decode()
-    sock.sendall((f"GET /ws HTTP/1.1\r\nHost: 127.0.0.1:{port}\r\nUpgrade: websocket\r\n"
-                  f"Connection: Upgrade\r\nSec-WebSocket-Key: {key}\r\n"
-                  "Sec-WebSocket-Version: 13\r\n\r\n").encode())
-    reply = b""
-    while b"\r\n\r\n" not in reply:
-        reply += sock.recv(1)
-    assert b" 101 " in reply, reply
-    return sock
-
-
 def test_a_stalled_client_gets_frames_dropped_and_never_holds_up_another(served) -> None:
     server, _ = served
-    stalled = _stalled_client(server.port)
+    stalled = stalled_client(server.port, WAIT_S)
     try:
         with _client(server) as fast:
             padding = "p" * 50_000  # a few frames fill the stalled client's buffers
