@@ -13,7 +13,7 @@ franka_bridge:
     auto_recover: false
     streamer:
       target_fill: 4          # 20 ms at 200 Hz; 3 (the thesis value) underran under load here
-      hold_timeout_s: 0.1
+      hold_timeout_s: 0.05
       resume_policy: catch_up
       drift_policy: reference
       interpolation: quintic

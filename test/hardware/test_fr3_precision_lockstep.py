@@ -24,7 +24,7 @@ from exucobot_bridge.harness.fr3_lockstep import fr3_lockstep
 from exucobot_bridge.harness.franky_sim_server import FrankySim, next_loopback_address
 from exucobot_bridge.harness.scenario import Scenario
 from exucobot_bridge.harness.system_sim import run
-from exucobot_bridge.loop.loop_config import ScriptedPush, envelope_profile
+from exucobot_bridge.loop.loop_config import ScriptedPush, envelope_profile, robot_limits
 from exucobot_bridge.robot.backend import CONTROL_PERIOD_NS
 from exucobot_bridge.robot.franka_config import FrankaConfig
 from exucobot_bridge.trajectory.delay_policy import stop_time_bound_s
@@ -55,6 +55,17 @@ JERK_BOUND = ENVELOPE.translation_jerk_m_s3 * (1.0 + 1e-6)
 # the per-axis limits of the streamer's ramp planner (Ruckig at ruckig_fraction/√3 of them)
 RAMP_ACCELERATION = STREAMER.ruckig_fraction / np.sqrt(3) * ENVELOPE.translation_acceleration_m_s2
 RAMP_JERK = STREAMER.ruckig_fraction / np.sqrt(3) * ENVELOPE.translation_jerk_m_s3
+
+
+def _stop_bounds(budget_m_s2: float) -> tuple[float, float]:
+    """(the stop ramp's per-axis acceleration along y, m/s²; the bound on the commanded
+    acceleration norm during the stop, m/s²) for a stop that braked with `budget_m_s2` (the
+    FR3's joint limits at its configuration; 0: within the envelope). Along y the ramp gives
+    y all but a 1e-3 share of the budget. The budget must beat the envelope here: along y the
+    joint limits allow several times its 1.5 m/s², never more than the FR3's Cartesian 9."""
+    assert ENVELOPE.translation_acceleration_m_s2 < budget_m_s2 \
+        <= robot_limits(CONFIG).translation_acceleration_m_s2, budget_m_s2
+    return max(RAMP_ACCELERATION, 0.999 * budget_m_s2), budget_m_s2 * (1.0 + 1e-6)
 
 
 @pytest.fixture(scope="module")
@@ -116,14 +127,17 @@ def test_reference_stall_holds_the_last_velocity_then_ramps_to_rest_within_the_l
         lockstep_sim: FrankySim) -> None:
     """The stream stops at 0.5 s, where the reference moves fastest (94 mm/s): the loop plays
     the buffered samples, holds the last velocity for exactly hold_timeout_s, then ramps to
-    zero as fast as the ramp planner's limits allow and no faster than the envelope; the end
-    effector runs on no further than that and then stands still."""
+    zero as fast as the FR3's joint limits at that configuration allow (the stop budget,
+    kinematics/stop_budget.py: along y several times the envelope) -- libfranka judges every
+    command; the end effector runs on no further than that and then stands still."""
     with fr3_lockstep(sim=lockstep_sim) as run:
         loop = LockstepLoop(run, CONFIG)
         trace = play(loop, lambda t: None if t > 0.5 else
                      np.array([0.0, 0.03 * (1.0 - np.cos(np.pi * t)), 0.0]), after_s=0.8,
                      finish=False)
+        budget = loop.loop.streamer.stats.last_stop_acceleration_m_s2
         loop.finish()
+    ramp_acceleration, acceleration_bound = _stop_bounds(budget)
     a = trace.arrays()
     t, tw, fk, state = a["t_s"], a["twist_base"], a["fk_base_m"], a["state"]
     last_sample_s = a["sent_s"][-1]  # robot time the last sample arrived
@@ -142,14 +156,14 @@ def test_reference_stall_holds_the_last_velocity_then_ramps_to_rest_within_the_l
     assert np.abs(held - held[0]).max() <= STREAMER.max_drift_correction_m_s
     assert ramp_s - hold_s == pytest.approx(STREAMER.hold_timeout_s, abs=1.5e-3)
     # ... then a time-optimal ramp within the planner's limits (two ticks of discretisation)
-    assert rest_s - ramp_s <= stop_time_bound_s(speed, RAMP_ACCELERATION, RAMP_JERK) + 2e-3
+    assert rest_s - ramp_s <= stop_time_bound_s(speed, ramp_acceleration, RAMP_JERK) + 2e-3
     assert np.all(zero[t >= rest_s][:700]), "the command left zero again"
     acc_n, jerk_n = accelerations(trace)
     after = t[1:] > last_sample_s
-    assert acc_n[after].max() <= ACCELERATION_BOUND
+    assert acc_n[after].max() <= acceleration_bound
     assert jerk_n[after[1:]].max() <= JERK_BOUND
     overrun_bound = (speed * ((STREAMER.target_fill + 1) * SAMPLE_PERIOD_S
-                              + STREAMER.hold_timeout_s) + speed**2 / (2 * RAMP_ACCELERATION)
+                              + STREAMER.hold_timeout_s) + speed**2 / (2 * ramp_acceleration)
                      + FRANKY_SIM_TRAVEL_LOSS * 0.03 + FRANKY_SIM_SAG_M)
     rest = fk[t > rest_s + 0.2]
     overrun = float(np.linalg.norm(rest[-1] - a["sent_base_m"][-1]))
@@ -216,14 +230,16 @@ def test_stop_request_at_full_speed_ramps_to_rest_within_the_limits_and_ends_wit
         speed = float(np.abs(trace.twist_base[-1][:3]).max())
         loop.finish()
         assert loop.loop.finished
+        budget = loop.loop.streamer.stats.last_stop_acceleration_m_s2
         final = run.backend.state
     assert speed > 0.08, f"stopped at {speed * 1e3:.0f} mm/s, not at full speed"
+    ramp_acceleration, acceleration_bound = _stop_bounds(budget)
     acc_n, jerk_n = accelerations(trace)
-    assert acc_n[stop_tick - 1:].max() <= ACCELERATION_BOUND
+    assert acc_n[stop_tick - 1:].max() <= acceleration_bound
     assert jerk_n[stop_tick - 2:].max() <= JERK_BOUND
     assert np.all(trace.twist_base[-1] == 0.0)
     ramp_s = (len(trace.t_s) - stop_tick) * 1e-3
-    assert ramp_s <= stop_time_bound_s(speed, RAMP_ACCELERATION, RAMP_JERK) + 2e-3
+    assert ramp_s <= stop_time_bound_s(speed, ramp_acceleration, RAMP_JERK) + 2e-3
     assert final.robot_mode == "idle" and final.error is None
     assert trace.counters["errors"] == 0 and trace.last_error == ""
     log = lockstep_sim.log()

@@ -18,12 +18,14 @@ from __future__ import annotations
 
 import os
 import time
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 from typing import cast
 
 import numpy as np
 
 from exucobot_bridge.effort.inertia_compensation import InertiaCompensation
+from exucobot_bridge.kinematics.panda_kinematics import PandaKinematics
+from exucobot_bridge.kinematics.stop_budget import JointLimitedStop
 from exucobot_bridge.loop import loop_layout as L
 from exucobot_bridge.loop.loop_config import LoopConfig, envelope_profile, robot_limits
 from exucobot_bridge.loop.loop_layout import LoopChannels
@@ -95,6 +97,10 @@ class ControlLoop:
         self._watchdog = TrackingWatchdog(config.tracking_error_bound_m)
         self._tracking_fault: TrackingExceeded | None = None
         self._tracking_recover_requested = False
+        limits = robot_limits(config)
+        self._stop_budget = (JointLimitedStop(PandaKinematics(config.mock.ee_offset_m, limits),
+                                              limits, config.stop_joint_margin)
+                             if config.stop_joint_margin > 0.0 else None)
         self.state: RobotState = backend.start()
         self._push_t0_ns: int | None = None  # robot time of the first reference sample
         self.streamer = self._new_streamer()
@@ -107,7 +113,16 @@ class ControlLoop:
         # is followed within it (over_limit_policy), not dropped
         return Streamer(self.config.streamer, envelope_profile(self.config),
                         start_position_base_m=self.state.position_base_m,
-                        admission_profile=robot_limits(self.config))
+                        admission_profile=robot_limits(self.config),
+                        stop_acceleration=None if self._stop_budget is None
+                        else self._stop_acceleration)
+
+    def _stop_acceleration(self, velocity_base_m_s: Sequence[float],
+                           shares: Sequence[float]) -> float:
+        """A stop's braking budget at the measured joints of this tick (streamer callback)."""
+        assert self._stop_budget is not None
+        return self._stop_budget.acceleration_m_s2(self.state.q_rad, self.state.dq_rad_s,
+                                                   velocity_base_m_s, shares)
 
     @property
     def published_wrench_base(self) -> np.ndarray:

@@ -84,6 +84,13 @@ class LoopConfig:
     reports `tracking_error_exceeded`; recovered like a robot error (recover service, or
     `auto_recover`).
 
+    stop_joint_margin: a stop (stall of the references, a requested stop, a tracking fault)
+    brakes as hard as the joint acceleration limits allow at the configuration where it
+    begins, times this margin (kinematics/stop_budget.py), when that is more than the
+    envelope's; 0 brakes within the envelope. The margin covers the configuration's change
+    during the stop and the robot's own inverse kinematics (the budget maps through the Panda
+    model's pseudo-inverse at the knob, `mock.ee_offset_m`).
+
     inertia_compensation: the apparent EE mass removed from the published wrench with the
     measured EE acceleration (effort/inertia_compensation.py). Without it an unmodelled mass
     about twice the simulated one makes the haptic loop oscillate (docs/stability.md)."""
@@ -103,6 +110,7 @@ class LoopConfig:
     envelope_velocity_m_s: float = 0.5
     envelope_acceleration_m_s2: float = 1.5
     envelope_jerk_m_s3: float = 750.0
+    stop_joint_margin: float = 0.9
     inertia_compensation: InertiaCompensationConfig = field(
         default_factory=InertiaCompensationConfig)
     loop_nice: int = -10
@@ -124,6 +132,9 @@ class LoopConfig:
             value = getattr(self, name)
             if not math.isfinite(value) or value <= 0.0:
                 raise ConfigError(f"{name}={value!r} must be a positive number")
+        if not (math.isfinite(self.stop_joint_margin) and 0.0 <= self.stop_joint_margin <= 1.0):
+            raise ConfigError(f"stop_joint_margin={self.stop_joint_margin!r} must be in [0, 1] "
+                              "(a fraction of the joint acceleration limits; 0: the envelope)")
         if not math.isfinite(self.tracking_error_bound_m) or self.tracking_error_bound_m <= 0.0:
             raise ConfigError(f"tracking_error_bound_m={self.tracking_error_bound_m!r} must be a "
                               "positive distance in metres")

@@ -158,19 +158,26 @@ class RuckigPlanner:
         finally:
             inp.synchronization = Synchronization.Time
 
-    def ramp_to_zero(self, current: Sequence[float]) -> RuckigSegment | None:
+    def ramp_to_zero(self, current: Sequence[float],
+                     norm_acceleration_m_s2: float | None = None) -> RuckigSegment | None:
         """Velocity-interface plan from state `current` to rest (zero velocity, acceleration):
-        along the direction of motion with the whole norm budget (module docstring), else --
-        no motion, or an acceleration that budget cannot hold -- within the isotropic split."""
+        along the direction of motion with the whole norm budget (module docstring) -- this
+        planner's, or `norm_acceleration_m_s2` (a stop budget computed for this configuration,
+        kinematics/stop_budget.py) -- else (no motion, or an acceleration that budget cannot
+        hold) within the isotropic split of this planner's limits."""
         inp = self._start(current)
         inp.control_interface = ControlInterface.Velocity
         inp.target_velocity = [0.0, 0.0, 0.0]
         inp.target_acceleration = [0.0, 0.0, 0.0]
         inp.minimum_duration = None
-        weights = self._stop_weights(current[3:6], current[6:9])
+        # the shares are this planner's (a larger budget leaves the current acceleration
+        # within them too): the ones a stop budget was computed for
+        weights = self.stop_shares(current[3:6], current[6:9])
+        amax = self.norm_acceleration if norm_acceleration_m_s2 is None \
+            else max(norm_acceleration_m_s2, self.norm_acceleration)
         if weights is None:
             return self._calculate(inp)
-        inp.max_acceleration = [self.norm_acceleration * w for w in weights]
+        inp.max_acceleration = [amax * w for w in weights]
         inp.max_jerk = [self.norm_jerk * w for w in weights]
         try:
             return self._calculate(inp)
@@ -178,10 +185,11 @@ class RuckigPlanner:
             inp.max_acceleration = [self.max_acceleration] * 3
             inp.max_jerk = [self.max_jerk] * 3
 
-    def _stop_weights(self, velocity: Sequence[float],
-                      acceleration: Sequence[float]) -> list[float] | None:
+    def stop_shares(self, velocity: Sequence[float],
+                    acceleration: Sequence[float]) -> list[float] | None:
         """Unit weights w (Σ w² = 1) along |velocity| that leave every axis' current
-        acceleration within its share; None when there is no motion or no such split."""
+        acceleration within its share of this planner's norm budget; None when there is no
+        motion or no such split."""
         speed = math.sqrt(sum(v * v for v in velocity))
         if speed < 1e-9:
             return None

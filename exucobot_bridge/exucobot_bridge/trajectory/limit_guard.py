@@ -7,13 +7,17 @@ acceleration a_k for v_k = v_{k-1} + a_k·dt that satisfies
 
     |a_k - a_{k-1}| ≤ J·dt                         (jerk)
     |a_k| ≤ A                                        (acceleration)
-    |v_k| + |a_k|²/(2J) + |a_k|·dt ≤ V               (velocity, with room to brake)
+    max(|v_k|, |v_k + a_k·|a_k|/(2J)|) + |a_k|·dt ≤ V    (velocity, with room to brake)
 
-The last line is a viability condition: from any state that satisfies it, reducing |a| by J·dt
-per tick keeps it satisfied, so the guard can never run into a state where all next commands
-violate a limit. The sets are convex; the guard clips the wanted acceleration to the jerk ball,
-projects it into the acceleration ball (non-expansive, so the jerk bound still holds) and, if the
-velocity condition fails, bisects towards the braking acceleration. Limits are scaled by
+The last line is a viability condition: bringing a_k to zero at the jerk limit moves the
+velocity along the segment from v_k to v_k + a_k·|a_k|/(2J), whose norm is largest at an end;
+from any state that satisfies it, reducing |a| by J·dt per tick keeps it satisfied, so the
+guard can never run into a state where all next commands violate a limit. (A braking
+acceleration, against v, costs no velocity room: the looser |v_k| + |a_k|²/(2J) held a stop
+from top speed back at its start.) The guard clips the wanted acceleration to the jerk ball,
+projects it into the acceleration ball (non-expansive, so the jerk bound still holds) and, if
+the velocity condition fails, bisects towards the braking acceleration (|a_{k-1}| reduced by
+J·dt, which always satisfies it). Limits are scaled by
 `limit_scale` (< 1) to keep a margin for rounding and for the robot's own filtering.
 
 Every tick where the command differs from the wish is counted as a clamp.
@@ -52,6 +56,7 @@ class LimitGuard:
             s * profile.translation_acceleration_m_s2,
             s * profile.translation_jerk_m_s3,
         )
+        self._nominal_translation = self._translation
         self._rotation = (
             s * profile.rotation_velocity_rad_s,
             s * profile.rotation_acceleration_rad_s2,
@@ -68,6 +73,27 @@ class LimitGuard:
         """Forget the previous command (robot at rest); counters are kept."""
         self.command = [0.0] * 6
         self.acceleration = [0.0] * 6
+
+    def widen_translation_acceleration(self, acceleration_m_s2: float) -> None:
+        """Let the translation acceleration norm reach `acceleration_m_s2` (never less than
+        the profile's): for a stop planned within the joint limits of the present
+        configuration (kinematics/stop_budget.py), which may brake harder than the envelope.
+        Jerk and velocity limits stay."""
+        V, A, J = self._nominal_translation
+        self._translation = (V, max(A, acceleration_m_s2), J)
+
+    def narrow_translation_acceleration(self) -> bool:
+        """Back towards the profile's acceleration limit after a widened stop: the limit
+        becomes the present acceleration norm (it can only shrink, at the jerk limit) until
+        that is within the profile's. True once it is back."""
+        V, A, J = self._nominal_translation
+        a = self.acceleration
+        norm = math.sqrt(a[0] * a[0] + a[1] * a[1] + a[2] * a[2])
+        if norm <= A:
+            self._translation = self._nominal_translation
+            return True
+        self._translation = (V, min(norm, self._translation[1]), J)
+        return False
 
     def limit(
         self,
@@ -146,9 +172,16 @@ class LimitGuard:
 def _velocity_margin(
     px: float, py: float, pz: float, ax: float, ay: float, az: float, dt: float, J: float
 ) -> float:
+    """The largest speed reachable from the next command if its acceleration is then brought
+    to zero at the jerk limit, plus one tick of it: the velocity moves along the segment from
+    v to v + a·|a|/(2J), and a norm is largest at one of a segment's ends."""
     vx, vy, vz = px + ax * dt, py + ay * dt, pz + az * dt
     a2 = ax * ax + ay * ay + az * az
-    return math.sqrt(vx * vx + vy * vy + vz * vz) + a2 / (2.0 * J) + math.sqrt(a2) * dt
+    a = math.sqrt(a2)
+    k = a / (2.0 * J)
+    ex, ey, ez = vx + ax * k, vy + ay * k, vz + az * k
+    return max(math.sqrt(vx * vx + vy * vy + vz * vz),
+               math.sqrt(ex * ex + ey * ey + ez * ez)) + a * dt
 
 
 def backward_euler_peaks(

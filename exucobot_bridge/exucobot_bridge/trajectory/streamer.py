@@ -30,7 +30,7 @@ at about target_fill sample periods after any stall, underrun or burst (docs/sta
 from __future__ import annotations
 
 import math
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 
 import numpy as np
 
@@ -79,11 +79,21 @@ def _state_of(sample: ReferenceSample) -> list[float]:
     return [*sample.position_base_m, *sample.velocity_base_m_s, *sample.acceleration_base_m_s2]
 
 
+StopAcceleration = Callable[[Sequence[float], Sequence[float]], float]
+"""(velocity_base_m_s, per-axis shares) → the norm acceleration budget a stop may brake with
+from there, m/s² (kinematics/stop_budget.py, bound to the measured joints); ≤ 0: none."""
+
+
 class Streamer:
     """Turns reference samples into one feasible Cartesian twist per tick.
 
     start_position_base_m: (3,) current end-effector position (m, base frame); the robot is
     assumed at rest. `tick` returns the same `TickOutput` instance every call (overwritten).
+    admission_profile: the limits samples are admitted against (default `profile`).
+    stop_acceleration: when given, a stop ramp (hold timeout, `request_stop`) brakes with the
+    budget it returns for the present configuration instead of `ruckig_fraction` of the
+    profile's acceleration, and the guard lets that through for the ramp (then narrows back at
+    the jerk limit). None: stops within the profile.
     """
 
     def __init__(
@@ -92,6 +102,7 @@ class Streamer:
         profile: LimitProfile,
         start_position_base_m: Sequence[float] | np.ndarray,
         admission_profile: LimitProfile | None = None,
+        stop_acceleration: StopAcceleration | None = None,
     ) -> None:
         self.config = config
         self.profile = profile
@@ -123,6 +134,9 @@ class Streamer:
         self._tracker = (ReferenceTracker(profile, c.tick_s, c.tracking_fraction)
                          if c.over_limit_policy == "track" else None)
         self._planner = RuckigPlanner(profile, c.ruckig_fraction)
+        self._stop_acceleration = stop_acceleration
+        self._guard_widened = False
+        self._last_stop_budget = 0.0  # m/s², of the last widened stop
         self._blender = RuckigPlanner(profile, c.blend_fraction)
         self._blend: Segment | None = None
         self._blend_t_s = 0.0
@@ -216,6 +230,8 @@ class Streamer:
         if self._state is WAITING_FOR_FILL and len(self._buffer) >= self._target_fill:
             self._start_playout()
         state = self._state
+        if self._guard_widened and state is not RAMPING_DOWN:
+            self._guard_widened = not self._guard.narrow_translation_acceleration()
         vx, vy, vz = self._wish_into(self._ref, state)
         tracker = self._tracker
         if tracker is not None and tracker.active:
@@ -547,11 +563,29 @@ class Streamer:
     def _start_ramp(self) -> None:
         g = self._guard
         current = [*self._cmd_position, *g.command[0:3], *g.acceleration[0:3]]
-        plan = self._planner.ramp_to_zero(current)
+        budget = self._stop_budget(current)
+        plan = self._planner.ramp_to_zero(current, budget)
+        if budget is not None and plan is not None:
+            g.widen_translation_acceleration(budget)
+            self._guard_widened = True
+            self._last_stop_budget = budget
+        else:
+            self._last_stop_budget = 0.0
         self._blend = None  # the ramp starts from the commanded state, blend included
         self._state = RAMPING_DOWN
         self._segment = plan if plan is not None else HoldSegment(current[0:3], (0, 0, 0), 0.0)
         self._segment_t_s = 0.0
+
+    def _stop_budget(self, current: list[float]) -> float | None:
+        """The stop's norm acceleration for this configuration (`stop_acceleration`), or None:
+        within the profile (none given, no motion, or no budget above the profile's own)."""
+        if self._stop_acceleration is None:
+            return None
+        shares = self._planner.stop_shares(current[3:6], current[6:9])
+        if shares is None:
+            return None
+        budget = self._stop_acceleration(current[3:6], shares)
+        return budget if budget > self._planner.norm_acceleration else None
 
     # ---------------------------------------------------------------- statistics
     @property
@@ -584,4 +618,5 @@ class Streamer:
                                else self._tracker.episodes),
             last_tracking_episode=(self._last_episode if self._tracker is None
                                    else self._tracker.last_episode),
+            last_stop_acceleration_m_s2=self._last_stop_budget,
         )

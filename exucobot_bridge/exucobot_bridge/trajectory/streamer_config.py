@@ -70,7 +70,7 @@ class StreamerConfig:
     capacity: int = 16
     over_limit_policy: str = "rejoin"
     tracking_fraction: float = 0.9
-    hold_timeout_s: float = 0.1
+    hold_timeout_s: float = 0.05
     resume_policy: str = "catch_up"
     drift_policy: str = "reference"
     max_drift_correction_m_s: float = 0.05
@@ -225,6 +225,10 @@ class StreamerStats:
     tracking_episodes: int = 0
     """Times the command left a reference the limits could not follow (over_limit 'track')."""
     last_tracking_episode: TrackingEpisode | None = None
+    last_stop_acceleration_m_s2: float = 0.0
+    """The norm acceleration budget the last stop ramp braked with (the configuration's joint
+    limits, `Streamer(stop_acceleration=)`), m/s²; 0.0: no stop yet, or it braked within the
+    profile's `ruckig_fraction`."""
 
 
 @dataclass

@@ -28,11 +28,17 @@ from exucobot_bridge.errors import ConfigError
 from exucobot_bridge.harness.scenario import Links, Scenario
 from exucobot_bridge.harness.system_sim import SystemRun, run, runs_identical
 from exucobot_bridge.harness.transport import THESIS_NETWORK, LinkConfig, StallWindow
-from exucobot_bridge.loop.loop_config import LoopConfig, ScriptedPush, envelope_profile
+from exucobot_bridge.loop.loop_config import (
+    LoopConfig,
+    ScriptedPush,
+    envelope_profile,
+    robot_limits,
+)
+from exucobot_bridge.loop.loop_layout import STATE_NAMES
 from exucobot_bridge.robot.mock_panda import MockPandaConfig
 from exucobot_bridge.simulation.sim_session import SimSessionConfig
 from exucobot_bridge.trajectory.limit_guard import backward_euler_peaks, within_limits
-from exucobot_bridge.trajectory.streamer_config import StreamerConfig
+from exucobot_bridge.trajectory.streamer_config import StreamerConfig, StreamerState
 
 PUSH = Path(__file__).parents[2] / "data" / "user_push.mcap"
 TAU_S = MockPandaConfig().velocity_lag_s
@@ -49,9 +55,26 @@ def delays_ms(r: SystemRun, series: str) -> np.ndarray:
 
 
 def assert_inside_the_envelope(r: SystemRun, config: LoopConfig) -> None:
+    """No robot error (the mock judged every joint as the robot does); velocity and jerk within
+    the envelope on every tick, as the robot differentiates the commands; acceleration within
+    the envelope except while a stop brakes within the joint limits of its configuration
+    (RAMPING_DOWN, and the few ticks after a resume the guard needs to narrow back at the
+    jerk limit), and there within the robot's own Cartesian limit."""
     assert r.fault == "", r.fault
+    envelope = envelope_profile(config)
     peaks = backward_euler_peaks(r.twist_base, 1e-3)
-    assert within_limits(peaks, envelope_profile(config)), peaks
+    assert peaks["translation_velocity"] <= envelope.translation_velocity_m_s, peaks
+    assert peaks["translation_jerk"] <= envelope.translation_jerk_m_s3, peaks
+    assert within_limits(peaks, robot_limits(config)), peaks
+    v = np.vstack([np.zeros((1, 6)), r.twist_base])
+    acceleration = np.linalg.norm(np.diff(v[:, 0:3], axis=0), axis=1) / 1e-3
+    ramping = r.streamer_state == STATE_NAMES.index(StreamerState.RAMPING_DOWN.name)
+    narrowing_ticks = int(np.ceil(robot_limits(config).translation_acceleration_m_s2
+                                  / (0.95 * envelope.translation_jerk_m_s3) * 1e3))
+    near_a_stop = np.convolve(ramping, np.ones(narrowing_ticks + 1), "full")[:len(ramping)] > 0
+    outside = acceleration[~near_a_stop]
+    assert outside.size == 0 or outside.max() <= envelope.translation_acceleration_m_s2, \
+        float(outside.max())
 
 
 @pytest.fixture(scope="module")

@@ -1,8 +1,10 @@
 """Stop time after a reference stall, in robot time, from 0.1, 0.3 and 0.5 m/s (the envelope's
-top speed) along x, y, z and a diagonal: the buffer plays out, the streamer holds for
-`hold_timeout_s`, then ramps to rest along the direction of motion with the envelope's whole
-acceleration (0.9 of it: the planner's margin) -- within the robot's limits (the mock judges
-every command), never coasting. The bound is the model's: playout + hold + v/a + a/j."""
+top speed) along x, y, z and diagonals: the buffer plays out, the streamer holds for
+`hold_timeout_s`, then ramps to rest along the direction of motion as hard as the joint
+limits at that configuration allow (`stop_joint_margin` of them, kinematics/stop_budget.py;
+never less than the envelope's 0.9) -- within the robot's limits (the mock judges every
+joint as the robot does), never coasting. The bound is the model's: playout + hold + v/a +
+a/j with the budget the stop braked with."""
 
 from __future__ import annotations
 
@@ -11,6 +13,7 @@ import math
 import numpy as np
 import pytest
 
+from exucobot_bridge.errors import ConfigError
 from exucobot_bridge.loop import loop_layout as L
 from exucobot_bridge.loop.control_loop import ControlLoop
 from exucobot_bridge.loop.loop_config import LoopConfig, envelope_profile
@@ -21,13 +24,20 @@ from exucobot_bridge.trajectory.streamer_config import StreamerConfig
 
 RAMP_UP_S = 0.6
 CRUISE_S = 0.05
+_D = 1.0 / math.sqrt(3)
 DIRECTIONS = {"x": (1.0, 0.0, 0.0), "y": (0.0, 1.0, 0.0), "z": (0.0, 0.0, -1.0),
-              "diagonal": (1.0 / math.sqrt(3), 1.0 / math.sqrt(3), -1.0 / math.sqrt(3))}
+              "-x": (-1.0, 0.0, 0.0), "-y": (0.0, -1.0, 0.0), "up": (0.0, 0.0, 1.0),
+              "diagonal": (_D, _D, -_D), "diagonal_back": (-_D, -_D, -_D),
+              "diagonal_up": (-_D, _D, _D)}
 
 
-def _stop_ms(speed_m_s: float, direction: tuple[float, float, float]) -> tuple[float, float]:
-    """(ms from the last sample's due time to rest, the model's bound in ms)."""
+def _stop_ms(speed_m_s: float, direction: tuple[float, float, float],
+             stop_joint_margin: float = LoopConfig.stop_joint_margin
+             ) -> tuple[float, float, float]:
+    """(ms from the last sample's due time to rest, the model's bound in ms, the stop's
+    acceleration budget in m/s²)."""
     config = LoopConfig(backend="mock", realtime=False, streamer=StreamerConfig(target_fill=4),
+                        stop_joint_margin=stop_joint_margin,
                         mock=MockPandaConfig(force_noise_std_n=0.0, torque_noise_std_nm=0.0))
     channels = LoopChannels(memoryview(bytearray(L.regions().total)))
     loop = ControlLoop(config, MockPanda(config.mock), channels)
@@ -54,17 +64,51 @@ def _stop_ms(speed_m_s: float, direction: tuple[float, float, float]) -> tuple[f
     rest_ms = last_due_ms + int(np.argmax(speeds_a[last_due_ms:] == 0.0))
     assert np.all(speeds_a[rest_ms:] == 0.0), "it coasts"
     env = envelope_profile(config)
-    a, j = 0.9 * env.translation_acceleration_m_s2, 0.9 * env.translation_jerk_m_s3
+    envelope_a = 0.9 * env.translation_acceleration_m_s2
+    budget = loop.streamer.stats.last_stop_acceleration_m_s2
+    a, j = max(budget, envelope_a), 0.9 * env.translation_jerk_m_s3
     playout_s = config.streamer.target_fill * 0.005  # what was buffered when samples stopped
     bound_ms = (playout_s + config.streamer.hold_timeout_s + speed_m_s / a + a / j) * 1e3 + 2.0
-    return rest_ms - last_due_ms, bound_ms
+    return rest_ms - last_due_ms, bound_ms, budget
 
 
-@pytest.mark.parametrize("direction", list(DIRECTIONS))
-@pytest.mark.parametrize("speed_m_s", [0.1, 0.3, 0.5])
-def test_a_stall_brings_the_robot_to_rest_within_hold_and_a_full_budget_ramp(speed_m_s,
-                                                                            direction):
-    stop_ms, bound_ms = _stop_ms(speed_m_s, DIRECTIONS[direction])
+# Straight up at the envelope's 0.5 m/s, joint 4 passes its velocity limit before the stall
+# (issue 13 item 1: the fixed envelope is above the joint limits away from the ready pose).
+_ABOVE_JOINT_VELOCITY = pytest.mark.xfail(
+    strict=True, reason="the envelope's 0.5 m/s upwards breaks joint 4's velocity limit on "
+    "the way: the fixed envelope is not the per-configuration limit yet")
+CASES = [pytest.param(speed, direction, id=f"{speed}-{direction}",
+                      marks=[_ABOVE_JOINT_VELOCITY] if (speed, direction) == (0.5, "up") else [])
+         for speed in (0.1, 0.3, 0.5) for direction in DIRECTIONS]
+
+
+@pytest.mark.parametrize(("speed_m_s", "direction"), CASES)
+def test_a_stall_brings_the_robot_to_rest_within_hold_and_a_joint_limited_ramp(speed_m_s,
+                                                                              direction):
+    stop_ms, bound_ms, budget = _stop_ms(speed_m_s, DIRECTIONS[direction])
     print(f"{speed_m_s} m/s along {direction}: at rest {stop_ms:.0f} ms after the last sample "
-          f"was due (bound {bound_ms:.0f} ms)")
+          f"was due (bound {bound_ms:.0f} ms, braking budget {budget:.2f} m/s²)")
     assert stop_ms <= bound_ms
+
+
+def test_along_y_the_joint_limits_stop_the_top_speed_within_200_ms() -> None:
+    """Along y the Jacobian allows about three times the envelope's braking around the ready
+    pose: from 0.5 m/s the robot is at rest within 200 ms of the last sample's due time, hold
+    included (with the envelope's 1.35 m/s² it took 0.45 s). Along x the joint limits allow
+    less than 2.4 m/s² there: 200 ms from 0.5 m/s cannot be met in every direction."""
+    stop_ms, _, budget = _stop_ms(0.5, DIRECTIONS["y"])
+    assert budget > 3.0 * 0.9 * 1.5, budget
+    assert stop_ms <= 205.0, stop_ms
+
+
+def test_a_margin_of_0_brakes_within_the_envelope() -> None:
+    stop_ms, bound_ms, budget = _stop_ms(0.5, DIRECTIONS["y"], stop_joint_margin=0.0)
+    assert budget == 0.0
+    envelope_ramp_ms = (0.5 / (0.9 * 1.5)) * 1e3
+    assert envelope_ramp_ms < stop_ms <= bound_ms
+
+
+@pytest.mark.parametrize("margin", [-0.1, 1.2, float("nan")])
+def test_a_stop_joint_margin_outside_0_1_is_refused_by_name(margin) -> None:
+    with pytest.raises(ConfigError, match=r"stop_joint_margin=.* must be in \[0, 1\]"):
+        LoopConfig(stop_joint_margin=margin)

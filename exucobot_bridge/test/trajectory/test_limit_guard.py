@@ -90,3 +90,47 @@ def test_backward_euler_peaks_flag_a_command_jump_the_robot_rejects():
     assert peaks["translation_acceleration"] == pytest.approx(10.0)
     assert peaks["translation_jerk"] == pytest.approx(20000.0)
     assert not within_limits(peaks, PANDA)
+
+
+def test_braking_from_the_velocity_limit_is_not_held_back():
+    """At the scaled velocity limit a deceleration ramp (jerk within the limit) passes
+    unclamped: braking against v costs no velocity room (limit_guard's viability condition).
+    The looser |v| + |a|²/(2J) clamped it and left the stop late at its start."""
+    guard = LimitGuard(PANDA, 0.001, limit_scale=1.0)
+    v, a = PANDA.translation_velocity_m_s, 0.0
+    guard.command[0] = v
+    jerk = 0.9 * PANDA.translation_jerk_m_s3
+    for _ in range(1500):
+        a = max(a - jerk * 1e-3, -0.9 * PANDA.translation_acceleration_m_s2)
+        v = max(v + a * 1e-3, 0.0)
+        if v == 0.0:
+            break
+        assert not guard.limit(v, 0.0, 0.0), (v, a, guard.command[0])
+    assert guard.clamps == 0
+
+
+@settings(max_examples=100, deadline=None)
+@given(wishes=twists, widened=st.floats(2.0, 12.0), widened_ticks=st.integers(0, 300))
+def test_a_widened_then_narrowed_acceleration_never_breaks_jerk_or_the_widened_limit(
+        wishes, widened, widened_ticks):
+    """A stop's widened acceleration limit, then narrowing back: every command within the
+    widened acceleration, the profile's jerk and velocity; once narrowed, within the profile's
+    acceleration again (at the jerk limit, never a step)."""
+    guard = LimitGuard(PANDA, 0.001, limit_scale=0.95)
+    narrow = 0.95 * PANDA.translation_acceleration_m_s2
+    guard.widen_translation_acceleration(widened)
+    out = np.zeros((len(wishes), 6))
+    back_at = None
+    for i, w in enumerate(wishes):
+        if i >= widened_ticks and back_at is None and guard.narrow_translation_acceleration():
+            back_at = i
+        guard.limit(*w)
+        out[i] = guard.command
+    peaks = backward_euler_peaks(out)
+    assert peaks["translation_acceleration"] <= max(widened, narrow) * (1 + 1e-9)
+    assert peaks["translation_jerk"] <= 0.95 * PANDA.translation_jerk_m_s3 * (1 + 1e-9)
+    assert peaks["translation_velocity"] <= 0.95 * PANDA.translation_velocity_m_s * (1 + 1e-9)
+    if back_at is not None and back_at + 1 < len(out):
+        after = backward_euler_peaks(out[back_at:], initial_twist=out[back_at - 1]
+                                     if back_at else None)
+        assert after["translation_acceleration"] <= narrow * (1 + 1e-9)
