@@ -473,6 +473,12 @@ class ControlLoop:
         ints[L.S_DUPLICATES], ints[L.S_DROPPED] = stats.duplicates, stats.dropped_overflow
         ints[L.S_REJECTED], ints[L.S_CLAMPS] = stats.rejected, stats.clamps
         ints[L.S_SKIPPED] = stats.skipped
+        ints[L.S_EPISODES] = stats.finished_tracking_episodes
+        rec[L.S_TIME_OFF_S] = stats.time_off_reference_s
+        rec[L.S_FARTHEST_M] = stats.farthest_off_reference_m
+        episode = stats.last_tracking_episode
+        if episode is not None:
+            rec[L.S_EPISODE_S], rec[L.S_EPISODE_MAX_M] = episode.duration_s, episode.max_offset_m
         rec[L.S_DRIFT], rec[L.S_SKEW] = stats.drift_m, stats.skew_factor
         ints[L.S_MODE] = L.mode_code("tracking_error" if self._tracking_fault is not None
                                       and st.error is None else st.robot_mode)

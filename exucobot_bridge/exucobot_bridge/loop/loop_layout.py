@@ -31,11 +31,14 @@ GAP_S = 0.020
 S_MISSED_TICKS = 61  # robot ticks the loop did not see (robot clock steps > 1 ms, summed)
 S_ROBOT_STEP_MAX_NS = 62  # largest robot-clock step between two loop ticks, ns
 S_SKIPPED = 63  # samples skipped by the streamer's lag recovery
-STATE_WORDS = 64
+# over-limit episodes (StreamerStats): how many are over, their time off the reference in all
+# (s) and the farthest (m); the last one's duration (s) and largest offset (m)
+S_EPISODES, S_TIME_OFF_S, S_FARTHEST_M, S_EPISODE_S, S_EPISODE_MAX_M = range(64, 69)
+STATE_WORDS = 69
 INT_WORDS = (S_TICK, S_ROBOT_TIME_NS, S_WALL_TIME_NS, S_STATE, S_FILL, S_TARGET, S_UNDERRUNS,
              S_LATE, S_DUPLICATES, S_DROPPED, S_REJECTED, S_CLAMPS, S_MODE, S_ERRORS, S_OVERRUNS,
              S_RUNNING, S_RING_DROPPED, S_REF_SEQUENCE, S_FINISHED, S_GAPS,
-             S_MISSED_TICKS, S_ROBOT_STEP_MAX_NS, S_SKIPPED)
+             S_MISSED_TICKS, S_ROBOT_STEP_MAX_NS, S_SKIPPED, S_EPISODES)
 
 # --- command slot (node -> loop) --------------------------------------------------------------
 C_STOP, C_RECOVER, C_RESYNC = 0, 1, 2

@@ -29,6 +29,7 @@ from exucobot_bridge.loop.loop_process import LoopProcess
 from exucobot_bridge.loop.reference_intake import ReferenceIntake
 from exucobot_bridge.loop.rejection_report import RejectionReport
 from exucobot_bridge.loop.status_report import LoopPeriodWindows
+from exucobot_bridge.loop.tracking_episode_report import EpisodeTotals, TrackingEpisodeReport
 from exucobot_bridge.loop.user_wrench_intake import UserWrenchIntake
 from exucobot_bridge.loop.user_wrench_playout import CAPACITY as USER_WRENCH_RING_CAPACITY
 from exucobot_bridge.loop.wrench_history import StampedWrench, WrenchGapFill
@@ -104,6 +105,7 @@ class FrankaBridge(Node):
         self._user_wrenches = UserWrenchIntake.from_config(self.config)
         self._loop_periods = LoopPeriodWindows(self.loop.period_histogram())
         self._rejections = RejectionReport()
+        self._episodes = TrackingEpisodeReport()
         self._pose_pub = self.create_publisher(PoseStamped, "/franka/ee_pose", STATE_QOS)
         self._joint_pub = self.create_publisher(JointState, "/franka/joint_states", STATE_QOS)
         self._wrench_pub = self.create_publisher(WrenchStamped, "/franka/external_wrench",
@@ -231,6 +233,13 @@ class FrankaBridge(Node):
                                          time.monotonic())
         if rejected is not None:
             self.get_logger().warning(rejected)
+        rec = snap.record
+        episode = self._episodes.take(
+            EpisodeTotals(snap.int(L.S_EPISODES), float(rec[L.S_TIME_OFF_S]),
+                          float(rec[L.S_FARTHEST_M]), float(rec[L.S_EPISODE_S]),
+                          float(rec[L.S_EPISODE_MAX_M])), time.monotonic())
+        if episode is not None:
+            self.get_logger().info(episode)
         periods = self._loop_periods.take(self.loop.period_histogram())
         msg = conv.status_msg(snap, text, self.frame_id, periods, self._references.ring_full,
                               self._references.take_arrival_gap_max_s())

@@ -129,8 +129,13 @@ class Streamer:
         self._rejoin = c.over_limit_policy == "rejoin"
         self._off_since_ns: int | None = None  # 'rejoin': the first clamp of this episode
         self._off_max_m = 0.0
+        self._rejoining = False  # 'rejoin': the blend back onto the reference is playing
         self._episodes = 0
         self._last_episode: TrackingEpisode | None = None
+        self._finished_episodes = 0  # either policy: episodes over, time off in all, farthest
+        self._time_off_s = 0.0
+        self._farthest_m = 0.0
+        self._noted_episode: TrackingEpisode | None = None
         self._tracker = (ReferenceTracker(profile, c.tick_s, c.tracking_fraction)
                          if c.over_limit_policy == "track" else None)
         self._planner = RuckigPlanner(profile, c.ruckig_fraction)
@@ -245,6 +250,8 @@ class Streamer:
             tracker.start(now_ns)
         if self._rejoin and state is PLAYING:
             self._rejoin_after_clamps(clamped, now_ns)
+        elif tracker is not None and tracker.last_episode is not self._noted_episode:
+            self._note_episode(tracker.last_episode)
         if state is PLAYING:
             self._regulate_fill(dt_s)
         return self._output(now_ns, state, clamped)
@@ -344,20 +351,41 @@ class Streamer:
     def _rejoin_after_clamps(self, clamped: bool, now_ns: int) -> None:
         """'rejoin': while the guard clamps, the command is off the reference (how far, how
         long: the episode); on the first tick it does not, blend from the command onto the
-        reference (a Ruckig plan of the offset to zero, as after a skip)."""
+        reference (a Ruckig plan of the offset to zero, as after a skip). The episode is over
+        once that blend has played out without a clamp: the command is back on the reference.
+        A clamp on the way back continues the same episode."""
+        running = self._off_since_ns is not None
         if clamped:
-            if self._off_since_ns is None:
+            if not running:
                 self._off_since_ns, self._off_max_m = now_ns, 0.0
                 self._episodes += 1
-            self._off_max_m = max(self._off_max_m,
-                                  math.dist(self._cmd_position, self._ref[0:3]))
+            self._rejoining = False
+        elif not running:
             return
-        if self._off_since_ns is None:
+        self._off_max_m = max(self._off_max_m, math.dist(self._cmd_position, self._ref[0:3]))
+        if clamped:
             return
-        self._last_episode = TrackingEpisode(
-            self._off_since_ns, (now_ns - self._off_since_ns) * 1e-9, self._off_max_m)
-        self._off_since_ns = None
-        self._plan_blend(self._commanded_state())
+        if not self._rejoining:
+            self._rejoining = True
+            self._plan_blend(self._commanded_state())
+            if self._blend is not None:
+                return
+        elif self._blend is not None:
+            return
+        start = self._off_since_ns
+        assert start is not None
+        self._off_since_ns, self._rejoining = None, False
+        self._last_episode = TrackingEpisode(start, (now_ns - start) * 1e-9, self._off_max_m)
+        self._note_episode(self._last_episode)
+
+    def _note_episode(self, episode: TrackingEpisode | None) -> None:
+        """Count a finished episode into the totals a reader can take differences of."""
+        self._noted_episode = episode
+        if episode is None:
+            return
+        self._finished_episodes += 1
+        self._time_off_s += episode.duration_s
+        self._farthest_m = max(self._farthest_m, episode.max_offset_m)
 
     def _regulate_fill(self, dt_s: float) -> None:
         """While playing: regulate the playout rate on the fill (buffered + rest of the
@@ -619,4 +647,7 @@ class Streamer:
             last_tracking_episode=(self._last_episode if self._tracker is None
                                    else self._tracker.last_episode),
             last_stop_acceleration_m_s2=self._last_stop_budget,
+            finished_tracking_episodes=self._finished_episodes,
+            time_off_reference_s=self._time_off_s,
+            farthest_off_reference_m=self._farthest_m,
         )

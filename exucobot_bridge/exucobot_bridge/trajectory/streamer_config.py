@@ -225,6 +225,11 @@ class StreamerStats:
     tracking_episodes: int = 0
     """Times the command left a reference the limits could not follow (over_limit 'track')."""
     last_tracking_episode: TrackingEpisode | None = None
+    finished_tracking_episodes: int = 0
+    """Episodes over (the command back on the reference), and their time off it in all, s,
+    and the farthest any went, m: totals, so a reader at a lower rate can take differences."""
+    time_off_reference_s: float = 0.0
+    farthest_off_reference_m: float = 0.0
     last_stop_acceleration_m_s2: float = 0.0
     """The norm acceleration budget the last stop ramp braked with (the configuration's joint
     limits, `Streamer(stop_acceleration=)`), m/s²; 0.0: no stop yet, or it braked within the

@@ -68,9 +68,16 @@ def test_rejoin_and_track_are_back_on_the_reference_once_it_rests(runs, policy) 
     # what is left
     bound_m = 5e-5 if policy == "rejoin" else 1e-4
     assert offsets[int((SWING_S + 0.5) * 1000):].max() < bound_m
-    episode = streamer.stats.last_tracking_episode
-    assert streamer.stats.tracking_episodes >= 1 and episode is not None
+    stats = streamer.stats
+    episode = stats.last_tracking_episode
+    assert stats.tracking_episodes >= 1 and episode is not None
     assert episode.duration_s > 0.0 and episode.max_offset_m > 0.0
+    # every episode begun is over once the command is back on the reference; the totals hold
+    # them all (what the node's log line reads)
+    assert stats.finished_tracking_episodes == stats.tracking_episodes, stats
+    assert stats.time_off_reference_s >= episode.duration_s
+    assert stats.farthest_off_reference_m >= episode.max_offset_m
+    assert stats.farthest_off_reference_m > 0.01  # the swing was out of reach by centimetres
 
 
 def test_clamp_keeps_the_offset_it_lost(runs) -> None:
