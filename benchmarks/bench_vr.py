@@ -20,7 +20,6 @@ import contextlib
 import json
 import os
 import shutil
-import signal
 import subprocess
 import sys
 import tempfile
@@ -35,6 +34,7 @@ sys.path.insert(0, str(Path(__file__).parent))
 sys.path.insert(0, str(ROOT / "exucobot_vr" / "test"))
 from bench_common import machine_info, write_result  # noqa: E402
 
+from exucobot_bridge.harness.processes import stop_process  # noqa: E402
 from exucobot_bridge.nodes.dds_transport import use_project_transport  # noqa: E402
 
 BIN = Path(sys.prefix) / "bin"
@@ -95,13 +95,7 @@ def cpu_s(pid: int) -> float:
 
 
 def stop(proc: subprocess.Popen[bytes]) -> None:
-    if proc.poll() is None:
-        proc.send_signal(signal.SIGINT)
-        try:
-            proc.wait(20)
-        except subprocess.TimeoutExpired:
-            proc.kill()
-            proc.wait()
+    stop_process(proc, timeout_s=20.0)
 
 
 def wait_file(path: Path, timeout_s: float, what: str) -> None:

@@ -28,7 +28,6 @@ import json
 import os
 import re
 import shutil
-import signal
 import subprocess
 import sys
 import tempfile
@@ -42,6 +41,7 @@ sys.path.insert(0, str(Path(__file__).parent))
 sys.path.insert(0, str(ROOT / "exucobot_vr" / "test"))
 from bench_common import failure_reason, machine_info, write_result  # noqa: E402
 
+from exucobot_bridge.harness.processes import stop_process  # noqa: E402
 from exucobot_bridge.nodes.dds_transport import use_project_transport  # noqa: E402
 
 BIN = Path(sys.prefix) / "bin"
@@ -122,13 +122,7 @@ def run_session(name: str, pages: int, stalled: bool, duration_s: float, work: P
             stalled_sock.close()
         if publisher is not None:
             publisher.close()
-        if node.poll() is None:
-            node.send_signal(signal.SIGINT)
-            try:
-                node.wait(30)
-            except subprocess.TimeoutExpired:
-                node.kill()
-                node.wait()
+        stop_process(node, timeout_s=30.0)
     payload = json.loads(frame_log.read_text())
     frames = np.array(payload["frames"], dtype=float).reshape(-1, 5)
     applied = frames[(frames[:, 0] >= t0_ns) & (frames[:, 0] <= t1_ns)]

@@ -39,14 +39,21 @@ class NodeProcess:
         return self.log_path.read_text(errors="replace")
 
     def stop(self, sig: int = signal.SIGINT, timeout_s: float = 15.0) -> int:
-        if self.popen.poll() is None:
-            self.popen.send_signal(sig)
-            try:
-                self.popen.wait(timeout_s)
-            except subprocess.TimeoutExpired:
-                self.popen.kill()
-                self.popen.wait()
-        return self.popen.returncode
+        return stop_process(self.popen, sig, timeout_s)
+
+
+def stop_process(popen: subprocess.Popen[Any], sig: int = signal.SIGINT,
+                 timeout_s: float = 15.0) -> int:
+    """Send `sig` to a running process, wait up to `timeout_s` for it to end, SIGKILL it if it
+    does not; its exit code (negative: the signal that ended it)."""
+    if popen.poll() is None:
+        popen.send_signal(sig)
+        try:
+            popen.wait(timeout_s)
+        except subprocess.TimeoutExpired:
+            popen.kill()
+            popen.wait()
+    return popen.returncode
 
 
 def start_node(executable: str, log_dir: Path, *ros_args: str,
