@@ -151,7 +151,8 @@ class Streamer:
         self._window_s = c.skip_window_s
         self._skips = c.skip_window_s > 0.0 and self._catch_up
         self._skipped = 0
-        self._skew = SkewRegulator(c.skew_bound, c.skew_gain_per_s)
+        self._skew = SkewRegulator(c.skew_bound, c.skew_gain_per_s,
+                                   integral_gain_per_s2=c.skew_integral_gain_per_s2)
         self._jitter = ArrivalJitter()
         self._make = quintic_segment if c.interpolation == "quintic" else cubic_segment
         self._measured_drift = DriftPolicy(c.drift_policy) is DriftPolicy.MEASURED
@@ -456,7 +457,7 @@ class Streamer:
         buffer = self._buffer
         self._end_sequence = None
         self._state = PLAYING
-        self._skew.reset(float(self._target_fill))
+        self._skew.reset(float(self._target_fill), playout_start=True)
         self._window_min, self._window_t_s = math.inf, 0.0
         if not self._catch_up:
             sample = buffer.pop()

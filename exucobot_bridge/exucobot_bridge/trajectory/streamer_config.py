@@ -41,7 +41,8 @@ class StreamerConfig:
     drift_policy: 'reference' (segments chain at reference ends) or 'measured' (bounded
         correction towards the measured position, or the commanded one if none is given).
     max_drift_correction_m_s, drift_gain_per_s: bound and gain of that correction.
-    skew_bound, skew_gain_per_s: playout-rate regulation to keep the fill at target.
+    skew_bound, skew_gain_per_s, skew_integral_gain_per_s2: playout-rate regulation to keep
+        the fill at target (proportional and integral: trajectory/clock_skew.py).
     adapt_target_fill, min_target_fill, max_target_fill: adapt target to arrival jitter.
     interpolation: 'quintic' (p, v, a continuous) or 'cubic' (p, v continuous; comparison).
     tick_s: robot command period. max_duration_s: longest admissible sample duration.
@@ -77,6 +78,7 @@ class StreamerConfig:
     drift_gain_per_s: float = 2.0
     skew_bound: float = 0.02
     skew_gain_per_s: float = 0.5
+    skew_integral_gain_per_s2: float = 0.25
     adapt_target_fill: bool = False
     min_target_fill: int = 2
     max_target_fill: int = 8
@@ -138,6 +140,8 @@ class StreamerConfig:
             self.skew_gain_per_s,
             "[0, 10] 1/s",
         )
+        _check(0.0 <= self.skew_integral_gain_per_s2 <= 10.0, "skew_integral_gain_per_s2",
+               self.skew_integral_gain_per_s2, "[0, 10] 1/s²")
         _check(
             1 <= self.min_target_fill <= self.max_target_fill <= self.capacity,
             "min_target_fill/max_target_fill",

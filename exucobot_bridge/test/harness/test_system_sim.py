@@ -259,27 +259,23 @@ def test_a_stalled_simulation_brings_the_robot_to_rest_within_limits() -> None:
     assert rest_s < bound_s
 
 
-@pytest.mark.parametrize("skew", [-0.005, pytest.param(0.005, marks=pytest.mark.xfail(
-    strict=True, reason="the proportional regulation's +2-sample offset sits above lag "
-    "recovery's skip threshold: the fill creeps up (2.26 -> 2.80 mean) and about one sample a "
-    "second is skipped instead of absorbed"))])
+@pytest.mark.parametrize("skew", [-0.005, 0.005])
 def test_a_half_percent_clock_skew_settles_the_buffer_without_drift_or_underrun(skew) -> None:
-    """Unregulated, 0.5 % of 200 Hz is one sample a second gained or lost. The playout-rate
-    regulation is proportional: it settles the fill `skew × rate / skew_gain` samples off its
-    set point (2 samples here: at −0.5 % the buffer holds 0-1 instead of 2, at +0.5 % lag
-    recovery caps it at the target) and then holds it — no trend, no underrun, nothing
-    dropped."""
-    r = run(Scenario(duration_s=8.0, clock_skew=skew, push=None))
+    """Unregulated, 0.5 % of 200 Hz is one sample a second gained or lost. The playout rate is
+    regulated proportionally and integrally (trajectory/clock_skew.py): once the start has
+    settled (4 s), the integral learns the skew in about 10 s -- at +0.5 % with a few
+    lag-recovery skips on the way, none after -- and then the fill sits on its set point, a
+    mean of target − 1 buffered; no underrun, nothing dropped. With the proportional part
+    alone the fill settled skew·rate/gain = 2 samples off: at +0.5 % above lag recovery's
+    threshold, skipping about a sample a second (15 in this run, a mean fill of 2.55)."""
+    r = run(Scenario(duration_s=20.0, clock_skew=skew, push=None))
     streamer = StreamerConfig()
-    settled = r.fill[r.t_s > r.model_start_s + 3.0]
-    offset = skew * 200.0 / streamer.skew_gain_per_s
-    expected = float(np.clip(streamer.target_fill - 1 + offset, 0, streamer.target_fill))
-    first, last = settled[: len(settled) // 3], settled[-len(settled) // 3:]
-    print(f"skew {skew}: fill {settled.min()}..{settled.max()} (expected about {expected}), "
-          f"mean {first.mean():.2f} then {last.mean():.2f}; {r.counters['skipped']} skipped")
+    settled = r.fill[r.t_s > r.model_start_s + 15.0]
+    print(f"skew {skew}: fill {settled.min()}..{settled.max()}, mean {settled.mean():.3f} "
+          f"(set point {streamer.target_fill - 1}); {r.counters['skipped']} skipped")
     assert r.counters["underruns"] == 0 and r.counters["dropped"] == 0
-    assert abs(last.mean() - first.mean()) < 0.5, "the fill drifts"
-    assert abs(last.mean() - expected) <= 1.0
+    assert abs(settled.mean() - (streamer.target_fill - 1)) < 0.15, settled.mean()
+    assert r.counters["skipped"] <= 7  # while the integral learns (all before 13 s)
 
 
 def test_a_push_delivered_in_one_burst_to_a_starved_simulation_swings_it_as_much() -> None:
