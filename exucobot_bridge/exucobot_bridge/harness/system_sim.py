@@ -32,6 +32,7 @@ from numpy.typing import NDArray
 
 from exucobot_bridge.effort import EffortFilter
 from exucobot_bridge.errors import ConfigError
+from exucobot_bridge.harness.callback_lockstep import CallbackLockstep
 from exucobot_bridge.harness.scenario import LINK_NAMES, Scenario
 from exucobot_bridge.harness.transport import Link, LinkStats, link_rng
 from exucobot_bridge.loop import loop_layout as L
@@ -155,7 +156,7 @@ def _user_wrenches(scenario: Scenario) -> tuple[NDArray[np.int64], Array]:
 def run(scenario: Scenario, keep_messages: bool = False,
         on_second: Callable[[int], None] | None = None, tick_every: int = 1,
         on_tick: Callable[[int, Array], None] | None = None,
-        rig: RobotRig | None = None) -> SystemRun:
+        rig: RobotRig | CallbackLockstep | None = None) -> SystemRun:
     """Run `scenario`; see the module docstring. A robot fault ends nothing: it is counted and
     named in the result (`fault`), and the run goes on as the system would.
 
@@ -166,7 +167,10 @@ def run(scenario: Scenario, keep_messages: bool = False,
     loop tick with the robot time since the start (ns) and the loop's state record (read it,
     do not keep it: it is rewritten every tick). rig: drive this robot instead of the mock
     (the scenario's loop backend must be the rig's, e.g. fr3); its clock must advance 1 ms per
-    tick — a tick it did not is counted in `counters['missed_ticks']`."""
+    tick — a tick it did not is counted in `counters['missed_ticks']`. A callback-driven
+    backend (panda) comes in a `CallbackLockstep` (harness/callback_lockstep.py): the loop then
+    runs as on the robot, `ControlLoop.run` served one robot tick per harness tick, and the
+    run ends with the loop's stop ramp and motion_finished (not part of the series)."""
     if not isinstance(tick_every, int) or tick_every < 1:
         raise ConfigError(f"tick_every={tick_every!r} must be a whole number >= 1")
     started = time.perf_counter()
@@ -183,6 +187,10 @@ def run(scenario: Scenario, keep_messages: bool = False,
     clock: Callable[[], int] = robot_clock if rig is None else rig.clock
     loop = ControlLoop(loop_config, MockPanda(loop_config.mock) if rig is None else rig.backend,
                        channels, wall_ns=clock, monotonic_ns=clock, sleep=lambda _s: None)
+    callback_rig = rig if isinstance(rig, CallbackLockstep) else None
+    if callback_rig is not None:
+        callback_rig.attach(loop)
+    step_loop = loop.tick if callback_rig is None else callback_rig.tick
     t0_ns = loop.state.time_ns
     robot_clock.now_ns = t0_ns
     sim_clock = _Clock(t0_ns)
@@ -273,7 +281,7 @@ def run(scenario: Scenario, keep_messages: bool = False,
             links["user_wrench"].send(now_ns, (due_ns, user_values[user_next].copy()))
             user_next += 1
         # --- the 1 kHz loop
-        loop.tick()
+        step_loop()
         channels.state.read_into(record)
         # --- the bridge node's publishers
         for name in ("pose", "wrench", "status"):
@@ -305,6 +313,8 @@ def run(scenario: Scenario, keep_messages: bool = False,
             force[row] = rotation @ model.applied_force_mbs_n
         if on_second is not None and (k + 1) % 1000 == 0:
             on_second((k + 1) // 1000)
+    if callback_rig is not None:
+        callback_rig.finish()
     model.close()
     counters = {name: int(ints[word]) for name, word in COUNTERS.items()}
     start_events = [t for t, _, text in events if text.endswith("simulation running")]
