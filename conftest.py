@@ -5,9 +5,9 @@ unless told otherwise, so a CI run could fail on an example no earlier run tried
 in test_mock_panda). `derandomize` makes the examples a function of the test alone.
 Explore with new examples: `HYPOTHESIS_PROFILE=explore make test`.
 
-Tests can run on two pytest-xdist workers (`pytest -n 2 --dist loadfile`: a file's
+Tests can run on two pytest-xdist workers (`pytest -n 2 --dist loadgroup`: a file's
 module-scoped sessions stay on one worker); each worker takes DDS domains of its own. `make
-test` runs one worker (see the Makefile).
+test` runs the tests without ROS 2 processes on two, then the `dds` tests on one (Makefile).
 
 Every process runs on the project's Fast DDS transport, UDPv4 on loopback (no shared memory).
 Stale Fast DDS shared-memory segments of earlier runs, or of a process that chose its own
@@ -15,13 +15,16 @@ profile, are still removed before the session: every process the tests
 SIGKILL (on purpose: the recorder's crash test, a simulation dying under vr_sync) leaves its
 `/dev/shm/fastrtps_*` files behind, and with a few hundred of them from earlier runs on this
 machine the next runs' DDS traffic stalled often enough to fail the haptic-loop underrun check
-(2 of 3 runs; 0 of 2 after removing them). Only files no live process maps or holds are removed.
+(2 of 3 runs; 0 of 2 after removing them). Fast DDS's own cleaner does it (`fastdds shm
+clean`): only what no live participant holds is removed.
 """
 
 from __future__ import annotations
 
-import importlib.util
 import os
+import re
+import subprocess
+import sys
 from pathlib import Path
 
 from hypothesis import settings
@@ -32,15 +35,6 @@ settings.register_profile("ci", derandomize=True, database=None, print_blob=True
                           deadline=None)
 settings.register_profile("explore", derandomize=False, deadline=None)
 settings.load_profile(os.environ.get("HYPOTHESIS_PROFILE", "ci"))
-
-
-def _shm_cleanup():  # test/support is on the path only once pytest has read its ini options
-    spec = importlib.util.spec_from_file_location(
-        "shm_cleanup", Path(__file__).parent / "test" / "support" / "shm_cleanup.py")
-    assert spec is not None and spec.loader is not None
-    module = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(module)
-    return module
 
 
 def _domain_slot() -> None:
@@ -69,9 +63,17 @@ _transport()
 def pytest_sessionstart(session: object) -> None:
     if os.environ.get("PYTEST_XDIST_WORKER"):  # the controller cleans before workers start
         return
-    removed = _shm_cleanup().remove_stale_fastdds_segments()
-    if removed:
-        print(f"removed {removed} stale Fast DDS shared-memory files from /dev/shm")
+    # what SIGKILLed test processes on Fast DDS's shared memory left in /dev/shm, with Fast
+    # DDS's own cleaner (it keeps what a live participant holds; test/test_shm_cleanup.py)
+    fastdds = Path(sys.prefix) / "bin" / "fastdds"
+    if fastdds.is_file() and Path("/dev/shm").is_dir():
+        cleaned = subprocess.run([str(fastdds), "shm", "clean"], capture_output=True,
+                                 text=True, timeout=120)
+        zombies = re.findall(r"(\d+) zombie (?:ports|segments) cleaned", cleaned.stdout)
+        if cleaned.returncode != 0:
+            print(f"fastdds shm clean failed ({cleaned.returncode}): {cleaned.stderr.strip()}")
+        elif any(int(n) for n in zombies):
+            print("fastdds shm clean: " + cleaned.stdout.strip().replace("\n", "; "))
 
 
 REAL_PROCESSES_GROUP = "real_processes"

@@ -27,6 +27,7 @@ from typing import Any
 
 import numpy as np
 
+from exucobot_bridge.frames.rotation import rotation_from_quaternion_xyzw
 from exucobot_bridge.robot.backend import FRANKA_ERROR_NAMES, RobotError
 from exucobot_bridge.robot.mock_panda import MockPanda, MockPandaConfig
 
@@ -140,11 +141,7 @@ class Robot:
         s = self.mock.state
         pose = np.eye(4)
         # the mock publishes the pose, not the rotation matrix: rebuild it from the quaternion
-        x, y, z, w = s.orientation_base_xyzw
-        pose[:3, :3] = np.array([
-            [1 - 2 * (y * y + z * z), 2 * (x * y - z * w), 2 * (x * z + y * w)],
-            [2 * (x * y + z * w), 1 - 2 * (x * x + z * z), 2 * (y * z - x * w)],
-            [2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y)]])
+        pose[:3, :3] = rotation_from_quaternion_xyzw(s.orientation_base_xyzw)
         pose[:3, 3] = s.position_base_m
         errors = (s.error,) if s.error else ()
         return RobotState(list(s.q_rad), list(s.dq_rad_s), pose.flatten(order="F").tolist(),

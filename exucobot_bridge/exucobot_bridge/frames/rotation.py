@@ -1,8 +1,10 @@
-"""Validation of 3x3 rotation matrices given by users (model builds, configs)."""
+"""3x3 rotation matrices: validation of those users give (model builds, configs), and the
+quaternion (x, y, z, w) conversions through Pinocchio."""
 
 from __future__ import annotations
 
 import numpy as np
+import pinocchio as pin
 from numpy.typing import ArrayLike, NDArray
 
 from exucobot_bridge.errors import ConfigError
@@ -35,3 +37,29 @@ def as_rotation_matrix(value: ArrayLike, name: str) -> NDArray[np.float64]:
     if np.linalg.det(rotation) < 0.0:
         raise ConfigError(f"{name} is a reflection (det = -1), not a rotation")
     return rotation
+
+
+def quaternion_xyzw(rotation: ArrayLike) -> NDArray[np.float64]:
+    """Unit quaternion (4,) x, y, z, w with w >= 0 of a 3x3 rotation matrix (Pinocchio's
+    `pin.Quaternion`; the sign is chosen so that one rotation has one quaternion)."""
+    q = pin.Quaternion(np.asarray(rotation, dtype=float))
+    q.normalize()
+    coeffs = np.array(q.coeffs(), dtype=float)  # x, y, z, w
+    return -coeffs if coeffs[3] < 0.0 else coeffs
+
+
+def rotation_from_quaternion_xyzw(quaternion_xyzw: ArrayLike, name: str = "quaternion"
+                                  ) -> NDArray[np.float64]:
+    """The 3x3 rotation matrix of a unit quaternion (x, y, z, w), as in geometry_msgs/Pose
+    (Pinocchio's `pin.Quaternion`).
+
+    Raises:
+        ConfigError: naming ``name`` if it is not 4 finite numbers of unit norm (±1e-3).
+    """
+    q = np.asarray(quaternion_xyzw, dtype=float).reshape(-1)
+    norm = float(np.linalg.norm(q)) if q.shape == (4,) else float("nan")
+    if not np.isfinite(norm) or abs(norm - 1.0) > 1e-3:
+        raise ConfigError(f"{name} (x, y, z, w) must be 4 numbers of unit norm, got "
+                          f"{q.tolist()}")
+    unit = pin.Quaternion(q / norm)  # from coefficients x, y, z, w
+    return np.array(unit.toRotationMatrix(), dtype=float)

@@ -8,6 +8,8 @@ from typing import NamedTuple
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from exucobot_bridge.read_only import read_only_copy
+
 
 class UipState(NamedTuple):
     """Motion of the user interaction point in the MBS frame at ``sim_time_s``."""
@@ -19,12 +21,6 @@ class UipState(NamedTuple):
     acceleration_m_s2: NDArray[np.float64]
     """Shape (3,), m/s² (from the integrator's last step; zero on a mirror, which has none)."""
     sim_time_s: float
-
-
-def _frozen(values: ArrayLike) -> NDArray[np.float64]:
-    array = np.array(values, dtype=float).reshape(-1)
-    array.flags.writeable = False
-    return array
 
 
 @dataclass(frozen=True, eq=False)
@@ -59,11 +55,11 @@ class SystemStateArrays:
     ) -> SystemStateArrays:
         """Copy any array-likes (e.g. message fields) into a state."""
         return cls(
-            _frozen(ode2),
-            _frozen(ode2_t),
-            _frozen(ode1),
-            _frozen(algebraic),
-            _frozen(data),
+            read_only_copy(ode2),
+            read_only_copy(ode2_t),
+            read_only_copy(ode1),
+            read_only_copy(algebraic),
+            read_only_copy(data),
             float(sim_time_s),
         )
 

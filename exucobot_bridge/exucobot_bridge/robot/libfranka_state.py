@@ -11,11 +11,12 @@ boolean members named like the Franka errors), `control_command_success_rate` an
 
 from __future__ import annotations
 
-import math
 from typing import Any
 
 import numpy as np
 
+from exucobot_bridge.frames.rotation import quaternion_xyzw
+from exucobot_bridge.read_only import read_only_copy
 from exucobot_bridge.robot.backend import FRANKA_ERROR_NAMES, RobotState
 
 # franka::RobotMode member names (both bindings: 'Move' / 'kMove') → RobotState.robot_mode.
@@ -54,34 +55,6 @@ def time_ns(duration: Any) -> int:
     return round(float(duration.to_sec()) * 1e3) * 1_000_000
 
 
-def quaternion_xyzw(rotation: np.ndarray) -> np.ndarray:
-    """Unit quaternion (4,) x, y, z, w (w >= 0) of a 3×3 rotation matrix (Shepperd's method)."""
-    r = rotation
-    trace = float(r[0, 0] + r[1, 1] + r[2, 2])
-    if trace > 0.0:
-        s = 2.0 * math.sqrt(trace + 1.0)
-        q = np.array([(r[2, 1] - r[1, 2]) / s, (r[0, 2] - r[2, 0]) / s,
-                      (r[1, 0] - r[0, 1]) / s, 0.25 * s])
-    else:
-        i = int(np.argmax(np.diag(r)))
-        j, k = (i + 1) % 3, (i + 2) % 3
-        s = 2.0 * math.sqrt(max(1e-300, 1.0 + r[i, i] - r[j, j] - r[k, k]))
-        q = np.zeros(4)
-        q[i] = 0.25 * s
-        q[j] = (r[j, i] + r[i, j]) / s
-        q[k] = (r[k, i] + r[i, k]) / s
-        q[3] = (r[k, j] - r[j, k]) / s
-    if q[3] < 0.0:
-        q = -q
-    return q / float(np.linalg.norm(q))
-
-
-def _frozen(values: Any) -> np.ndarray:
-    array = np.array(values, dtype=float)
-    array.flags.writeable = False
-    return array
-
-
 def robot_state(state: Any, error: str | None = None) -> RobotState:
     """Convert one franka::RobotState. `error`: the error that stopped the motion, if known;
     otherwise the first of `current_errors`, then of `last_motion_errors` while in reflex."""
@@ -94,11 +67,11 @@ def robot_state(state: Any, error: str | None = None) -> RobotState:
         error = names[0] if names else None
     return RobotState(
         time_ns=time_ns(state.time),
-        q_rad=_frozen(state.q),
-        dq_rad_s=_frozen(state.dq),
-        position_base_m=_frozen(pose[:3, 3]),
-        orientation_base_xyzw=_frozen(quaternion_xyzw(pose[:3, :3])),
-        wrench_ext_base=_frozen(state.O_F_ext_hat_K),
+        q_rad=read_only_copy(state.q),
+        dq_rad_s=read_only_copy(state.dq),
+        position_base_m=read_only_copy(pose[:3, 3]),
+        orientation_base_xyzw=read_only_copy(quaternion_xyzw(pose[:3, :3])),
+        wrench_ext_base=read_only_copy(state.O_F_ext_hat_K),
         robot_mode=mode,
         error=error,
         control_command_success_rate=float(state.control_command_success_rate),

@@ -45,6 +45,7 @@ import pinocchio as pin
 
 from exucobot_bridge.errors import ConfigError
 from exucobot_bridge.kinematics.panda_kinematics import READY_Q_RAD, PandaKinematics
+from exucobot_bridge.read_only import read_only_copy, read_only_in_place
 from exucobot_bridge.robot.backend import (
     CARTESIAN_ACCELERATION_DISCONTINUITY,
     CARTESIAN_JOINT_ACCELERATION_DISCONTINUITY,
@@ -532,12 +533,12 @@ class MockPanda:
         quat = np.array(pin.Quaternion(rotation).coeffs())  # x, y, z, w
         return RobotState(
             time_ns=self._time_ns,
-            q_rad=_frozen(self._q),
-            dq_rad_s=_frozen(self._dq),
+            q_rad=read_only_copy(self._q),
+            dq_rad_s=read_only_copy(self._dq),
             # fresh arrays of this tick: frozen in place, no copy
-            position_base_m=_frozen_in_place(position),
-            orientation_base_xyzw=_frozen_in_place(quat),
-            wrench_ext_base=_frozen_in_place(wrench),
+            position_base_m=read_only_in_place(position),
+            orientation_base_xyzw=read_only_in_place(quat),
+            wrench_ext_base=read_only_in_place(wrench),
             robot_mode=self._mode,
             error=self._error,
             control_command_success_rate=self._arrived_sum / SUCCESS_RATE_WINDOW,
@@ -547,12 +548,3 @@ class MockPanda:
         return replace(state, robot_mode=self._mode, error=self._error)
 
 
-def _frozen_in_place(array: np.ndarray) -> np.ndarray:
-    array.flags.writeable = False
-    return array
-
-
-def _frozen(array: np.ndarray) -> np.ndarray:
-    copy = np.array(array, dtype=float)
-    copy.flags.writeable = False
-    return copy

@@ -9,10 +9,10 @@ import pylibfranka
 import pytest
 from panda_py import libfranka as panda_libfranka
 
+from exucobot_bridge.frames.rotation import quaternion_xyzw
 from exucobot_bridge.robot.libfranka_state import (
     error_names,
     mode_name,
-    quaternion_xyzw,
     robot_state,
     time_ns,
 )

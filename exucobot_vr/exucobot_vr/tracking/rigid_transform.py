@@ -9,15 +9,16 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
+import pinocchio as pin
 from numpy.typing import ArrayLike, NDArray
 
-from exucobot_bridge.frames.rotation import as_rotation_matrix
-
-
-def _frozen(values: ArrayLike, shape: tuple[int, ...]) -> NDArray[np.float64]:
-    array = np.array(values, dtype=float).reshape(shape)
-    array.flags.writeable = False
-    return array
+from exucobot_bridge.errors import ConfigError
+from exucobot_bridge.frames.rotation import (
+    as_rotation_matrix,
+    quaternion_xyzw,
+    rotation_from_quaternion_xyzw,
+)
+from exucobot_bridge.read_only import read_only_copy
 
 
 @dataclass(frozen=True, eq=False)
@@ -35,8 +36,8 @@ class RigidTransform:
         translation = np.array(self.translation_m, dtype=float).reshape(-1)
         if translation.shape != (3,) or not np.all(np.isfinite(translation)):
             raise ValueError(f"translation_m must be 3 finite numbers, got {translation.tolist()}")
-        object.__setattr__(self, "rotation", _frozen(rotation, (3, 3)))
-        object.__setattr__(self, "translation_m", _frozen(translation, (3,)))
+        object.__setattr__(self, "rotation", read_only_copy(rotation, (3, 3)))
+        object.__setattr__(self, "translation_m", read_only_copy(translation, (3,)))
 
     @classmethod
     def identity(cls) -> RigidTransform:
@@ -59,47 +60,30 @@ class RigidTransform:
         cls, translation_m: ArrayLike, quaternion_xyzw: ArrayLike
     ) -> RigidTransform:
         """From a position and a unit quaternion (x, y, z, w), as in geometry_msgs/Pose."""
-        q = np.asarray(quaternion_xyzw, dtype=float).reshape(-1)
-        norm = float(np.linalg.norm(q))
-        if q.shape != (4,) or not np.isfinite(norm) or abs(norm - 1.0) > 1e-3:
-            raise ValueError(f"quaternion (x, y, z, w) must have unit norm, got {q.tolist()}")
-        x, y, z, w = q / norm
-        rotation = np.array([
-            [1 - 2 * (y * y + z * z), 2 * (x * y - z * w), 2 * (x * z + y * w)],
-            [2 * (x * y + z * w), 1 - 2 * (x * x + z * z), 2 * (y * z - x * w)],
-            [2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y)],
-        ])
+        try:
+            rotation = rotation_from_quaternion_xyzw(quaternion_xyzw)
+        except ConfigError as exc:
+            raise ValueError(str(exc)) from None
         return cls(rotation, np.asarray(translation_m, dtype=float))
 
     def quaternion_xyzw(self) -> NDArray[np.float64]:
         """The rotation as a unit quaternion (x, y, z, w), w >= 0 (from_quaternion's inverse)."""
-        m = self.rotation
-        trace = float(np.trace(m))
-        if trace > 0.0:
-            s = 2.0 * np.sqrt(trace + 1.0)
-            q = [(m[2, 1] - m[1, 2]) / s, (m[0, 2] - m[2, 0]) / s, (m[1, 0] - m[0, 1]) / s, s / 4]
-        else:
-            i = int(np.argmax(np.diag(m)))
-            j, k = (i + 1) % 3, (i + 2) % 3
-            s = 2.0 * np.sqrt(1.0 + m[i, i] - m[j, j] - m[k, k])
-            q = [0.0, 0.0, 0.0, (m[k, j] - m[j, k]) / s]
-            q[i] = s / 4
-            q[j] = (m[j, i] + m[i, j]) / s
-            q[k] = (m[k, i] + m[i, k]) / s
-        quaternion = np.asarray(q, dtype=float)
-        quaternion /= np.linalg.norm(quaternion)
-        return -quaternion if quaternion[3] < 0.0 else quaternion
+        return quaternion_xyzw(self.rotation)
+
+    def _se3(self) -> pin.SE3:
+        return pin.SE3(self.rotation, self.translation_m)
+
+    @classmethod
+    def _from_se3(cls, placement: pin.SE3) -> RigidTransform:
+        return cls(placement.rotation, placement.translation)
 
     def __matmul__(self, other: RigidTransform) -> RigidTransform:
-        """``T_a_b @ T_b_c -> T_a_c``."""
-        return RigidTransform(
-            self.rotation @ other.rotation, self.rotation @ other.translation_m + self.translation_m
-        )
+        """``T_a_b @ T_b_c -> T_a_c`` (pin.SE3 composition)."""
+        return RigidTransform._from_se3(self._se3() * other._se3())
 
     def inverse(self) -> RigidTransform:
-        """``T_a_b.inverse() -> T_b_a``."""
-        rotation_t = self.rotation.T
-        return RigidTransform(rotation_t, -(rotation_t @ self.translation_m))
+        """``T_a_b.inverse() -> T_b_a`` (pin.SE3)."""
+        return RigidTransform._from_se3(self._se3().inverse())
 
     def apply(self, points_child: ArrayLike) -> NDArray[np.float64]:
         """Map points (3,) or (n, 3) from the child to the parent frame."""
@@ -108,10 +92,7 @@ class RigidTransform:
 
     def matrix(self) -> NDArray[np.float64]:
         """4x4 homogeneous matrix."""
-        m = np.eye(4)
-        m[:3, :3] = self.rotation
-        m[:3, 3] = self.translation_m
-        return m
+        return np.array(self._se3().homogeneous, dtype=float)
 
     def is_close(self, other: RigidTransform, atol: float = 1e-9) -> bool:
         return bool(
