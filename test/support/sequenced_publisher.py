@@ -9,6 +9,7 @@ readers acknowledged everything, prints `published pose=N wrench=M`, then idles 
 from __future__ import annotations
 
 import argparse
+import signal
 import sys
 import time
 
@@ -16,6 +17,7 @@ import rclpy
 from geometry_msgs.msg import PoseStamped, WrenchStamped
 from rclpy.duration import Duration
 from rclpy.qos import HistoryPolicy, QoSProfile
+from rclpy.signals import SignalHandlerOptions
 
 from exucobot_bridge.nodes.dds_transport import use_project_transport
 
@@ -31,7 +33,11 @@ def main() -> int:
                              "instead of the sequence numbers")
     args = parser.parse_args()
     use_project_transport()  # the nodes' transport (this may run in a namespace)
-    rclpy.init()
+    # Python's own SIGINT (KeyboardInterrupt), and SIGTERM the same: the teardown below then
+    # runs in order. With rclpy's handlers the signal also shut the context down beside it, and
+    # inside the suite the process then hung in its teardown until killed (15 s per test).
+    signal.signal(signal.SIGTERM, signal.default_int_handler)
+    rclpy.init(signal_handler_options=SignalHandlerOptions.NO)
     node = rclpy.create_node("sequenced_publisher")
     # reliable, keep all: the writer never drops a sample its reader has not acknowledged, so a
     # message missing from the recording is the recorder's loss, not this load's history (with
