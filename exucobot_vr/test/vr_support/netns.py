@@ -18,6 +18,8 @@ from pathlib import Path
 
 import pytest
 
+from exucobot_bridge.harness.processes import stop_process
+
 BIN = Path(sys.prefix) / "bin"
 DDS_VARIABLES = ("FASTRTPS_DEFAULT_PROFILES_FILE", "EXUCOBOT_DDS_INTERFACES")
 """Not inherited into a namespace: each process there chooses its transport from `ros_env`."""
@@ -136,17 +138,5 @@ def netns_process(pair: NetnsPair, ns: str, argv: list[str], env: dict[str, str]
     try:
         yield popen
     finally:
-        stop(popen)
+        stop_process(popen, timeout_s=60.0)
         log.close()
-
-
-def stop(popen: subprocess.Popen[bytes], timeout_s: float = 60.0) -> int:
-    import signal
-    if popen.poll() is None:
-        popen.send_signal(signal.SIGINT)
-        try:
-            popen.wait(timeout_s)
-        except subprocess.TimeoutExpired:
-            popen.kill()
-            popen.wait()
-    return popen.returncode
