@@ -27,3 +27,17 @@ def test_launch_file_parses_and_names_installed_executables() -> None:
 def test_launch_file_is_installed_with_the_package() -> None:
     installed = Path(sys.prefix) / "share" / "exucobot_bridge" / "launch" / LAUNCH.name
     assert installed.is_file()
+
+
+def test_mbs_sim_waits_for_the_recorder_when_the_launch_records() -> None:
+    """The recording holds the session from its first sample: mbs_sim's start counts the
+    recorder's subscription when `record` is given (wait_for_subscribers 2, else the bridge
+    alone: 1)."""
+    tree = ast.parse(LAUNCH.read_text(), filename=str(LAUNCH))
+    sim = next(n for n in ast.walk(tree) if isinstance(n, ast.Call)
+               and any(kw.arg == "executable" and isinstance(kw.value, ast.Constant)
+                       and kw.value.value == "mbs_sim" for kw in n.keywords))
+    parameters = next(kw.value for kw in sim.keywords if kw.arg == "parameters")
+    text = ast.unparse(parameters)
+    assert "'wait_for_subscribers'" in text and "2 if '" in text and "else 1" in text, text
+    assert "LaunchConfiguration('record')" in text, text

@@ -35,8 +35,13 @@ def generate_launch_description() -> LaunchDescription:
              condition=_given("record")),
         Node(package="exucobot_bridge", executable="franka_bridge", name="franka_bridge",
              parameters=[params, {"backend": LaunchConfiguration("backend")}], output="screen"),
+        # mbs_sim streams once the bridge (and the recorder, when recording) subscribed to its
+        # references: the recording then holds the session from its first sample
         Node(package="exucobot_bridge", executable="mbs_sim", name="mbs_sim",
-             parameters=[params, {"model": LaunchConfiguration("model")}], output="screen"),
+             parameters=[params, {"model": LaunchConfiguration("model"),
+                                  "wait_for_subscribers": PythonExpression(
+                                      ["2 if '", LaunchConfiguration("record"), "' else 1"])}],
+             output="screen"),
         Node(package="exucobot_bridge", executable="effort_replay", name="effort_replay",
              parameters=[{"input": LaunchConfiguration("replay"),
                           "start_after_topic": "/exucobot/reference", "delay_s": 1.0}],

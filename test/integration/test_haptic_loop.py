@@ -192,10 +192,17 @@ def test_every_recorded_message_decodes_back_to_its_type(recorded_session):
                 "/franka/commanded_twist", "/franka/status", "/exucobot/reference",
                 "/exucobot/mbs_state"}
     assert expected <= set(scan.counts), scan.counts
+    sequences = []
     for m in iter_recording(path):
         package, kind, name = m.schema_name.split("/")
         msg_type = getattr(importlib.import_module(f"{package}.{kind}"), name)
-        assert isinstance(deserialize_message(m.data, msg_type), msg_type)
+        decoded = deserialize_message(m.data, msg_type)
+        assert isinstance(decoded, msg_type)
+        if m.topic == "/exucobot/reference":
+            sequences.append(decoded.sequence)
+    # the recorder, started before mbs_sim, holds the stream from its first sample: mbs_sim's
+    # start waits for its subscription too (wait_for_subscribers, as haptic.launch.py sets it)
+    assert sequences and min(sequences) == 1, sequences[:5]
 
 
 def test_foxglove_decodes_every_message_of_the_recording(recorded_session):

@@ -79,7 +79,8 @@ class Recorder(Node):
         self.output = Path(output).expanduser()
         self.topics = declare_str_list(self, "topics", [])
         self.exclude = declare_str_list(self, "exclude_topics", DEFAULT_EXCLUDE)
-        discovery_s = float(self.declare_parameter("discovery_period_s", 0.5).value)
+        # how often new topics are looked for (rosbag2 polls every 100 ms too)
+        discovery_s = float(self.declare_parameter("discovery_period_s", 0.1).value)
         self.queue_depth = int(self.declare_parameter("queue_depth", 10000).value)
         config_values = dict(
             compression=str(self.declare_parameter("compression", "zstd").value),
