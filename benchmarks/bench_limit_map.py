@@ -6,8 +6,10 @@ For a grid of end-effector positions around the Panda's ready pose (the knob's o
 held, joints found by damped least-squares IK from the ready pose), the worst-direction
 translation limits the robot's joint limits allow there (`kinematics/translation_envelope.py`,
 first order), and the acceleration along each base axis alone: min / median / max over the
-grid. Cost: `PandaKinematics.update(q)` + `translation_envelope` per call, µs of wall time
-(p50 / p99 of 5000 calls at configurations along a swing). Writes
+grid. The braking budget a stop gets there (`kinematics/stop_budget.py`, the loop's
+`stop_joint_margin`) from 0.5 m/s along ±x, ±y, ±z, the moving configuration's term
+included. Cost: `PandaKinematics.update(q)` + `translation_envelope` per call, and one stop
+budget, µs of wall time (p50 / p99 of 5000 calls at configurations along a swing). Writes
 benchmarks/results/limit_map.json.
 
 Usage: python benchmarks/bench_limit_map.py [--step-m 0.05]
@@ -24,6 +26,7 @@ import pinocchio as pin
 from bench_common import machine_info, write_result
 
 from exucobot_bridge.kinematics.panda_kinematics import READY_Q_RAD, PandaKinematics
+from exucobot_bridge.kinematics.stop_budget import JointLimitedStop
 from exucobot_bridge.kinematics.translation_envelope import translation_envelope
 from exucobot_bridge.loop.loop_config import LoopConfig
 from exucobot_bridge.trajectory.limit_profiles import FR3, PANDA, LimitProfile
@@ -68,6 +71,29 @@ def velocity_product_share(kin: PandaKinematics, q: np.ndarray, profile: LimitPr
     return share
 
 
+STOP_SPEED_M_S = 0.5
+
+
+def _shares(direction: np.ndarray) -> np.ndarray:
+    """The stop ramp's per-axis shares for a motion along `direction` (at rest otherwise)."""
+    raw = np.maximum(np.abs(direction) / np.linalg.norm(direction), 1e-3)
+    return np.asarray(raw / np.linalg.norm(raw))
+
+
+def stop_budgets(kin: PandaKinematics, stop: JointLimitedStop, q: np.ndarray
+                 ) -> list[float]:
+    """The stop's braking budget at `q` from STOP_SPEED_M_S along ±x, ±y, ±z (m/s²)."""
+    budgets = []
+    for axis in range(3):
+        for sign in (1.0, -1.0):
+            v = np.zeros(3)
+            v[axis] = sign * STOP_SPEED_M_S
+            kin.update(q)
+            dq = kin.joint_velocity_for(np.concatenate([v, np.zeros(3)]), 1e-3)
+            budgets.append(stop.acceleration_m_s2(q, dq, v, _shares(v)))
+    return budgets
+
+
 def stats(values: list[float]) -> dict[str, float]:
     return {"min": float(np.min(values)), "median": float(np.median(values)),
             "max": float(np.max(values))}
@@ -82,6 +108,9 @@ def limit_map(kin: PandaKinematics, profile: LimitProfile, step_m: float) -> dic
     along: list[list[float]] = [[], [], []]
     unreached = 0
     shares: list[float] = []
+    braking: list[list[float]] = [[] for _ in range(6)]
+    stop = JointLimitedStop(PandaKinematics(limits=profile), profile,
+                            LoopConfig().stop_joint_margin)
     rng = np.random.default_rng(13)
     for dx in axes[0]:
         q_row = READY_Q_RAD.copy()
@@ -93,6 +122,8 @@ def limit_map(kin: PandaKinematics, profile: LimitProfile, step_m: float) -> dic
                     unreached += 1
                     continue
                 shares.append(velocity_product_share(kin, q, profile, 0.5, rng))
+                for i, budget in enumerate(stop_budgets(kin, stop, q)):
+                    braking[i].append(budget)
                 kin.update(q)
                 envelope = translation_envelope(kin, profile)
                 for key in worst:
@@ -102,7 +133,10 @@ def limit_map(kin: PandaKinematics, profile: LimitProfile, step_m: float) -> dic
     return {"poses": len(worst["velocity_m_s"]), "unreached": unreached,
             "worst_direction": {k: stats(v) for k, v in worst.items()},
             "velocity_product_share_at_0_5_m_s": stats(shares),
-            "axis_acceleration_m_s2": {name: stats(along[i]) for i, name in enumerate("xyz")}}
+            "axis_acceleration_m_s2": {name: stats(along[i]) for i, name in enumerate("xyz")},
+            "stop_budget_from_0_5_m_s_m_s2": {
+                name: stats(braking[i]) for i, name in enumerate(("+x", "-x", "+y", "-y",
+                                                                   "+z", "-z"))}}
 
 
 def cost_us(kin: PandaKinematics, calls: int = 5000) -> dict[str, float]:
@@ -113,8 +147,16 @@ def cost_us(kin: PandaKinematics, calls: int = 5000) -> dict[str, float]:
         kin.update(q)
         translation_envelope(kin, PANDA)
         times.append((time.perf_counter_ns() - start) * 1e-3)
+    stop = JointLimitedStop(PandaKinematics(), PANDA, LoopConfig().stop_joint_margin)
+    v = np.array([0.3, 0.2, -0.1])
+    stop_times = []
+    for q in qs:
+        start = time.perf_counter_ns()
+        stop.acceleration_m_s2(q, np.zeros(7), v, _shares(v))
+        stop_times.append((time.perf_counter_ns() - start) * 1e-3)
     return {"p50_us": float(np.percentile(times, 50)), "p99_us": float(np.percentile(times, 99)),
-            "calls": calls}
+            "stop_budget_p50_us": float(np.percentile(stop_times, 50)),
+            "stop_budget_p99_us": float(np.percentile(stop_times, 99)), "calls": calls}
 
 
 def main() -> int:
@@ -144,6 +186,16 @@ def main() -> int:
          f"{maps['panda']['velocity_product_share_at_0_5_m_s']['max']:.0%}", ""],
         ["update(q) + translation_envelope: p50 / p99",
          f"{cost['p50_us']:.1f} / {cost['p99_us']:.1f} µs", "once per tick fits 1 ms"],
+        ["Panda, a stop's braking budget from 0.5 m/s, min / median / max over the grid: "
+         "along +x, +y, +z", "; ".join(
+             f"{b[k]['min']:.2f} / {b[k]['median']:.2f} / {b[k]['max']:.2f}"
+             for b in [maps["panda"]["stop_budget_from_0_5_m_s_m_s2"]]  # type: ignore[index]
+             for k in ("+x", "+y", "+z")) + " m/s²",
+         f"stop_joint_margin {loop.stop_joint_margin}; the envelope brakes at "
+         f"{0.9 * loop.envelope_acceleration_m_s2:.2f} m/s²"],
+        ["one stop budget (two Jacobian updates): p50 / p99",
+         f"{cost['stop_budget_p50_us']:.1f} / {cost['stop_budget_p99_us']:.1f} µs",
+         "once per stop, in the tick it begins"],
     ]
     write_result("limit_map", {
         "machine": machine_info(),
