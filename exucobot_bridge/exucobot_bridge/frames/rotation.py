@@ -54,12 +54,13 @@ def rotation_from_quaternion_xyzw(quaternion_xyzw: ArrayLike, name: str = "quate
     (Pinocchio's `pin.Quaternion`).
 
     Raises:
-        ConfigError: naming ``name`` if it is not 4 finite numbers of unit norm (±1e-3).
+        ConfigError: naming ``name`` if it is not 4 numbers, or not finite of unit norm (±1e-3).
     """
     q = np.asarray(quaternion_xyzw, dtype=float).reshape(-1)
-    norm = float(np.linalg.norm(q)) if q.shape == (4,) else float("nan")
+    if q.shape != (4,):
+        raise ConfigError(f"{name} (x, y, z, w) must be 4 numbers, got {q.tolist()}")
+    norm = float(np.linalg.norm(q))
     if not np.isfinite(norm) or abs(norm - 1.0) > 1e-3:
-        raise ConfigError(f"{name} (x, y, z, w) must be 4 numbers of unit norm, got "
-                          f"{q.tolist()}")
+        raise ConfigError(f"{name} (x, y, z, w) must have unit norm, got {q.tolist()}")
     unit = pin.Quaternion(q / norm)  # from coefficients x, y, z, w
     return np.array(unit.toRotationMatrix(), dtype=float)

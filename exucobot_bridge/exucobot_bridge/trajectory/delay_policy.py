@@ -170,11 +170,13 @@ class RuckigPlanner:
         inp.target_velocity = [0.0, 0.0, 0.0]
         inp.target_acceleration = [0.0, 0.0, 0.0]
         inp.minimum_duration = None
-        # the shares are this planner's (a larger budget leaves the current acceleration
-        # within them too): the ones a stop budget was computed for
+        # the shares are this planner's: the ones a stop budget was computed for
         weights = self.stop_shares(current[3:6], current[6:9])
         amax = self.norm_acceleration if norm_acceleration_m_s2 is None \
-            else max(norm_acceleration_m_s2, self.norm_acceleration)
+            else norm_acceleration_m_s2
+        if weights is not None and any(abs(a) > amax * w for a, w in
+                                       zip(current[6:9], weights, strict=True)):
+            weights = None  # a budget below the present acceleration: the isotropic split
         if weights is None:
             return self._calculate(inp)
         inp.max_acceleration = [amax * w for w in weights]

@@ -92,8 +92,9 @@ class Streamer:
     admission_profile: the limits samples are admitted against (default `profile`).
     stop_acceleration: when given, a stop ramp (hold timeout, `request_stop`) brakes with the
     budget it returns for the present configuration instead of `ruckig_fraction` of the
-    profile's acceleration, and the guard lets that through for the ramp (then narrows back at
-    the jerk limit). None: stops within the profile.
+    profile's acceleration -- more where the joints allow it (the guard lets that through for
+    the ramp, then narrows back at the jerk limit), less where they do not. None: stops within
+    the profile.
     """
 
     def __init__(
@@ -594,12 +595,11 @@ class Streamer:
         current = [*self._cmd_position, *g.command[0:3], *g.acceleration[0:3]]
         budget = self._stop_budget(current)
         plan = self._planner.ramp_to_zero(current, budget)
-        if budget is not None and plan is not None:
+        self._last_stop_budget = budget if budget is not None and plan is not None else 0.0
+        if budget is not None and plan is not None \
+                and budget > self._planner.norm_acceleration:
             g.widen_translation_acceleration(budget)
             self._guard_widened = True
-            self._last_stop_budget = budget
-        else:
-            self._last_stop_budget = 0.0
         self._blend = None  # the ramp starts from the commanded state, blend included
         self._state = RAMPING_DOWN
         self._segment = plan if plan is not None else HoldSegment(current[0:3], (0, 0, 0), 0.0)
@@ -607,14 +607,17 @@ class Streamer:
 
     def _stop_budget(self, current: list[float]) -> float | None:
         """The stop's norm acceleration for this configuration (`stop_acceleration`), or None:
-        within the profile (none given, no motion, or no budget above the profile's own)."""
+        within the profile (none given, no motion, or no budget left: the moving
+        configuration alone uses the joint limits up, and braking at the profile's is what
+        takes that term down fastest). A budget below the profile's is kept: braking harder
+        there would move a joint beyond its limit."""
         if self._stop_acceleration is None:
             return None
         shares = self._planner.stop_shares(current[3:6], current[6:9])
         if shares is None:
             return None
         budget = self._stop_acceleration(current[3:6], shares)
-        return budget if budget > self._planner.norm_acceleration else None
+        return budget if budget > 0.0 else None
 
     # ---------------------------------------------------------------- statistics
     @property

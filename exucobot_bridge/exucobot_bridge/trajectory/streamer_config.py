@@ -236,8 +236,8 @@ class StreamerStats:
     farthest_off_reference_m: float = 0.0
     last_stop_acceleration_m_s2: float = 0.0
     """The norm acceleration budget the last stop ramp braked with (the configuration's joint
-    limits, `Streamer(stop_acceleration=)`), m/s²; 0.0: no stop yet, or it braked within the
-    profile's `ruckig_fraction`."""
+    limits, `Streamer(stop_acceleration=)`), m/s²; 0.0: no stop yet, or it braked with the
+    profile's `ruckig_fraction` (no budget given or left)."""
 
 
 @dataclass

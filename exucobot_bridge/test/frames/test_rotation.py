@@ -32,7 +32,9 @@ def test_the_quaternion_of_a_rotation_turns_back_into_it(axis, angle) -> None:
     np.testing.assert_allclose(rotation_from_quaternion_xyzw(q), rotation, atol=1e-12)
 
 
-@pytest.mark.parametrize("bad", [[0.0, 0.0, 0.0, 2.0], [0.0, 0.0, 1.0], [np.nan, 0, 0, 1]])
-def test_a_quaternion_that_is_not_unit_is_refused_by_name(bad) -> None:
-    with pytest.raises(ConfigError, match=r"orientation .*unit norm"):
+@pytest.mark.parametrize(("bad", "why"), [([0.0, 0.0, 0.0, 2.0], "must have unit norm"),
+                                         ([np.nan, 0, 0, 1], "must have unit norm"),
+                                         ([0.0, 0.0, 1.0], "must be 4 numbers")])
+def test_a_quaternion_that_is_not_unit_is_refused_by_name(bad, why) -> None:
+    with pytest.raises(ConfigError, match=rf"orientation \(x, y, z, w\) {why}"):
         rotation_from_quaternion_xyzw(bad, "orientation")

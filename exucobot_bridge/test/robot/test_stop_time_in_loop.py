@@ -2,7 +2,7 @@
 top speed) along x, y, z and diagonals: the buffer plays out, the streamer holds for
 `hold_timeout_s`, then ramps to rest along the direction of motion as hard as the joint
 limits at that configuration allow (`stop_joint_margin` of them, kinematics/stop_budget.py;
-never less than the envelope's 0.9) -- within the robot's limits (the mock judges every
+also when that is less than the envelope's 0.9) -- within the robot's limits (the mock judges every
 joint as the robot does), never coasting. The bound is the model's: playout + hold + v/a +
 a/j with the budget the stop braked with."""
 
@@ -66,7 +66,7 @@ def _stop_ms(speed_m_s: float, direction: tuple[float, float, float],
     env = envelope_profile(config)
     envelope_a = 0.9 * env.translation_acceleration_m_s2
     budget = loop.streamer.stats.last_stop_acceleration_m_s2
-    a, j = max(budget, envelope_a), 0.9 * env.translation_jerk_m_s3
+    a, j = (budget if budget > 0.0 else envelope_a), 0.9 * env.translation_jerk_m_s3
     playout_s = config.streamer.target_fill * 0.005  # what was buffered when samples stopped
     bound_ms = (playout_s + config.streamer.hold_timeout_s + speed_m_s / a + a / j) * 1e3 + 2.0
     return rest_ms - last_due_ms, bound_ms, budget

@@ -1,6 +1,7 @@
 from __future__ import annotations
 
 import math
+from dataclasses import replace
 
 import numpy as np
 import pytest
@@ -224,3 +225,36 @@ def test_a_loop_late_at_most_ticks_keeps_the_robot_on_the_simulations_path(drift
     swing_peak_m_s = 2 * math.pi * 1.2 * 0.03
     assert peak_speed < 2.0 * swing_peak_m_s, peak_speed
     assert off_path < 0.006, off_path
+
+
+@pytest.mark.parametrize("budget_m_s2", [0.5, 4.0])
+def test_a_stop_brakes_with_the_budget_it_is_given_below_and_above_the_profile(
+        sinusoid, budget_m_s2):
+    """A stop budget below the profile's 0.9 · 1.5 m/s² is kept (braking harder would move a
+    joint beyond its limit there); one above is let through the guard for the ramp. The stop
+    then takes v/budget (plus the jerk phases) and its acceleration never exceeds the budget,
+    nor, below it, the profile."""
+    period = 1 / 30
+    envelope = replace(PANDA, translation_velocity_m_s=0.5, translation_acceleration_m_s2=1.5,
+                       translation_jerk_m_s3=750.0)
+    asked: list[tuple[float, ...]] = []
+
+    def budget(velocity, shares) -> float:
+        asked.append(tuple(velocity))
+        return budget_m_s2
+
+    streamer = Streamer(StreamerConfig(), envelope, CENTER_BASE_M, stop_acceleration=budget)
+    wave = Sinusoid(0.05, 0.5)
+    arrivals = [(round(k * period * 1e9), wave.sample(k, period)) for k in range(1, 100)]
+    run = run_streamer(streamer, arrivals, 2500,
+                       on_tick=lambda i, now, s: s.request_stop(now) if i == 1100 else None)
+    speed = float(np.linalg.norm(run["twist"][1099, :3]))
+    assert speed > 0.1 and len(asked) == 1
+    assert streamer.stats.last_stop_acceleration_m_s2 == budget_m_s2
+    stopped = int(np.argmax(run["state"] == "STOPPED"))
+    acceleration = np.linalg.norm(np.diff(run["twist"][1099:stopped + 1, :3], axis=0),
+                                  axis=1) / 1e-3
+    j = 0.9 * 750.0
+    assert acceleration.max() <= budget_m_s2 * (1 + 1e-6)
+    assert (stopped - 1100) * 1e-3 <= speed / budget_m_s2 + 2 * budget_m_s2 / j + 0.003
+    assert (stopped - 1100) * 1e-3 >= speed / budget_m_s2 * 0.95
