@@ -9,6 +9,7 @@ readers acknowledged everything, prints `published pose=N wrench=M`, then idles 
 from __future__ import annotations
 
 import argparse
+import faulthandler
 import signal
 import sys
 import time
@@ -88,8 +89,12 @@ def main() -> int:
     except KeyboardInterrupt:
         return 0
     finally:
+        # inside the suite this teardown was seen to hang until the test killed the process
+        # (15 s): if it takes longer than 5 s, every thread's stack goes to the log
+        faulthandler.dump_traceback_later(5.0, exit=False)
         node.destroy_node()
         rclpy.try_shutdown()
+        faulthandler.cancel_dump_traceback_later()
 
 
 if __name__ == "__main__":
