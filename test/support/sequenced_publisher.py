@@ -9,7 +9,6 @@ readers acknowledged everything, prints `published pose=N wrench=M`, then idles 
 from __future__ import annotations
 
 import argparse
-import faulthandler
 import signal
 import sys
 import time
@@ -34,9 +33,11 @@ def main() -> int:
                              "instead of the sequence numbers")
     args = parser.parse_args()
     use_project_transport()  # the nodes' transport (this may run in a namespace)
-    # Python's own SIGINT (KeyboardInterrupt), and SIGTERM the same: the teardown below then
-    # runs in order. With rclpy's handlers the signal also shut the context down beside it, and
-    # inside the suite the process then hung in its teardown until killed (15 s per test).
+    # SIGINT and SIGTERM raise KeyboardInterrupt, set here, not inherited: a process started
+    # from a background job (a CI runner, `make test &`) inherits SIGINT *ignored*, and this one
+    # then slept on through the test's SIGINT until it was killed 15 s later (twice per suite).
+    # rclpy's own handlers would only shut the context down, which this loop never looks at.
+    signal.signal(signal.SIGINT, signal.default_int_handler)
     signal.signal(signal.SIGTERM, signal.default_int_handler)
     rclpy.init(signal_handler_options=SignalHandlerOptions.NO)
     node = rclpy.create_node("sequenced_publisher")
@@ -89,12 +90,8 @@ def main() -> int:
     except KeyboardInterrupt:
         return 0
     finally:
-        # inside the suite this teardown was seen to hang until the test killed the process
-        # (15 s): if it takes longer than 5 s, every thread's stack goes to the log
-        faulthandler.dump_traceback_later(5.0, exit=False)
         node.destroy_node()
         rclpy.try_shutdown()
-        faulthandler.cancel_dump_traceback_later()
 
 
 if __name__ == "__main__":
