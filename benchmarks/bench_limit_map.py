@@ -28,6 +28,7 @@ from bench_common import machine_info, write_result
 from exucobot_bridge.kinematics.panda_kinematics import READY_Q_RAD, PandaKinematics
 from exucobot_bridge.kinematics.stop_budget import JointLimitedStop
 from exucobot_bridge.kinematics.translation_envelope import translation_envelope
+from exucobot_bridge.loop.loop_config import READY_POSE_ENVELOPE as BOX
 from exucobot_bridge.loop.loop_config import LoopConfig
 from exucobot_bridge.trajectory.limit_profiles import FR3, PANDA, LimitProfile
 
@@ -173,10 +174,10 @@ def main() -> int:
         ["Panda, worst-direction acceleration over the grid: min / median / max",
          f"{panda['acceleration_m_s2']['min']:.2f} / {panda['acceleration_m_s2']['median']:.2f}"
          f" / {panda['acceleration_m_s2']['max']:.2f} m/s² (fixed envelope "
-         f"{loop.envelope_acceleration_m_s2} m/s²)", ""],
+         f"{BOX['envelope_acceleration_m_s2']} m/s²)", ""],
         ["Panda, worst-direction velocity: min / median / max",
          f"{panda['velocity_m_s']['min']:.2f} / {panda['velocity_m_s']['median']:.2f} / "
-         f"{panda['velocity_m_s']['max']:.2f} m/s (fixed {loop.envelope_velocity_m_s} m/s)", ""],
+         f"{panda['velocity_m_s']['max']:.2f} m/s (fixed {BOX['envelope_velocity_m_s']} m/s)", ""],
         ["Panda, acceleration along x / y / z alone (median)",
          f"{axis['x']['median']:.2f} / {axis['y']['median']:.2f} / {axis['z']['median']:.2f}"
          " m/s²", ""],
@@ -191,8 +192,8 @@ def main() -> int:
              f"{b[k]['min']:.2f} / {b[k]['median']:.2f} / {b[k]['max']:.2f}"
              for b in [maps["panda"]["stop_budget_from_0_5_m_s_m_s2"]]  # type: ignore[index]
              for k in ("+x", "+y", "+z")) + " m/s²",
-         f"stop_joint_margin {loop.stop_joint_margin}; the envelope brakes at "
-         f"{0.9 * loop.envelope_acceleration_m_s2:.2f} m/s²"],
+         f"stop_joint_margin {loop.stop_joint_margin}; the fixed envelope braked at "
+         f"{0.9 * BOX['envelope_acceleration_m_s2']:.2f} m/s²"],
         ["one stop budget (two Jacobian updates): p50 / p99",
          f"{cost['stop_budget_p50_us']:.1f} / {cost['stop_budget_p99_us']:.1f} µs",
          "once per stop, in the tick it begins"],

@@ -28,6 +28,7 @@ from exucobot_bridge.loop.loop_config import ScriptedPush, envelope_profile, rob
 from exucobot_bridge.robot.backend import CONTROL_PERIOD_NS
 from exucobot_bridge.robot.franka_config import FrankaConfig
 from exucobot_bridge.trajectory.delay_policy import stop_time_bound_s
+from exucobot_bridge.trajectory.streamer_config import StreamerStats
 from hardware.lockstep_run import (
     SAMPLE_PERIOD_TICKS,
     LockstepLoop,
@@ -39,7 +40,7 @@ from hardware.lockstep_run import (
 )
 
 CONFIG = loop_config()
-ENVELOPE = envelope_profile(CONFIG)
+ENVELOPE = envelope_profile(CONFIG)  # the FR3's own Cartesian limits: no caps configured
 STREAMER = CONFIG.streamer
 SAMPLE_PERIOD_S = SAMPLE_PERIOD_TICKS * CONTROL_PERIOD_NS * 1e-9
 # franky-sim resolves a Cartesian velocity into joint torques with a velocity-only (D) loop and
@@ -49,23 +50,26 @@ SAMPLE_PERIOD_S = SAMPLE_PERIOD_TICKS * CONTROL_PERIOD_NS * 1e-9
 # plus franky-sim's sag at rest (~0.1 mm).
 FRANKY_SIM_TRAVEL_LOSS = 0.02
 FRANKY_SIM_SAG_M = 1e-4
-# the envelope the guard keeps every command in, with float slack
-ACCELERATION_BOUND = ENVELOPE.translation_acceleration_m_s2 * (1.0 + 1e-6)
-JERK_BOUND = ENVELOPE.translation_jerk_m_s3 * (1.0 + 1e-6)
-# the per-axis limits of the streamer's ramp planner (Ruckig at ruckig_fraction/√3 of them)
-RAMP_ACCELERATION = STREAMER.ruckig_fraction / np.sqrt(3) * ENVELOPE.translation_acceleration_m_s2
-RAMP_JERK = STREAMER.ruckig_fraction / np.sqrt(3) * ENVELOPE.translation_jerk_m_s3
+# the guard keeps every command within limit_scale of the Cartesian limits (and within the
+# joint limits mapped at the measured joints, which franky-sim does not judge: the mock does),
+# with float slack
+SCALE = STREAMER.limit_scale * (1.0 + 1e-6)
+VELOCITY_BOUND = ENVELOPE.translation_velocity_m_s * SCALE
+ACCELERATION_BOUND = ENVELOPE.translation_acceleration_m_s2 * SCALE
+JERK_BOUND = ENVELOPE.translation_jerk_m_s3 * SCALE
 
 
-def _stop_bounds(budget_m_s2: float) -> tuple[float, float]:
-    """(the stop ramp's per-axis acceleration along y, m/s²; the bound on the commanded
-    acceleration norm during the stop, m/s²) for a stop that braked with `budget_m_s2` (the
-    FR3's joint limits at its configuration; 0: within the envelope). Along y the ramp gives
-    y all but a 1e-3 share of the budget. The budget must beat the envelope here: along y the
-    joint limits allow several times its 1.5 m/s², never more than the FR3's Cartesian 9."""
-    assert ENVELOPE.translation_acceleration_m_s2 < budget_m_s2 \
-        <= robot_limits(CONFIG).translation_acceleration_m_s2, budget_m_s2
-    return max(RAMP_ACCELERATION, 0.999 * budget_m_s2), budget_m_s2 * (1.0 + 1e-6)
+def _stop_bounds(stats: StreamerStats) -> tuple[float, float, float]:
+    """(the stop ramp's per-axis acceleration along y, m/s²; its per-axis jerk, m/s³; the
+    bound on the commanded acceleration norm during the stop, m/s²) for the last stop. Along
+    y the ramp gives y all but a 1e-3 share of the budget it braked with (the FR3's joint
+    limits at its configuration), which must beat the planner's own worst-direction share
+    there, and never more than the FR3's Cartesian 9 m/s²."""
+    budget_m_s2 = stats.last_stop_acceleration_m_s2
+    assert budget_m_s2 == stats.last_stop_planned_m_s2
+    assert 0.0 < budget_m_s2 <= robot_limits(CONFIG).translation_acceleration_m_s2, budget_m_s2
+    jerk = stats.last_stop_planned_jerk_m_s3 / np.sqrt(3)  # the least any axis gets
+    return 0.999 * budget_m_s2, jerk, budget_m_s2 * (1.0 + 1e-6)
 
 
 @pytest.fixture(scope="module")
@@ -135,9 +139,9 @@ def test_reference_stall_holds_the_last_velocity_then_ramps_to_rest_within_the_l
         trace = play(loop, lambda t: None if t > 0.5 else
                      np.array([0.0, 0.03 * (1.0 - np.cos(np.pi * t)), 0.0]), after_s=0.8,
                      finish=False)
-        budget = loop.loop.streamer.stats.last_stop_acceleration_m_s2
+        stats = loop.loop.streamer.stats
         loop.finish()
-    ramp_acceleration, acceleration_bound = _stop_bounds(budget)
+    ramp_acceleration, ramp_jerk, acceleration_bound = _stop_bounds(stats)
     a = trace.arrays()
     t, tw, fk, state = a["t_s"], a["twist_base"], a["fk_base_m"], a["state"]
     last_sample_s = a["sent_s"][-1]  # robot time the last sample arrived
@@ -156,7 +160,7 @@ def test_reference_stall_holds_the_last_velocity_then_ramps_to_rest_within_the_l
     assert np.abs(held - held[0]).max() <= STREAMER.max_drift_correction_m_s
     assert ramp_s - hold_s == pytest.approx(STREAMER.hold_timeout_s, abs=1.5e-3)
     # ... then a time-optimal ramp within the planner's limits (two ticks of discretisation)
-    assert rest_s - ramp_s <= stop_time_bound_s(speed, ramp_acceleration, RAMP_JERK) + 2e-3
+    assert rest_s - ramp_s <= stop_time_bound_s(speed, ramp_acceleration, ramp_jerk) + 2e-3
     assert np.all(zero[t >= rest_s][:700]), "the command left zero again"
     acc_n, jerk_n = accelerations(trace)
     after = t[1:] > last_sample_s
@@ -209,7 +213,7 @@ def test_reference_step_beyond_the_limits_is_clamped_and_reached_never_an_aborte
     assert took_s <= bound_s + 0.05, (f"{took_s:.3f} s from the resumed playout to within "
                                       f"1 mm of the step (bound {bound_s:.3f} s + franky-sim)")
     speeds = np.linalg.norm(a["twist_base"][:, :3], axis=1)
-    assert speeds.max() <= ENVELOPE.translation_velocity_m_s
+    assert speeds.max() <= VELOCITY_BOUND
     acc_n, jerk_n = accelerations(trace)
     assert acc_n.max() <= ACCELERATION_BOUND and jerk_n.max() <= JERK_BOUND
     # franky-sim answers the Move only when the motion ends: not before the stop request
@@ -230,16 +234,16 @@ def test_stop_request_at_full_speed_ramps_to_rest_within_the_limits_and_ends_wit
         speed = float(np.abs(trace.twist_base[-1][:3]).max())
         loop.finish()
         assert loop.loop.finished
-        budget = loop.loop.streamer.stats.last_stop_acceleration_m_s2
+        stats = loop.loop.streamer.stats
         final = run.backend.state
     assert speed > 0.08, f"stopped at {speed * 1e3:.0f} mm/s, not at full speed"
-    ramp_acceleration, acceleration_bound = _stop_bounds(budget)
+    ramp_acceleration, ramp_jerk, acceleration_bound = _stop_bounds(stats)
     acc_n, jerk_n = accelerations(trace)
     assert acc_n[stop_tick - 1:].max() <= acceleration_bound
     assert jerk_n[stop_tick - 2:].max() <= JERK_BOUND
     assert np.all(trace.twist_base[-1] == 0.0)
     ramp_s = (len(trace.t_s) - stop_tick) * 1e-3
-    assert ramp_s <= stop_time_bound_s(speed, ramp_acceleration, RAMP_JERK) + 2e-3
+    assert ramp_s <= stop_time_bound_s(speed, ramp_acceleration, ramp_jerk) + 2e-3
     assert final.robot_mode == "idle" and final.error is None
     assert trace.counters["errors"] == 0 and trace.last_error == ""
     log = lockstep_sim.log()
@@ -275,4 +279,4 @@ def test_pendulum_push_swings_the_reference_and_the_simulated_robot_meets_its_pe
     tube = distance_to_polyline(r.measured_base_m[r.t_s >= r.sample_sent_s[0]], sent)
     assert tube.max() < tube_bound, f"left the reference path by {tube.max() * 1e3:.2f} mm"
     speeds = np.linalg.norm(r.twist_base[:, :3], axis=1)
-    assert speeds.max() <= ENVELOPE.translation_velocity_m_s
+    assert speeds.max() <= VELOCITY_BOUND

@@ -46,6 +46,7 @@ from exucobot_bridge.robot.backend import CONTROL_PERIOD_NS, RobotBackend
 from exucobot_bridge.robot.mock_panda import MockPanda
 from exucobot_bridge.simulation.sim_session import LogEvent, SimSession
 from exucobot_bridge.trajectory.reference_sample import ReferenceSample
+from exucobot_bridge.trajectory.streamer_config import StreamerStats
 
 Array = NDArray[np.float64]
 FRAME = "panda_link0"
@@ -95,6 +96,8 @@ class SystemRun:
     status the bridge node published (kept when `keep_messages`)"""
     user_wrench_late: int = 0
     """user wrenches that reached the bridge after they were due (stamp + user_wrench_delay_s)"""
+    streamer_stats: StreamerStats | None = None
+    """the loop's streamer statistics at the end (its last stop ramp's plan among them)"""
 
     @property
     def fault(self) -> str:
@@ -327,7 +330,7 @@ def run(scenario: Scenario, keep_messages: bool = False,
         {name: link.stats for name, link in links.items()},
         start_events[0] if start_events else float("nan"), user_next,
         time.perf_counter() - started, tuple(samples), tuple(published_rows),
-        user_wrench_intake.arrivals.late)
+        user_wrench_intake.arrivals.late, loop.streamer.stats)
 
 
 def runs_identical(a: SystemRun, b: SystemRun) -> bool:

@@ -24,6 +24,7 @@ from typing import cast
 import numpy as np
 
 from exucobot_bridge.effort.inertia_compensation import InertiaCompensation
+from exucobot_bridge.kinematics.joint_rate_map import JointRateMapper
 from exucobot_bridge.kinematics.panda_kinematics import PandaKinematics
 from exucobot_bridge.kinematics.stop_budget import JointLimitedStop
 from exucobot_bridge.loop import loop_layout as L
@@ -101,6 +102,12 @@ class ControlLoop:
         self._stop_budget = (JointLimitedStop(PandaKinematics(config.mock.ee_offset_m, limits),
                                               limits, config.stop_joint_margin)
                              if config.stop_joint_margin > 0.0 else None)
+        envelope = envelope_profile(config)
+        self._caps = (envelope.translation_velocity_m_s, envelope.translation_acceleration_m_s2,
+                      envelope.translation_jerk_m_s3)
+        self._joint_mapper = (JointRateMapper(PandaKinematics(config.mock.ee_offset_m, limits),
+                                              limits, config.joint_limit_margin, self._caps)
+                              if config.joint_limit_margin > 0.0 else None)
         self.state: RobotState = backend.start()
         self._push_t0_ns: int | None = None  # robot time of the first reference sample
         self.streamer = self._new_streamer()
@@ -111,11 +118,21 @@ class ControlLoop:
     def _new_streamer(self) -> Streamer:
         # samples are admitted against the robot's own limits: one livelier than the envelope
         # is followed within it (over_limit_policy), not dropped
-        return Streamer(self.config.streamer, envelope_profile(self.config),
-                        start_position_base_m=self.state.position_base_m,
-                        admission_profile=robot_limits(self.config),
-                        stop_acceleration=None if self._stop_budget is None
-                        else self._stop_acceleration)
+        streamer = Streamer(self.config.streamer, envelope_profile(self.config),
+                            start_position_base_m=self.state.position_base_m,
+                            admission_profile=robot_limits(self.config),
+                            stop_acceleration=None if self._stop_budget is None
+                            else self._stop_acceleration)
+        if self._joint_mapper is not None:
+            self._update_joint_map(streamer)
+        return streamer
+
+    def _update_joint_map(self, streamer: Streamer) -> None:
+        """The joint limits mapped at the measured joints, for the command's velocity."""
+        assert self._joint_mapper is not None
+        joint_map = self._joint_mapper.update(self.state.q_rad,
+                                              self._record[L.S_TWIST:L.S_TWIST + 3])
+        streamer.set_joint_map(joint_map, self._caps)
 
     def _stop_acceleration(self, velocity_base_m_s: Sequence[float],
                            shares: Sequence[float]) -> float:
@@ -264,6 +281,9 @@ class ControlLoop:
         measured = (self.state.position_base_m
                     if self.config.streamer.drift_policy == "measured" else None)
         try:
+            if (self._joint_mapper is not None
+                    and self._ticks % self.config.joint_map_ticks == 0):
+                self._update_joint_map(self.streamer)
             out = self.streamer.tick(now_ns, measured)
         except Exception as exc:  # a defect in the core must not leave the robot moving
             self._on_internal_fault(exc)

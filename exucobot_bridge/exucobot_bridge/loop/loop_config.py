@@ -3,7 +3,9 @@
 from __future__ import annotations
 
 import math
+from collections.abc import Mapping
 from dataclasses import dataclass, field, replace
+from types import MappingProxyType
 
 from exucobot_bridge.effort.inertia_compensation import InertiaCompensationConfig
 from exucobot_bridge.errors import ConfigError
@@ -63,14 +65,20 @@ class LoopConfig:
     to ramp to rest and finish the motion before its process is terminated (+2 s); the ramp
     itself is short in robot time, but a starved machine or a slow simulator stretches it.
 
-    envelope_*: the Cartesian translation limits the streamer plays within — the robot's own
-    Cartesian limits narrowed so that the joint limits hold too. The robot also judges the joint
-    motion a Cartesian command implies (`cartesian_motion_generator_joint_*` errors): around the
-    Panda's ready pose the rows of the Jacobian pseudo-inverse reach ~4.4 rad/m, so joint 2
-    (7.5 rad/s², 3750 rad/s³, 2.175 rad/s) allows about 1.7 m/s², 850 m/s³ and 0.5 m/s of
-    end-effector motion. Measured: with the robot's full 6500 m/s³ a stop ramp tripped
-    `cartesian_motion_generator_joint_acceleration_discontinuity` (joint 2 at 1.42x its jerk
-    limit) on the mock Panda, which judges joints like the robot does.
+    joint_limit_margin: the streamer plays within this share of the robot's joint velocity,
+    acceleration and jerk limits, mapped through the Jacobian of the measured joints every
+    `joint_map_ticks` ticks (kinematics/joint_rate_map.py; the guard judges every command in
+    joint space), and within the robot's Cartesian limits. The robot judges the joint motion a
+    Cartesian command implies (`cartesian_motion_generator_joint_*` errors), and what that
+    allows depends on the configuration and the direction: around the Panda's ready pose about
+    4 m/s² along z, 6 along y, 2.4 along x. 0: play within the fixed envelope_* box alone (as
+    before issue 13; then it must be set).
+    envelope_*: optional caps on the translation norms (m/s, m/s², m/s³), below the robot's
+    own Cartesian limits; inf (default): none. With joint_limit_margin 0 they are the only
+    limits besides the Cartesian ones: 0.5, 1.5, 750 hold the Panda's joints around the ready
+    pose (joint 2's 7.5 rad/s², 3750 rad/s³, 2.175 rad/s through rows of the pseudo-inverse
+    up to ~4.4 rad/m); with the robot's full 6500 m/s³ a stop ramp tripped
+    `cartesian_motion_generator_joint_acceleration_discontinuity` on the mock Panda.
 
     loop_nice: CPU niceness the loop process asks for (root / CAP_SYS_NICE; without the right
     it keeps its niceness and says so): on a shared standard kernel the 1 kHz loop must win the
@@ -107,9 +115,11 @@ class LoopConfig:
     user_wrench_timeout_s: float = 0.2
     parent_check_ticks: int = 100
     stop_timeout_s: float = 5.0
-    envelope_velocity_m_s: float = 0.5
-    envelope_acceleration_m_s2: float = 1.5
-    envelope_jerk_m_s3: float = 750.0
+    envelope_velocity_m_s: float = math.inf
+    envelope_acceleration_m_s2: float = math.inf
+    envelope_jerk_m_s3: float = math.inf
+    joint_limit_margin: float = 0.9
+    joint_map_ticks: int = 10
     stop_joint_margin: float = 0.9
     inertia_compensation: InertiaCompensationConfig = field(
         default_factory=InertiaCompensationConfig)
@@ -128,10 +138,24 @@ class LoopConfig:
         if not math.isfinite(self.user_wrench_delay_s) or self.user_wrench_delay_s < 0.0:
             raise ConfigError(f"user_wrench_delay_s={self.user_wrench_delay_s!r} must be a "
                               "number of seconds >= 0")
-        for name in ("envelope_velocity_m_s", "envelope_acceleration_m_s2", "envelope_jerk_m_s3"):
+        envelope = ("envelope_velocity_m_s", "envelope_acceleration_m_s2", "envelope_jerk_m_s3")
+        for name in envelope:
             value = getattr(self, name)
-            if not math.isfinite(value) or value <= 0.0:
-                raise ConfigError(f"{name}={value!r} must be a positive number")
+            if math.isnan(value) or value <= 0.0:
+                raise ConfigError(f"{name}={value!r} must be a positive number (inf: no cap "
+                                  "beyond the robot's Cartesian limits)")
+        if not (math.isfinite(self.joint_limit_margin) and 0.0 <= self.joint_limit_margin <= 1.0):
+            raise ConfigError(f"joint_limit_margin={self.joint_limit_margin!r} must be in [0, 1] "
+                              "(a fraction of the joint limits; 0: the envelope_* box alone)")
+        if self.joint_limit_margin == 0.0:
+            unbounded = [name for name in envelope if math.isinf(getattr(self, name))]
+            if unbounded:
+                raise ConfigError(
+                    f"joint_limit_margin=0 plays within the envelope_* box alone, but "
+                    f"{', '.join(unbounded)} is unbounded: set it (0.5 m/s, 1.5 m/s², "
+                    "750 m/s³ keep the Panda's joints within their limits around the ready pose)")
+        if self.joint_map_ticks < 1:
+            raise ConfigError(f"joint_map_ticks={self.joint_map_ticks} must be >= 1")
         if not (math.isfinite(self.stop_joint_margin) and 0.0 <= self.stop_joint_margin <= 1.0):
             raise ConfigError(f"stop_joint_margin={self.stop_joint_margin!r} must be in [0, 1] "
                               "(a fraction of the joint acceleration limits; 0: the envelope)")
@@ -142,6 +166,12 @@ class LoopConfig:
             raise ConfigError(f"loop_nice={self.loop_nice} must be in [-20, 19]")
         if self.parent_check_ticks < 1:
             raise ConfigError(f"parent_check_ticks={self.parent_check_ticks} must be >= 1")
+
+
+READY_POSE_ENVELOPE: Mapping[str, float] = MappingProxyType({
+    "envelope_velocity_m_s": 0.5, "envelope_acceleration_m_s2": 1.5, "envelope_jerk_m_s3": 750.0})
+"""The fixed box that keeps the Panda's joints within their limits around the ready pose, for
+`LoopConfig(joint_limit_margin=0.0, **READY_POSE_ENVELOPE)` (the streamer before issue 13)."""
 
 
 def robot_limits(config: LoopConfig) -> LimitProfile:

@@ -97,16 +97,26 @@ class RuckigPlanner:
     def __init__(self, profile: LimitProfile, fraction: float = 0.9) -> None:
         self._otg = Ruckig(3)
         self._input = InputParameter(3)
-        self.norm_acceleration = fraction * profile.translation_acceleration_m_s2
-        self.norm_jerk = fraction * profile.translation_jerk_m_s3
+        self.fraction = fraction
+        self.set_limits(profile.translation_velocity_m_s, profile.translation_acceleration_m_s2,
+                        profile.translation_jerk_m_s3)
+        self.failures = 0
+
+    def set_limits(self, velocity_m_s: float, acceleration_m_s2: float,
+                   jerk_m_s3: float) -> None:
+        """Plan within `fraction` of these translation norms from now on (m/s, m/s², m/s³;
+        each axis gets 1/√3 of a norm): the profile's, or the joint limits' worst-direction
+        bounds at the present configuration (kinematics/joint_rate_map.py)."""
+        fraction = self.fraction
+        self.norm_acceleration = fraction * acceleration_m_s2
+        self.norm_jerk = fraction * jerk_m_s3
         f = fraction / _SQRT3
-        self.max_velocity = f * profile.translation_velocity_m_s
-        self.max_acceleration = f * profile.translation_acceleration_m_s2
-        self.max_jerk = f * profile.translation_jerk_m_s3
+        self.max_velocity = f * velocity_m_s
+        self.max_acceleration = f * acceleration_m_s2
+        self.max_jerk = f * jerk_m_s3
         self._input.max_velocity = [self.max_velocity] * 3
         self._input.max_acceleration = [self.max_acceleration] * 3
         self._input.max_jerk = [self.max_jerk] * 3
-        self.failures = 0
 
     def _start(self, state: Sequence[float]) -> InputParameter:
         inp = self._input

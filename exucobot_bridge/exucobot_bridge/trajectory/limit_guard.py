@@ -20,6 +20,19 @@ the velocity condition fails, bisects towards the braking acceleration (|a_{k-1}
 J·dt, which always satisfies it). Limits are scaled by
 `limit_scale` (< 1) to keep a margin for rounding and for the robot's own filtering.
 
+With a joint map (kinematics/joint_rate_map.py, rebuilt from the measured joints every few
+ticks) the translation is judged in joint space too: joint i's velocity R_i·v_k and
+acceleration R_i·a_k + c_i are linear in the command, so the feasible accelerations form a
+convex polytope intersected with the balls above. The guard keeps the candidate when it is
+inside; otherwise it moves it along the segment from the braking acceleration to the
+candidate as far as the linear constraints allow (exactly, per joint) and bisects only if the
+braking end of the velocity (R_i·(v_k + a_k·|a_k|/(2J))) still leaves a joint's room. The
+braking acceleration stays feasible in joint space (it scales the previous acceleration down,
+and the velocity it brakes through lies on the previous tick's braking segment), so the
+viability argument carries over to each joint; the Cartesian jerk is then the map's
+worst-direction bound, which no joint can turn into more than its own jerk room. Cartesian
+limits become the robot's own (times `limit_scale`) or a narrower cap.
+
 Every tick where the command differs from the wish is counted as a clamp.
 """
 
@@ -30,6 +43,7 @@ import math
 import numpy as np
 
 from exucobot_bridge.errors import ConfigError
+from exucobot_bridge.kinematics.joint_rate_map import JointRateMap
 from exucobot_bridge.trajectory.limit_profiles import LimitProfile
 
 _BISECTION_STEPS = 24
@@ -56,7 +70,9 @@ class LimitGuard:
             s * profile.translation_acceleration_m_s2,
             s * profile.translation_jerk_m_s3,
         )
-        self._nominal_translation = self._translation
+        self._nominal_translation = self._translation  # widened stops narrow back to it
+        self._profile_translation = self._translation
+        self._joints: tuple[tuple[JointRow, ...], int] | None = None  # rows, ticks old
         self._rotation = (
             s * profile.rotation_velocity_rad_s,
             s * profile.rotation_acceleration_rad_s2,
@@ -68,11 +84,47 @@ class LimitGuard:
         self.clamps_jerk = 0
         self.clamps_acceleration = 0
         self.clamps_velocity = 0
+        self.clamps_joint = 0
+        self._widened = False
 
     def reset(self) -> None:
         """Forget the previous command (robot at rest); counters are kept."""
         self.command = [0.0] * 6
         self.acceleration = [0.0] * 6
+
+    def set_joint_map(self, joint_map: JointRateMap | None,
+                      caps: tuple[float, float, float] | None = None) -> None:
+        """Judge translation against the joint limits of `joint_map` from the next tick on,
+        within Cartesian `caps` (m/s, m/s², m/s³; default the profile's), times `limit_scale`;
+        the jerk norm is at most the map's worst-direction bound. None: the profile alone."""
+        if joint_map is None:
+            self._joints = None
+            self._nominal_translation = self._profile_translation
+        else:
+            s = self.limit_scale
+            p = self.profile
+            cap_v, cap_a, cap_j = caps if caps is not None else (
+                p.translation_velocity_m_s, p.translation_acceleration_m_s2,
+                p.translation_jerk_m_s3)
+            self._nominal_translation = (s * cap_v, s * cap_a,
+                                         min(s * cap_j, joint_map.jerk_m_s3))
+            J = self._nominal_translation[2]
+            self._joints = (tuple((*r, *d, vr, ar, 1.0 / (max(math.hypot(*r), 1e-9) * J))
+                                  for r, d, vr, ar in zip(
+                joint_map.rows, joint_map.row_rates, joint_map.velocity_room_rad_s,
+                joint_map.acceleration_room_rad_s2, strict=True)), 0)
+        widened_a = self._translation[1]
+        V, A, J = self._nominal_translation
+        self._translation = (V, max(A, widened_a) if widened_a > A and self._widened else A, J)
+
+    def _joint_rows(self) -> tuple[tuple[JointRow, ...], float]:
+        """The map's rows and their age, s: the stage extrapolates them along their rates to
+        this tick (R + dR/dt · age), since near a singularity R changes by percents between
+        two maps."""
+        assert self._joints is not None
+        rows, ticks = self._joints
+        self._joints = (rows, ticks + 1)
+        return rows, ticks * self.tick_s
 
     def widen_translation_acceleration(self, acceleration_m_s2: float) -> None:
         """Let the translation acceleration norm reach `acceleration_m_s2` (never less than
@@ -81,6 +133,7 @@ class LimitGuard:
         Jerk and velocity limits stay."""
         V, A, J = self._nominal_translation
         self._translation = (V, max(A, acceleration_m_s2), J)
+        self._widened = True
 
     def narrow_translation_acceleration(self) -> bool:
         """Back towards the profile's acceleration limit after a widened stop: the limit
@@ -91,6 +144,7 @@ class LimitGuard:
         norm = math.sqrt(a[0] * a[0] + a[1] * a[1] + a[2] * a[2])
         if norm <= A:
             self._translation = self._nominal_translation
+            self._widened = False
             return True
         self._translation = (V, min(norm, self._translation[1]), J)
         return False
@@ -162,11 +216,123 @@ class LimitGuard:
             ax, ay, az = bx + lo * (ax - bx), by + lo * (ay - by), bz + lo * (az - bz)
             clamped = True
             self.clamps_velocity += 1
+        if k == 0 and self._joints is not None:
+            rows, age_s = self._joint_rows()
+            joint = _joint_stage(rows, age_s, px, py, pz, qx, qy, qz, ax, ay, az, dt, limits)
+            if joint is not None:
+                ax, ay, az = joint
+                clamped = True
+                self.clamps_joint += 1
         nx, ny, nz = px + ax * dt, py + ay * dt, pz + az * dt
         c[k], c[k + 1], c[k + 2] = nx, ny, nz
         # store the acceleration exactly as the robot will compute it from the sent values
         acc[k], acc[k + 1], acc[k + 2] = (nx - px) / dt, (ny - py) / dt, (nz - pz) / dt
         return clamped
+
+
+JointRow = tuple[float, float, float, float, float, float, float, float, float]
+"""One joint in the guard's joint stage: R_i (3), dR_i/dt (3), velocity room, acceleration
+room, 1/(|R_i|·J) (the braking term's factor, see `_joint_excess`)."""
+
+
+def _joint_stage(joints: tuple[JointRow, ...], age: float, px: float, py: float, pz: float,
+                 qx: float, qy: float, qz: float, ax: float, ay: float, az: float, dt: float,
+                 limits: tuple[float, float, float]) -> tuple[float, float, float] | None:
+    """None when acceleration (ax, ay, az) after command (px, py, pz) keeps every joint
+    viable; else the feasible acceleration closest to it on the segment from a braking one.
+
+    The braking acceleration is the best of four within the jerk ball around the previous
+    acceleration q = (qx, qy, qz): q itself, q reduced by J·dt (what keeps the Cartesian
+    norms viable), q moved by J·dt in the direction that turns the offending joints back (the
+    configuration term keeps pushing a joint at a = 0, which only an opposite acceleration
+    holds) and the bisector of the two; best = the smallest excess over any room."""
+    V, A, J = limits
+    if _joints_within(joints, age, px, py, pz, ax, ay, az, dt):
+        return None
+    r = J * dt
+    best, (ux, uy, uz) = _joint_excess(joints, age, px, py, pz, qx, qy, qz, dt, V, A, J)
+    bx, by, bz = qx, qy, qz
+    qn = math.sqrt(qx * qx + qy * qy + qz * qz)
+    sx, sy, sz = (-qx / qn, -qy / qn, -qz / qn) if qn > 0.0 else (0.0, 0.0, 0.0)
+    un = math.sqrt(ux * ux + uy * uy + uz * uz)
+    ux, uy, uz = (ux / un, uy / un, uz / un) if un > 0.0 else (0.0, 0.0, 0.0)
+    mx, my, mz = sx + ux, sy + uy, sz + uz
+    mn = math.sqrt(mx * mx + my * my + mz * mz)
+    mx, my, mz = (mx / mn, my / mn, mz / mn) if mn > 1e-9 else (0.0, 0.0, 0.0)
+    if qn <= r:  # reduced by J·dt: to zero, not beyond
+        sx, sy, sz = sx * qn / r, sy * qn / r, sz * qn / r
+    for dx, dy, dz in ((sx, sy, sz), (ux, uy, uz), (mx, my, mz)):
+        if dx == dy == dz == 0.0:
+            continue
+        cx, cy, cz = qx + dx * r, qy + dy * r, qz + dz * r
+        e, _ = _joint_excess(joints, age, px, py, pz, cx, cy, cz, dt, V, A, J)
+        if e < best:
+            best, bx, by, bz = e, cx, cy, cz
+    if best > 0.0:
+        return bx, by, bz
+    ex, ey, ez = ax - bx, ay - by, az - bz
+    lo, hi = 0.0, 1.0
+    for _ in range(_BISECTION_STEPS // 2):
+        mid = 0.5 * (lo + hi)
+        e, _ = _joint_excess(joints, age, px, py, pz, bx + mid * ex, by + mid * ey, bz + mid * ez,
+                             dt, V, A, J)
+        if e <= 0.0:
+            lo = mid
+        else:
+            hi = mid
+    return bx + lo * ex, by + lo * ey, bz + lo * ez
+
+
+def _joints_within(joints: tuple[JointRow, ...], age: float, px: float, py: float, pz: float,
+                   ax: float, ay: float, az: float, dt: float) -> bool:
+    """Every joint within its rooms (`_joint_excess` ≤ 0 for the joints; the Cartesian norms
+    are the stage before's): the per-tick test, with nothing computed beyond the verdict."""
+    vx, vy, vz = px + ax * dt, py + ay * dt, pz + az * dt
+    for r0, r1, r2, d0, d1, d2, room_v, room_a, k in joints:
+        r0, r1, r2 = r0 + d0 * age, r1 + d1 * age, r2 + d2 * age
+        alpha = r0 * ax + r1 * ay + r2 * az + d0 * px + d1 * py + d2 * pz
+        if alpha > room_a or alpha < -room_a:
+            return False
+        w = r0 * vx + r1 * vy + r2 * vz
+        end = w + (alpha * alpha * k if alpha > 0.0 else -alpha * alpha * k)
+        if w > room_v or w < -room_v or end > room_v or end < -room_v:
+            return False
+    return True
+
+
+def _joint_excess(joints: tuple[JointRow, ...], age: float, px: float, py: float, pz: float,
+                  ax: float, ay: float, az: float, dt: float, V: float, A: float,
+                  J: float) -> tuple[float, tuple[float, float, float]]:
+    """(the largest relative excess over any room, ≤ 0 when acceleration a after command
+    v_prev is viable; the Cartesian direction that turns the offending joints back, Σ of
+    -sign·R_i/|R_i|).
+
+    Joint i accelerates by α = R_i·a + dR_i/dt·v_prev and moves at w = R_i·(v_prev + a·dt);
+    the moving configuration keeps adding dR_i/dt·v even at a = 0, so viability is judged in
+    joint space: |α| within the acceleration room, and w as well as w + α·|α|/(2 J_i) within
+    the velocity room, J_i = |R_i|·J/2 -- half the rate at which the guard can turn the
+    joint's acceleration around, leaving the rest to other joints and to the configuration
+    term's change. The Cartesian norms count too: |a| within A and the velocity margin
+    (`_velocity_margin`) within V."""
+    vx, vy, vz = px + ax * dt, py + ay * dt, pz + az * dt
+    ux = uy = uz = 0.0
+    worst = max(math.sqrt(ax * ax + ay * ay + az * az) / A,
+                _velocity_margin(px, py, pz, ax, ay, az, dt, J) / V) - 1.0
+    for r0, r1, r2, d0, d1, d2, room_v, room_a, k in joints:
+        r0, r1, r2 = r0 + d0 * age, r1 + d1 * age, r2 + d2 * age
+        alpha = r0 * ax + r1 * ay + r2 * az + d0 * px + d1 * py + d2 * pz
+        w = r0 * vx + r1 * vy + r2 * vz
+        end = w + alpha * abs(alpha) * k
+        over_a = abs(alpha) / room_a - 1.0
+        over_v = max(abs(w), abs(end)) / room_v - 1.0
+        if over_a > 0.0 or over_v > 0.0:
+            sign_of = alpha if over_a >= over_v else (end if abs(end) > abs(w) else w)
+            f = k * J if sign_of > 0.0 else -k * J  # 1/|R_i|, signed
+            ux -= r0 * f
+            uy -= r1 * f
+            uz -= r2 * f
+        worst = max(worst, over_a, over_v)
+    return worst, (ux, uy, uz)
 
 
 def _velocity_margin(

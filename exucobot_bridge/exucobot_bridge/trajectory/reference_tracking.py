@@ -9,8 +9,10 @@ state (position, velocity, acceleration; target velocity and acceleration clippe
 limits), and wishes the first cycle of it. When the plan to the reference is no longer than
 `rejoin_s` the command is back on it: the streamer plays the reference again.
 
-Per-axis limits are `fraction` of the envelope's norm limits; a diagonal plan can exceed the
-norm, which the guard after it clamps (the next plan starts from what was commanded).
+Per-axis limits are `fraction` of the envelope's norm limits, or of what the joint limits
+allow along each axis at the present configuration (`set_axis_limits`); a diagonal plan can
+exceed what the guard allows, which then clamps (the next plan starts from what was
+commanded).
 
 An episode (from the first clamp to the rejoin) is summarised by `TrackingEpisode`: how long
 the command was off the reference and how far at most.
@@ -59,11 +61,10 @@ class ReferenceTracker:
         self._input = InputParameter(3)
         self._output = OutputParameter(3)
         self._input.control_interface = ControlInterface.Position
-        self._vmax = fraction * profile.translation_velocity_m_s
-        self._amax = fraction * profile.translation_acceleration_m_s2
-        self._input.max_velocity = [self._vmax] * 3
-        self._input.max_acceleration = [self._amax] * 3
-        self._input.max_jerk = [fraction * profile.translation_jerk_m_s3] * 3
+        self._fraction = fraction
+        v, a, j = (profile.translation_velocity_m_s, profile.translation_acceleration_m_s2,
+                   profile.translation_jerk_m_s3)
+        self.set_axis_limits((v, v, v), (a, a, a), j)
         self._rejoin_s = rejoin_s
         self._rejoin_offset_m = rejoin_offset_m
         self._rejoin_speed_m_s = rejoin_speed_m_s
@@ -73,6 +74,18 @@ class ReferenceTracker:
         self.last_episode: TrackingEpisode | None = None
         self._start_ns = 0
         self._max_offset_m = 0.0
+
+    def set_axis_limits(self, velocity_m_s: Sequence[float],
+                        acceleration_m_s2: Sequence[float], jerk_m_s3: float) -> None:
+        """Pursue within `fraction` of these per-axis limits from now on (m/s, m/s² per base
+        axis; m/s³ on each): the envelope's norms, or what the joint limits allow along each
+        axis at the present configuration (kinematics/joint_rate_map.py)."""
+        f = self._fraction
+        self._vmax_axis = [f * x for x in velocity_m_s]
+        self._amax_axis = [f * x for x in acceleration_m_s2]
+        self._input.max_velocity = self._vmax_axis
+        self._input.max_acceleration = self._amax_axis
+        self._input.max_jerk = [f * jerk_m_s3] * 3
 
     def start(self, now_ns: int) -> None:
         """The guard clamped: the command leaves the reference from this tick on."""
@@ -96,10 +109,11 @@ class ReferenceTracker:
         inp.current_position = list(commanded[0:3])
         inp.current_velocity = list(commanded[3:6])
         inp.current_acceleration = list(commanded[6:9])
-        vmax, amax = self._vmax, self._amax
         inp.target_position = list(reference[0:3])
-        inp.target_velocity = [min(vmax, max(-vmax, x)) for x in reference[3:6]]
-        inp.target_acceleration = [min(amax, max(-amax, x)) for x in reference[6:9]]
+        inp.target_velocity = [min(m, max(-m, x))
+                               for x, m in zip(reference[3:6], self._vmax_axis, strict=True)]
+        inp.target_acceleration = [min(m, max(-m, x))
+                                   for x, m in zip(reference[6:9], self._amax_axis, strict=True)]
         try:
             result = self._otg.update(inp, self._output)
         except Exception:  # RuckigError on an input it cannot take: play the reference

@@ -34,6 +34,7 @@ from collections.abc import Callable, Sequence
 
 import numpy as np
 
+from exucobot_bridge.kinematics.joint_rate_map import JointRateMap
 from exucobot_bridge.trajectory.clock_skew import ArrivalJitter, SkewRegulator
 from exucobot_bridge.trajectory.delay_policy import (
     DriftPolicy,
@@ -73,6 +74,10 @@ STOPPED = StreamerState.STOPPED
 # re-plans: the bounded correction brings the position back (a re-plan there also reset the
 # blend's position offset to zero and the velocity grew without bound).
 _REPLAN_STALL_S = 0.02
+
+
+_MIN_PLAN_LIMIT = 1e-3
+"""Smallest velocity (m/s) or acceleration (m/s²) limit handed to a Ruckig planner."""
 
 
 def _state_of(sample: ReferenceSample) -> list[float]:
@@ -143,6 +148,7 @@ class Streamer:
         self._stop_acceleration = stop_acceleration
         self._guard_widened = False
         self._last_stop_budget = 0.0  # m/s², of the last widened stop
+        self._last_stop_planned = (0.0, 0.0)  # m/s², m/s³: the last stop ramp's plan
         self._blender = RuckigPlanner(profile, c.blend_fraction)
         self._blend: Segment | None = None
         self._blend_t_s = 0.0
@@ -221,6 +227,26 @@ class Streamer:
             self._state = STOPPED
             return
         self._start_ramp()
+
+    def set_joint_map(self, joint_map: JointRateMap,
+                      caps: tuple[float, float, float]) -> None:
+        """Play within the joint limits of `joint_map` (the measured configuration) and the
+        Cartesian translation `caps` (m/s, m/s², m/s³) from the next tick on, instead of the
+        profile's fixed box: the guard judges every command in joint space, blends and stop
+        ramps plan within the map's worst-direction norms, the pursuit of an over-limit
+        reference within its per-axis bounds."""
+        self._guard.set_joint_map(joint_map, caps)
+        # Ruckig needs positive limits; where the configuration term leaves no room the guard
+        # brakes whatever is planned
+        v = max(joint_map.velocity_m_s, _MIN_PLAN_LIMIT)
+        a = max(joint_map.acceleration_m_s2, _MIN_PLAN_LIMIT)
+        self._planner.set_limits(v, a, joint_map.jerk_m_s3)
+        self._blender.set_limits(v, a, joint_map.jerk_m_s3)
+        if self._tracker is not None:
+            self._tracker.set_axis_limits(
+                [max(x, _MIN_PLAN_LIMIT) for x in joint_map.axis_velocity_m_s],
+                [max(x, _MIN_PLAN_LIMIT) for x in joint_map.axis_acceleration_m_s2],
+                joint_map.jerk_m_s3)
 
     # ---------------------------------------------------------------- the 1 kHz tick
     def tick(self, now_ns: int, measured_position_base_m: np.ndarray | None = None) -> TickOutput:
@@ -596,6 +622,10 @@ class Streamer:
         budget = self._stop_budget(current)
         plan = self._planner.ramp_to_zero(current, budget)
         self._last_stop_budget = budget if budget is not None and plan is not None else 0.0
+        if plan is not None:
+            self._last_stop_planned = (budget if budget is not None
+                                       else self._planner.norm_acceleration,
+                                       self._planner.norm_jerk)
         if budget is not None and plan is not None \
                 and budget > self._planner.norm_acceleration:
             g.widen_translation_acceleration(budget)
@@ -651,6 +681,8 @@ class Streamer:
             last_tracking_episode=(self._last_episode if self._tracker is None
                                    else self._tracker.last_episode),
             last_stop_acceleration_m_s2=self._last_stop_budget,
+            last_stop_planned_m_s2=self._last_stop_planned[0],
+            last_stop_planned_jerk_m_s3=self._last_stop_planned[1],
             finished_tracking_episodes=self._finished_episodes,
             time_off_reference_s=self._time_off_s,
             farthest_off_reference_m=self._farthest_m,

@@ -238,6 +238,12 @@ class StreamerStats:
     """The norm acceleration budget the last stop ramp braked with (the configuration's joint
     limits, `Streamer(stop_acceleration=)`), m/s²; 0.0: no stop yet, or it braked with the
     profile's `ruckig_fraction` (no budget given or left)."""
+    last_stop_planned_m_s2: float = 0.0
+    """The norm acceleration the last stop ramp was planned with, m/s²: the budget above, or
+    the planner's own (`ruckig_fraction` of the profile's, or of the joint map's worst
+    direction at the configuration where the stop began); 0.0: no stop ramp yet."""
+    last_stop_planned_jerk_m_s3: float = 0.0
+    """The norm jerk that ramp was planned with, m/s³."""
 
 
 @dataclass

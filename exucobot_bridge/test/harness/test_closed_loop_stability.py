@@ -51,20 +51,18 @@ def horizontal_log_decrements(result: SystemRun) -> tuple[float, float]:
 
 
 def test_uncompensated_mass_twice_the_simulated_one_makes_the_delayed_loop_swing_grow():
-    """The swing grows until the envelope bounds it: every reference sample is admitted
-    against the robot's limits and followed within the envelope (over_limit_policy), so the
-    growth ends in a limit cycle at the envelope — its log decrement is a fraction of the
-    damping's (0.11 and 0.09 here against 0.474), where samples beyond the envelope used to be
-    dropped (362 of them in this run) and the swing read as growing (log decrements −0.41
-    and −0.49)."""
+    """The swing grows, every reference sample admitted against the robot's limits and
+    followed within the joint limits of each configuration (over_limit_policy), until the
+    robot's own collision reflex stops it: the model, driven by its own delayed inertia, pushes
+    the knob harder than the reflex threshold. (Within the fixed 1.5 m/s² envelope the growth
+    ended in a limit cycle at the envelope instead; before that, samples beyond it were
+    dropped and the swing read as growing.) The robot stops within its limits, the fault named
+    -- not a joint limit."""
     result = run_with(UNMODELLED_KG, compensated_kg=0.0, delay_ms=ROS_DELAY_MS)
     assert result.counters["clamps"] > 0 and result.counters["rejected"] == 0
+    assert result.fault.startswith("cartesian_reflex"), result.fault
     for decrement in horizontal_log_decrements(result):
         assert decrement < 0.5 * PREDICTED, f"log decrement {decrement:.3f}: it should not decay"
-    # the model is driven by its own delayed inertia, not by a user: the applied force stays
-    # large long after the 0.3 s push ended
-    after_push = result.t_s > SWING_FROM_S + 2.0
-    assert abs(result.applied_force_base_n[after_push]).max() > 5.0
 
 
 def test_inertia_compensation_of_the_same_mass_makes_the_same_case_decay_as_the_damping_predicts():

@@ -55,11 +55,12 @@ def delays_ms(r: SystemRun, series: str) -> np.ndarray:
 
 
 def assert_inside_the_envelope(r: SystemRun, config: LoopConfig) -> None:
-    """No robot error (the mock judged every joint as the robot does); velocity and jerk within
-    the envelope on every tick, as the robot differentiates the commands; acceleration within
-    the envelope except while a stop brakes within the joint limits of its configuration
-    (RAMPING_DOWN, and the few ticks after a resume the guard needs to narrow back at the
-    jerk limit), and there within the robot's own Cartesian limit."""
+    """No robot error (the mock judged every joint as the robot does, which is where the
+    limits of each configuration bind); velocity and jerk within the envelope -- the robot's
+    Cartesian limits unless capped -- on every tick, as the robot differentiates the commands;
+    acceleration within it except while a stop brakes within the joint limits of its
+    configuration (RAMPING_DOWN, and the few ticks after a resume the guard needs to narrow
+    back at the jerk limit), and there within the robot's own Cartesian limit."""
     assert r.fault == "", r.fault
     envelope = envelope_profile(config)
     peaks = backward_euler_peaks(r.twist_base, 1e-3)
@@ -152,11 +153,17 @@ def test_a_three_axis_model_decays_at_its_predicted_log_decrement_on_every_axis(
 STIFF_SPRING = {"mass_kg": 1.0, "stiffness_x_n_m": 200.0, "stiffness_y_n_m": 200.0,
                 "stiffness_z_n_m": 200.0, "damping_x_ns_m": 2.0, "damping_y_ns_m": 2.0,
                 "damping_z_ns_m": 2.0}
-"""A model livelier than the envelope (issue 13): 2.25 Hz, a 4 N push asks about 4 m/s²."""
+"""A model livelier than the fixed envelope (issue 13): 2.25 Hz, a 4 N push asks about
+4 m/s²."""
 
 
-@pytest.mark.parametrize("axis", [0, 2])
-def test_a_model_livelier_than_the_envelope_is_followed_within_it_and_rejoined(axis) -> None:
+@pytest.mark.parametrize("axis", [0, 1, 2])
+def test_a_model_livelier_than_the_envelope_is_followed_within_the_joint_limits(axis) -> None:
+    """Around the ready pose the joint limits (times the 0.9 margin) allow about 2.2 m/s²
+    along x, 5.3 along y, 3.8 along z: along y the swing is rendered as the model asks (no
+    clamp at all; within the fixed 1.5 m/s² box it was clamped and left the reference by
+    ~20 mm), along x and z the command leaves the reference where the joints cannot follow
+    and rejoins it."""
     force = [0.0, 0.0, 0.0]
     force[axis] = 4.0
     loop = Scenario().loop
@@ -164,13 +171,20 @@ def test_a_model_livelier_than_the_envelope_is_followed_within_it_and_rejoined(a
                      push=ScriptedPush((force[0], force[1], force[2]), 0.5, 0.3)))
     assert_inside_the_envelope(r, loop)  # and no robot error
     assert r.counters["rejected"] == 0  # admitted against the robot's limits, none dropped
-    assert r.counters["clamps"] > 0  # it does ask for more than the envelope
+    lag_s = MockPandaConfig().velocity_lag_s
+    if axis == 1:
+        assert r.counters["clamps"] == 0  # the joints allow what the model asks
+        # and the robot follows all along, off by the mock's velocity lag times the speed
+        speed_all = np.linalg.norm(np.diff(r.reference_base_m, axis=0), axis=1) / 1e-3
+        off_all = np.linalg.norm(r.reference_base_m - r.measured_base_m, axis=1)
+        assert off_all.max() <= lag_s * speed_all.max() + 1e-4, (off_all.max(), speed_all.max())
+    else:
+        assert r.counters["clamps"] > 0  # it does ask for more than the joints allow
     # back on the reference: in the last second the robot is off by no more than the mock's
     # velocity lag times the speed (and a tenth of a millimetre)
     last = r.t_s > r.t_s[-1] - 1.0
     speed = np.linalg.norm(np.diff(r.reference_base_m[last], axis=0), axis=1) / 1e-3
     offset = np.linalg.norm(r.reference_base_m[last] - r.measured_base_m[last], axis=1)
-    lag_s = MockPandaConfig().velocity_lag_s
     assert offset.max() <= lag_s * speed.max() + 1e-4, (offset.max(), speed.max())
 
 
@@ -238,8 +252,9 @@ def test_after_a_100_ms_stall_of_the_simulation_the_delay_returns_to_nominal() -
 
 
 def test_a_stalled_simulation_brings_the_robot_to_rest_within_limits() -> None:
-    """The stop ramp spends the envelope's whole acceleration along the direction of motion
-    (it decelerated at the isotropic split's 1/√3 before: 261 ms from 0.11 m/s)."""
+    """The stop ramp spends its whole acceleration along the direction of motion: the joint
+    limits' budget at the configuration where it began (it decelerated at the isotropic
+    split's 1/√3 of a fixed envelope before: 261 ms from 0.11 m/s)."""
     config = Scenario().loop
     stall_s = 2.25  # mid-swing of the first swing
     r = run(Scenario(duration_s=3.0, sim_stalls=(StallWindow(stall_s, 10.0),)))
@@ -248,14 +263,15 @@ def test_a_stalled_simulation_brings_the_robot_to_rest_within_limits() -> None:
     at_stall = speed[r.t_s >= stall_s][0]
     moving = np.flatnonzero(speed > 1e-6)
     rest_s = r.t_s[moving[-1]] - stall_s
-    env = envelope_profile(config)
+    assert r.streamer_stats is not None
+    a = r.streamer_stats.last_stop_planned_m_s2
+    j = r.streamer_stats.last_stop_planned_jerk_m_s3
     # the buffer plays out, the streamer holds, then a jerk-limited ramp from the speed at stall
     bound_s = (StreamerConfig().target_fill * 5e-3 + config.streamer.hold_timeout_s
-               + at_stall / env.translation_acceleration_m_s2
-               + env.translation_acceleration_m_s2 / env.translation_jerk_m_s3 + 0.01)
+               + at_stall / a + a / j + 0.01)
     print(f"{at_stall:.3f} m/s at the stall: at rest after {rest_s * 1e3:.0f} ms "
-          f"(bound {bound_s * 1e3:.0f} ms)")
-    assert at_stall > 0.03
+          f"(bound {bound_s * 1e3:.0f} ms, braking at {a:.2f} m/s²)")
+    assert at_stall > 0.03 and a > 1.5  # more than the fixed envelope's 1.5 m/s²
     assert rest_s < bound_s
 
 

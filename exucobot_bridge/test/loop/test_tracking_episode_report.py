@@ -44,9 +44,9 @@ def test_a_negative_interval_is_refused_by_name() -> None:
 
 
 def test_the_loop_record_carries_an_over_limit_episode_to_the_report() -> None:
-    """A ±15 mm sinusoid along x asking 3 m/s² (twice the envelope) for 1.5 s, then a step
-    back to the start: one episode, from the first clamp until the command is back on the
-    reference."""
+    """A ±15 mm sinusoid along x asking 3 m/s² (the joints allow about 2.2 along x around the
+    ready pose, with the margin) for 1.5 s, then a step back to the start: one episode, from
+    the first clamp until the command is back on the reference."""
     config = LoopConfig(backend="mock", realtime=False,
                         mock=MockPandaConfig(force_noise_std_n=0.0, torque_noise_std_nm=0.0))
     channels = LoopChannels(memoryview(bytearray(L.regions().total)))
@@ -77,7 +77,7 @@ def test_the_loop_record_carries_an_over_limit_episode_to_the_report() -> None:
     assert channels.state.record.view(np.int64)[L.S_EPISODES] == 1
     # the swing out of reach, the way back on and the step at its end: one episode, which the
     # record carries and the report says once
-    assert episode.max_offset_m > 0.02 and episode.duration_s > 1.0, episode
+    assert episode.max_offset_m > 0.01 and episode.duration_s > 1.0, episode
     assert len(lines) == 1, lines
     assert (f"the command left it for {episode.duration_s:.3f} s, by up to "
             f"{episode.max_offset_m * 1e3:.1f} mm, and is back on it") in lines[0]

@@ -39,8 +39,11 @@ def test_limit_profile_follows_the_backend_and_the_envelope_narrows_it():
     assert robot_limits(LoopConfig(backend="panda")) is PANDA
     assert robot_limits(LoopConfig(backend="mock", mock=MockPandaConfig(limits=FR3))) is FR3
     fr3 = envelope_profile(LoopConfig(backend="fr3"))
-    assert fr3.translation_velocity_m_s == 0.5 and fr3.joints == FR3.joints
-    assert fr3.rotation_jerk_rad_s3 == FR3.rotation_jerk_rad_s3
+    assert fr3 == FR3  # no caps: the robot's own Cartesian limits (the joint map does the rest)
+    capped = envelope_profile(LoopConfig(backend="fr3", envelope_velocity_m_s=0.5))
+    assert capped.translation_velocity_m_s == 0.5 and capped.joints == FR3.joints
+    assert capped.translation_acceleration_m_s2 == FR3.translation_acceleration_m_s2
+    assert capped.rotation_jerk_rad_s3 == FR3.rotation_jerk_rad_s3
 
 
 def test_loop_nice_is_bounded():

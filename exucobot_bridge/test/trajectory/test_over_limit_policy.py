@@ -10,13 +10,13 @@ import math
 import numpy as np
 import pytest
 
-from exucobot_bridge.loop.loop_config import LoopConfig, envelope_profile
+from exucobot_bridge.loop.loop_config import READY_POSE_ENVELOPE, LoopConfig, envelope_profile
 from exucobot_bridge.trajectory.limit_guard import backward_euler_peaks, within_limits
 from exucobot_bridge.trajectory.limit_profiles import PANDA
 from exucobot_bridge.trajectory.reference_sample import ReferenceSample
 from exucobot_bridge.trajectory.streamer import Streamer, StreamerConfig
 
-ENVELOPE = envelope_profile(LoopConfig())
+ENVELOPE = envelope_profile(LoopConfig(joint_limit_margin=0.0, **READY_POSE_ENVELOPE))
 AMPLITUDE_M, PEAK_ACCELERATION_M_S2 = 0.015, 3.0
 OMEGA = math.sqrt(PEAK_ACCELERATION_M_S2 / AMPLITUDE_M)
 SWING_S, TOTAL_S, PERIOD_S = 3.0, 4.5, 0.005

@@ -1,0 +1,121 @@
+"""The robot's joint limits as limits on the end effector's translation, at the measured
+configuration: what the limit guard judges every command against (issue 13 item 1).
+
+A command that keeps the orientation moves the joints by dq = R v, R the translation columns
+of the Jacobian's damped pseudo-inverse (7x3, rad per m; as the mock Panda resolves commands).
+The robot differentiates the joint commands like the Cartesian ones, so from one tick to the
+next joint i accelerates by
+
+    ddq_i = R_i · a + c_i,      c_i = (dR/dt · v)_i,
+
+with a the Cartesian acceleration of the command and c_i what the moving configuration adds
+at the commanded velocity v. Over the set of commands, joint velocity and acceleration are
+linear in v and a: the feasible commands are convex polytopes, which the guard intersects with
+the Cartesian norm balls (trajectory/limit_guard.py). A map holds R, dR/dt and the rooms
+margin · limit per joint; it is rebuilt every few ticks from the measured joints (two Jacobian
+updates), and `margin` (< 1) covers how far the configuration moves in between, the lag of the
+measured joints behind the commanded ones and the robot's null-space motion.
+
+Joint jerk is bounded through the Cartesian jerk norm: the map's `jerk_m_s3` is the largest
+norm no joint can turn into more than margin · its jerk limit (the worst direction). The same
+worst-direction norms of velocity and acceleration (`velocity_m_s`, `acceleration_m_s2`) are
+what planners that split one norm budget over the axes (stop ramps, blends) may use; the
+per-axis bounds (`axis_*`) are what a pursuit that plans each axis apart may use.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from dataclasses import dataclass
+
+import numpy as np
+
+from exucobot_bridge.errors import ConfigError
+from exucobot_bridge.kinematics.panda_kinematics import PandaKinematics
+from exucobot_bridge.trajectory.limit_profiles import LimitProfile
+
+Row = tuple[float, float, float]
+_DERIVATIVE_STEP_S = 1e-3
+"""Time step of the finite difference of R along the measured joint velocity, s."""
+
+
+@dataclass(frozen=True)
+class JointRateMap:
+    """Joint limits mapped to end-effector translation at one configuration.
+
+    rows: the 7 rows R_i of the translation columns of the damped pseudo-inverse, rad/m.
+    row_rates: dR_i/dt along the commanded joint velocity, rad/(m·s).
+    velocity_room_rad_s, acceleration_room_rad_s2: margin × each joint's limit.
+    velocity_m_s, acceleration_m_s2, jerk_m_s3: the largest translation norms no joint turns
+    into more than its room (acceleration: at the velocity the map was built for), capped by
+    the Cartesian limits given.
+    axis_velocity_m_s, axis_acceleration_m_s2: the same along each base axis alone.
+    """
+
+    rows: tuple[Row, ...]
+    row_rates: tuple[Row, ...]
+    velocity_room_rad_s: tuple[float, ...]
+    acceleration_room_rad_s2: tuple[float, ...]
+    velocity_m_s: float
+    acceleration_m_s2: float
+    jerk_m_s3: float
+    axis_velocity_m_s: Row
+    axis_acceleration_m_s2: Row
+
+
+class JointRateMapper:
+    """Builds `JointRateMap`s from measured joints for one robot.
+
+    caps_m_s, caps_m_s2, caps_m_s3: Cartesian translation caps (the robot's own limits, or a
+    user's narrower envelope); margin in (0, 1]: the share of each joint limit to play within.
+    """
+
+    def __init__(self, kinematics: PandaKinematics, profile: LimitProfile, margin: float,
+                 caps: tuple[float, float, float], damping: float = 1e-3) -> None:
+        if not 0.0 < margin <= 1.0:
+            raise ConfigError(f"joint limit margin must be in (0, 1], got {margin!r}")
+        self._kin = kinematics
+        joints = profile.joints
+        self._velocity_room = margin * np.asarray(joints.dq_max_rad_s, dtype=float)
+        self._acceleration_room = margin * np.asarray(joints.ddq_max_rad_s2, dtype=float)
+        self._jerk_room = margin * np.asarray(joints.dddq_max_rad_s3, dtype=float)
+        self._caps = caps
+        self._damping = damping
+        self.margin = margin
+        self._velocity_room_tuple = tuple(self._velocity_room.tolist())
+        self._acceleration_room_tuple = tuple(self._acceleration_room.tolist())
+
+    def update(self, q_rad: np.ndarray,
+               velocity_base_m_s: Sequence[float] | np.ndarray) -> JointRateMap:
+        """The map at joints `q_rad` for a command moving at `velocity_base_m_s` (m/s): R
+        changes along the joint velocity that command maps to, and the acceleration bounds
+        leave room for its configuration term."""
+        q = np.asarray(q_rad, dtype=float)
+        v = np.asarray(velocity_base_m_s, dtype=float)
+        kin = self._kin
+        kin.update(q)
+        rows = kin.damped_pinv(self._damping)[:, :3]  # (7, 3) rad per m
+        # R changes along the joint velocity the robot commands (R v), not the measured one,
+        # which lags it: while braking that overstated the term, which opposes the brake
+        kin.update(q + (rows @ v) * _DERIVATIVE_STEP_S)
+        rows_ahead = kin.damped_pinv(self._damping)[:, :3]
+        rates = (rows_ahead - rows) / _DERIVATIVE_STEP_S
+        configuration_term = np.abs(rates @ v)
+        acceleration_room = np.maximum(self._acceleration_room - configuration_term, 0.0)
+        norms = np.maximum(np.linalg.norm(rows, axis=1), 1e-12)
+        magnitudes = np.maximum(np.abs(rows), 1e-12)  # (7, 3)
+        cap_v, cap_a, cap_j = self._caps
+        axis_v = np.minimum((self._velocity_room[:, None] / magnitudes).min(axis=0), cap_v)
+        axis_a = np.minimum((acceleration_room[:, None] / magnitudes).min(axis=0), cap_a)
+        axis_v_list, axis_a_list = axis_v.tolist(), axis_a.tolist()
+        return JointRateMap(
+            rows=tuple(map(tuple, rows.tolist())),
+            row_rates=tuple(map(tuple, rates.tolist())),
+            velocity_room_rad_s=self._velocity_room_tuple,
+            acceleration_room_rad_s2=self._acceleration_room_tuple,
+            velocity_m_s=min(float((self._velocity_room / norms).min()), cap_v),
+            acceleration_m_s2=min(float((acceleration_room / norms).min()), cap_a),
+            jerk_m_s3=min(float((self._jerk_room / norms).min()), cap_j),
+            axis_velocity_m_s=(axis_v_list[0], axis_v_list[1], axis_v_list[2]),
+            axis_acceleration_m_s2=(axis_a_list[0], axis_a_list[1], axis_a_list[2]),
+        )

@@ -1,0 +1,101 @@
+"""The joint limits mapped at the measured configuration (kinematics/joint_rate_map.py) and the
+guard's joint stage (trajectory/limit_guard.py) that judges every command against them."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from exucobot_bridge.errors import ConfigError
+from exucobot_bridge.kinematics.joint_rate_map import JointRateMap, JointRateMapper
+from exucobot_bridge.kinematics.panda_kinematics import READY_Q_RAD, PandaKinematics
+from exucobot_bridge.trajectory.limit_guard import LimitGuard
+from exucobot_bridge.trajectory.limit_profiles import PANDA
+
+MARGIN = 0.9
+CAPS = (PANDA.translation_velocity_m_s, PANDA.translation_acceleration_m_s2,
+        PANDA.translation_jerk_m_s3)
+
+
+def mapper() -> JointRateMapper:
+    return JointRateMapper(PandaKinematics(0.06, PANDA), PANDA, MARGIN, CAPS)
+
+
+def configurations(count: int, seed: int = 3) -> list[np.ndarray]:
+    """The ready pose and configurations around it (±0.3 rad per joint, within the limits)."""
+    rng = np.random.default_rng(seed)
+    return [READY_Q_RAD] + [READY_Q_RAD + rng.uniform(-0.3, 0.3, 7) for _ in range(count - 1)]
+
+
+def test_along_each_axis_the_bound_puts_exactly_one_joint_at_its_room() -> None:
+    m = mapper().update(READY_Q_RAD, (0.0, 0.0, 0.0))
+    rows = np.asarray(m.rows)
+    room = np.asarray(m.acceleration_room_rad_s2)
+    for axis in range(3):
+        a = np.zeros(3)
+        a[axis] = m.axis_acceleration_m_s2[axis]
+        use = np.abs(rows @ a) / room
+        assert use.max() == pytest.approx(1.0, rel=1e-9), axis
+    # the issue's figures at the ready pose (joint limits alone, without the margin): about
+    # 2.4 m/s² along x, 5.9 along y, 4.2 along z, 2.3 in the worst direction
+    x, y, z = (a / MARGIN for a in m.axis_acceleration_m_s2)
+    assert (round(x, 1), round(y, 1), round(z, 1)) == (2.4, 5.9, 4.2)
+    assert m.acceleration_m_s2 / MARGIN == pytest.approx(2.3, abs=0.05)
+    assert m.acceleration_m_s2 < min(m.axis_acceleration_m_s2)
+
+
+def test_the_configuration_term_takes_its_share_of_the_acceleration_room() -> None:
+    at_rest = mapper().update(READY_Q_RAD, (0.0, 0.0, 0.0))
+    moving = mapper().update(READY_Q_RAD, (0.0, 0.0, 0.5))
+    assert all(np.asarray(at_rest.row_rates).ravel() == 0.0)
+    assert moving.acceleration_m_s2 < at_rest.acceleration_m_s2
+    assert moving.velocity_m_s == at_rest.velocity_m_s  # velocity is first order, exact
+
+
+def _joint_model(m: JointRateMap, twists: np.ndarray, tick_s: float
+                 ) -> tuple[np.ndarray, np.ndarray]:
+    """(joint velocities, joint accelerations) as the map models them: w = R v,
+    α_k = R a_k + dR/dt v_(k-1)."""
+    rows, rates = np.asarray(m.rows), np.asarray(m.row_rates)
+    v = np.vstack([np.zeros((1, 3)), twists])
+    a = np.diff(v, axis=0) / tick_s
+    return v[1:] @ rows.T, a @ rows.T + v[:-1] @ rates.T
+
+
+@pytest.mark.parametrize("q", configurations(12), ids=lambda q: "")
+def test_random_wishes_never_take_a_joint_beyond_its_room(q) -> None:
+    """Wishes far beyond every limit, in random directions, for 2 s at a fixed map (the
+    configuration term included): every joint velocity and acceleration the commands imply
+    stays within margin × its limit, and the jerk norm within the map's bound."""
+    m = mapper().update(q, (0.2, -0.1, 0.3))
+    guard = LimitGuard(PANDA, 1e-3, 0.95)
+    guard.set_joint_map(m, CAPS)
+    rng = np.random.default_rng(int(1e6 * q[0]) % 2**32)
+    twists = []
+    wish = np.zeros(3)
+    for k in range(2000):
+        if k % 100 == 0:
+            wish = rng.normal(size=3) * rng.choice([0.05, 0.5, 5.0])
+        guard.limit(*wish)
+        guard._joints = (guard._joints[0], 0)  # a fixed map: no extrapolation
+        twists.append(guard.command[:3])
+    twists_a = np.asarray(twists)
+    w, alpha = _joint_model(m, twists_a, 1e-3)
+    tol = 1 + 1e-9
+    assert np.all(np.abs(w) <= np.asarray(m.velocity_room_rad_s) * tol)
+    assert np.all(np.abs(alpha) <= np.asarray(m.acceleration_room_rad_s2) * tol)
+    jerk = np.linalg.norm(np.diff(np.diff(np.vstack([np.zeros((2, 3)), twists_a]), axis=0),
+                          axis=0), axis=1) / 1e-6
+    assert jerk.max() <= min(0.95 * CAPS[2], m.jerk_m_s3) * tol
+    assert guard.clamps_joint > 0  # the joints, not the Cartesian norms, bound these wishes
+    used = max((np.abs(w) / np.asarray(m.velocity_room_rad_s)).max(),
+               (np.abs(alpha) / np.asarray(m.acceleration_room_rad_s2)).max())
+    assert used > 0.999  # and it does go up to the room
+
+
+def test_a_margin_outside_0_1_is_refused_by_name() -> None:
+    for margin in (0.0, -0.5, 1.5, math.nan):
+        with pytest.raises(ConfigError, match="joint limit margin must be in"):
+            JointRateMapper(PandaKinematics(0.06, PANDA), PANDA, margin, CAPS)
