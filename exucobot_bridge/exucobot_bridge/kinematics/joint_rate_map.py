@@ -12,9 +12,10 @@ with a the Cartesian acceleration of the command and c_i what the moving configu
 at the commanded velocity v. Over the set of commands, joint velocity and acceleration are
 linear in v and a: the feasible commands are convex polytopes, which the guard intersects with
 the Cartesian norm balls (trajectory/limit_guard.py). A map holds R, dR/dt and the rooms
-margin · limit per joint; it is rebuilt every few ticks from the measured joints (two Jacobian
-updates), and `margin` (< 1) covers how far the configuration moves in between, the lag of the
-measured joints behind the commanded ones and the robot's null-space motion.
+margin · limit per joint; it is rebuilt every few ticks from the measured joints (a Jacobian
+and its time variation; the guard extrapolates R along dR/dt in between), and `margin` (< 1)
+covers what that leaves out, the lag of the measured joints behind the commanded ones and the
+robot's null-space motion.
 
 Joint jerk is bounded through the Cartesian jerk norm: the map's `jerk_m_s3` is the largest
 norm no joint can turn into more than margin · its jerk limit (the worst direction). The same
@@ -25,6 +26,7 @@ per-axis bounds (`axis_*`) are what a pursuit that plans each axis apart may use
 
 from __future__ import annotations
 
+import math
 from collections.abc import Sequence
 from dataclasses import dataclass
 
@@ -35,8 +37,6 @@ from exucobot_bridge.kinematics.panda_kinematics import PandaKinematics
 from exucobot_bridge.trajectory.limit_profiles import LimitProfile
 
 Row = tuple[float, float, float]
-_DERIVATIVE_STEP_S = 1e-3
-"""Time step of the finite difference of R along the measured joint velocity, s."""
 
 
 @dataclass(frozen=True)
@@ -84,38 +84,44 @@ class JointRateMapper:
         self.margin = margin
         self._velocity_room_tuple = tuple(self._velocity_room.tolist())
         self._acceleration_room_tuple = tuple(self._acceleration_room.tolist())
+        self._jerk_room_tuple = tuple(self._jerk_room.tolist())
 
     def update(self, q_rad: np.ndarray,
                velocity_base_m_s: Sequence[float] | np.ndarray) -> JointRateMap:
         """The map at joints `q_rad` for a command moving at `velocity_base_m_s` (m/s): R
         changes along the joint velocity that command maps to, and the acceleration bounds
         leave room for its configuration term."""
-        q = np.asarray(q_rad, dtype=float)
         v = np.asarray(velocity_base_m_s, dtype=float)
-        kin = self._kin
-        kin.update(q)
-        rows = kin.damped_pinv(self._damping)[:, :3]  # (7, 3) rad per m
         # R changes along the joint velocity the robot commands (R v), not the measured one,
-        # which lags it: while braking that overstated the term, which opposes the brake
-        kin.update(q + (rows @ v) * _DERIVATIVE_STEP_S)
-        rows_ahead = kin.damped_pinv(self._damping)[:, :3]
-        rates = (rows_ahead - rows) / _DERIVATIVE_STEP_S
-        configuration_term = np.abs(rates @ v)
-        acceleration_room = np.maximum(self._acceleration_room - configuration_term, 0.0)
-        norms = np.maximum(np.linalg.norm(rows, axis=1), 1e-12)
-        magnitudes = np.maximum(np.abs(rows), 1e-12)  # (7, 3)
+        # which lags it: while braking, the lag overstated the term, which opposes the brake
+        rows, rates = self._kin.translation_rows_and_rates(q_rad, v, self._damping)
+        # the rest on 7x3 Python floats: numpy's per-call overhead was most of the update
+        row_list, rate_list = rows.tolist(), rates.tolist()
+        vx, vy, vz = float(v[0]), float(v[1]), float(v[2])
         cap_v, cap_a, cap_j = self._caps
-        axis_v = np.minimum((self._velocity_room[:, None] / magnitudes).min(axis=0), cap_v)
-        axis_a = np.minimum((acceleration_room[:, None] / magnitudes).min(axis=0), cap_a)
-        axis_v_list, axis_a_list = axis_v.tolist(), axis_a.tolist()
+        axis_v, axis_a = [cap_v] * 3, [cap_a] * 3
+        worst_v, worst_a, worst_j = cap_v, cap_a, cap_j
+        for r, d, room_v, room_a, room_j in zip(row_list, rate_list, self._velocity_room_tuple,
+                                                self._acceleration_room_tuple,
+                                                self._jerk_room_tuple, strict=True):
+            # what the moving configuration adds at v takes its share of the room
+            room = max(room_a - abs(d[0] * vx + d[1] * vy + d[2] * vz), 0.0)
+            norm = max(math.sqrt(r[0] * r[0] + r[1] * r[1] + r[2] * r[2]), 1e-12)
+            worst_v = min(worst_v, room_v / norm)
+            worst_a = min(worst_a, room / norm)
+            worst_j = min(worst_j, room_j / norm)
+            for k in range(3):
+                magnitude = max(abs(r[k]), 1e-12)
+                axis_v[k] = min(axis_v[k], room_v / magnitude)
+                axis_a[k] = min(axis_a[k], room / magnitude)
         return JointRateMap(
-            rows=tuple(map(tuple, rows.tolist())),
-            row_rates=tuple(map(tuple, rates.tolist())),
+            rows=tuple((r[0], r[1], r[2]) for r in row_list),
+            row_rates=tuple((d[0], d[1], d[2]) for d in rate_list),
             velocity_room_rad_s=self._velocity_room_tuple,
             acceleration_room_rad_s2=self._acceleration_room_tuple,
-            velocity_m_s=min(float((self._velocity_room / norms).min()), cap_v),
-            acceleration_m_s2=min(float((acceleration_room / norms).min()), cap_a),
-            jerk_m_s3=min(float((self._jerk_room / norms).min()), cap_j),
-            axis_velocity_m_s=(axis_v_list[0], axis_v_list[1], axis_v_list[2]),
-            axis_acceleration_m_s2=(axis_a_list[0], axis_a_list[1], axis_a_list[2]),
+            velocity_m_s=worst_v,
+            acceleration_m_s2=worst_a,
+            jerk_m_s3=worst_j,
+            axis_velocity_m_s=(axis_v[0], axis_v[1], axis_v[2]),
+            axis_acceleration_m_s2=(axis_a[0], axis_a[1], axis_a[2]),
         )

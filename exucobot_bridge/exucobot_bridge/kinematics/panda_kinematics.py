@@ -201,6 +201,27 @@ class PandaKinematics:
         gram.flat[::7] += damping * damping  # diagonal of the 6x6
         return np.linalg.solve(gram, jac).T
 
+    def translation_rows_and_rates(self, q_rad: np.ndarray, velocity_base_m_s: np.ndarray,
+                                   damping: float) -> tuple[np.ndarray, np.ndarray]:
+        """(R, dR/dt): the translation columns (7, 3) of the damped pseudo-inverse
+        J⁺ = Jᵀ (J Jᵀ + damping² I)⁻¹ at `q_rad`, rad/m, and their time derivative while the
+        joints move at R v for the translation velocity `velocity_base_m_s` (3,), rad/(m·s):
+        dJ⁺/dt = J̇ᵀ G⁻¹ − J⁺ (J̇ Jᵀ + J J̇ᵀ) G⁻¹ with J̇ from Pinocchio's Jacobian time
+        variation. Updates the wrapper to `q_rad` like `update` (its frame placements too)."""
+        self.update(q_rad)
+        model, data = self._model, self._data
+        jac = self._jacobian
+        gram = jac @ jac.T
+        gram.flat[::7] += damping * damping
+        gram_inv = np.linalg.inv(gram)
+        pinv = jac.T @ gram_inv  # (7, 6)
+        dq = pinv[:, :3] @ np.asarray(velocity_base_m_s, dtype=float)
+        pin.computeJointJacobiansTimeVariation(model, data, self._q, dq)
+        jac_dot = pin.getFrameJacobianTimeVariation(model, data, self._ee_id,
+                                                    pin.LOCAL_WORLD_ALIGNED)
+        pinv_dot = jac_dot.T @ gram_inv - pinv @ (jac_dot @ jac.T + jac @ jac_dot.T) @ gram_inv
+        return pinv[:, :3], pinv_dot[:, :3]
+
     def joint_velocity_for(
         self,
         twist_base: np.ndarray,

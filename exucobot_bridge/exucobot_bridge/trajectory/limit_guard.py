@@ -294,7 +294,7 @@ def _joints_within(joints: tuple[JointRow, ...], age: float, px: float, py: floa
         if alpha > room_a or alpha < -room_a:
             return False
         w = r0 * vx + r1 * vy + r2 * vz
-        end = w + (alpha * alpha * k if alpha > 0.0 else -alpha * alpha * k)
+        end = w + alpha * ((alpha if alpha > 0.0 else -alpha) * k + dt)
         if w > room_v or w < -room_v or end > room_v or end < -room_v:
             return False
     return True
@@ -309,11 +309,11 @@ def _joint_excess(joints: tuple[JointRow, ...], age: float, px: float, py: float
 
     Joint i accelerates by α = R_i·a + dR_i/dt·v_prev and moves at w = R_i·(v_prev + a·dt);
     the moving configuration keeps adding dR_i/dt·v even at a = 0, so viability is judged in
-    joint space: |α| within the acceleration room, and w as well as w + α·|α|/(2 J_i) within
-    the velocity room, J_i = |R_i|·J/2 -- half the rate at which the guard can turn the
-    joint's acceleration around, leaving the rest to other joints and to the configuration
-    term's change. The Cartesian norms count too: |a| within A and the velocity margin
-    (`_velocity_margin`) within V."""
+    joint space: |α| within the acceleration room, and w as well as w + α·(|α|/(2 J_i) + dt)
+    within the velocity room, J_i = |R_i|·J/2 -- half the rate at which the guard can turn
+    the joint's acceleration around, leaving the rest to other joints and to the configuration
+    term's change; dt: one more tick of α, as the discrete brake runs on. The Cartesian norms
+    count too: |a| within A and the velocity margin (`_velocity_margin`) within V."""
     vx, vy, vz = px + ax * dt, py + ay * dt, pz + az * dt
     ux = uy = uz = 0.0
     worst = max(math.sqrt(ax * ax + ay * ay + az * az) / A,
@@ -322,7 +322,7 @@ def _joint_excess(joints: tuple[JointRow, ...], age: float, px: float, py: float
         r0, r1, r2 = r0 + d0 * age, r1 + d1 * age, r2 + d2 * age
         alpha = r0 * ax + r1 * ay + r2 * az + d0 * px + d1 * py + d2 * pz
         w = r0 * vx + r1 * vy + r2 * vz
-        end = w + alpha * abs(alpha) * k
+        end = w + alpha * (abs(alpha) * k + dt)
         over_a = abs(alpha) / room_a - 1.0
         over_v = max(abs(w), abs(end)) / room_v - 1.0
         if over_a > 0.0 or over_v > 0.0:

@@ -76,6 +76,10 @@ STOPPED = StreamerState.STOPPED
 _REPLAN_STALL_S = 0.02
 
 
+_REJOINED_M = 1e-5
+"""'rejoin': the command is back on the reference once a blend has played out without a
+clamp and left it at most this far from it, m."""
+
 _MIN_PLAN_LIMIT = 1e-3
 """Smallest velocity (m/s) or acceleration (m/s²) limit handed to a Ruckig planner."""
 
@@ -400,6 +404,12 @@ class Streamer:
                 return
         elif self._blend is not None:
             return
+        elif math.dist(self._cmd_position, self._ref[0:3]) > _REJOINED_M:
+            # the blend played out, but the guard smoothed the acceleration step it began
+            # with (or the joint stage held it back a few ticks): blend the rest out too
+            self._plan_blend(self._commanded_state())
+            if self._blend is not None:
+                return
         start = self._off_since_ns
         assert start is not None
         self._off_since_ns, self._rejoining = None, False

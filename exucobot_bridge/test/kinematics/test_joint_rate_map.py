@@ -11,6 +11,7 @@ import pytest
 from exucobot_bridge.errors import ConfigError
 from exucobot_bridge.kinematics.joint_rate_map import JointRateMap, JointRateMapper
 from exucobot_bridge.kinematics.panda_kinematics import READY_Q_RAD, PandaKinematics
+from exucobot_bridge.loop.loop_config import READY_POSE_ENVELOPE, LoopConfig, envelope_profile
 from exucobot_bridge.trajectory.limit_guard import LimitGuard
 from exucobot_bridge.trajectory.limit_profiles import PANDA
 
@@ -99,3 +100,43 @@ def test_a_margin_outside_0_1_is_refused_by_name() -> None:
     for margin in (0.0, -0.5, 1.5, math.nan):
         with pytest.raises(ConfigError, match="joint limit margin must be in"):
             JointRateMapper(PandaKinematics(0.06, PANDA), PANDA, margin, CAPS)
+
+
+def test_the_rows_rate_is_the_derivative_along_the_commanded_joint_motion() -> None:
+    """Pinocchio's Jacobian time variation gives dR/dt; a central difference of R along the
+    joint velocity R v agrees with it to the difference's own error."""
+    kin = PandaKinematics(0.06, PANDA)
+    v = np.array([0.2, -0.3, 0.1])
+    for q in configurations(5):
+        rows, rates = kin.translation_rows_and_rates(q, v, 1e-3)
+        h = 1e-5
+        kin.update(q + rows @ v * h)
+        ahead = kin.damped_pinv(1e-3)[:, :3]
+        kin.update(q - rows @ v * h)
+        behind = kin.damped_pinv(1e-3)[:, :3]
+        assert np.allclose(rates, (ahead - behind) / (2 * h), rtol=1e-5, atol=1e-6)
+
+
+@pytest.mark.parametrize(("overrides", "message"), [
+    ({"joint_limit_margin": 1.5}, r"joint_limit_margin=1.5 must be in \[0, 1\]"),
+    ({"joint_limit_margin": math.nan}, r"joint_limit_margin=nan must be in \[0, 1\]"),
+    ({"joint_map_ticks": 0}, r"joint_map_ticks=0 must be >= 1"),
+    ({"envelope_velocity_m_s": -1.0}, r"envelope_velocity_m_s=-1.0 must be a positive number"),
+    ({"envelope_jerk_m_s3": math.nan}, r"envelope_jerk_m_s3=nan must be a positive number"),
+    ({"joint_limit_margin": 0.0},
+     r"joint_limit_margin=0 plays within the envelope_\* box alone, but envelope_velocity_m_s, "
+     r"envelope_acceleration_m_s2, envelope_jerk_m_s3 is unbounded"),
+    ({"joint_limit_margin": 0.0, "envelope_velocity_m_s": 0.5, "envelope_jerk_m_s3": 750.0},
+     r"but envelope_acceleration_m_s2 is unbounded"),
+])
+def test_bad_limit_settings_are_refused_by_name(overrides, message) -> None:
+    with pytest.raises(ConfigError, match=message):
+        LoopConfig(**overrides)
+
+
+def test_the_fixed_box_is_still_there_for_who_asks_for_it() -> None:
+    config = LoopConfig(joint_limit_margin=0.0, **READY_POSE_ENVELOPE)
+    envelope = envelope_profile(config)
+    assert (envelope.translation_velocity_m_s, envelope.translation_acceleration_m_s2,
+            envelope.translation_jerk_m_s3) == (0.5, 1.5, 750.0)
+    assert envelope_profile(LoopConfig()) == PANDA  # by default no caps: the joint map binds
