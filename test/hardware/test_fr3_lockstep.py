@@ -16,7 +16,7 @@ from exucobot_bridge.harness.franky_sim_server import (
     lockstep_counts,
     next_loopback_address,
 )
-from exucobot_bridge.robot.backend import RobotConnectionError
+from exucobot_bridge.robot.backend import RobotConnectionError, RobotError
 
 COMMANDS = 600
 STALL_EVERY = 100   # commands
@@ -102,3 +102,23 @@ def test_a_simulator_stops_when_the_process_that_started_it_is_killed(tmp_path: 
         f"/proc/{pid}/status").read_text().lower()
     assert not alive, f"franky-sim {pid} still runs:\n{log.read_text()}"
     assert "the process that started it ended; stopping" in log.read_text()
+
+
+def test_a_simulator_gone_mid_motion_is_a_robot_error_named_on_every_later_step(
+        tmp_path: Path) -> None:
+    """The connection ends with the motion: the step that meets it raises the robot error, and
+    every later step (read-only after an error) raises it again by the same name -- not
+    libfranka's bare "Net Exception", which the control loop would not catch as a robot
+    error."""
+    sim = FrankySim(next_loopback_address(), tmp_path / "gone.log", lockstep=True)
+    with sim, fr3_lockstep(sim=sim) as run:
+        twist = np.zeros(6)
+        for _ in range(50):
+            run.backend.step(twist)
+        sim.stop()
+        with pytest.raises(RobotError) as first:
+            for _ in range(5000):  # libfranka notices within its receive timeout
+                run.backend.step(twist)
+        with pytest.raises(RobotError) as later:
+            run.backend.step(twist)
+    assert later.value.error_name == first.value.error_name, (first.value, later.value)

@@ -82,7 +82,12 @@ class Fr3Backend:
 
     def step(self, twist_base: np.ndarray) -> RobotState:
         if self._control is None:  # after an error (or before start): read only
-            self._state = robot_state(self._robot.read_once(), self._error)
+            try:
+                self._state = robot_state(self._robot.read_once(), self._error)
+            except Exception as exc:  # the connection went with the motion: say which error
+                raise RobotError(self._error or type(exc).__name__,
+                                 f"reading the robot after {self._error or 'no motion'} "
+                                 f"failed: {exc}", self._state) from exc
             return self._state
         twist = np.asarray(twist_base, dtype=float)
         if twist.shape != (6,):
