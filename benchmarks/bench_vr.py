@@ -49,7 +49,7 @@ def publish(model: str, rate_hz: float, duration_s: float, ready_file: Path) -> 
 
     from exucobot_bridge.model import InteractiveModel
     from exucobot_bridge.nodes import conversions as conv
-    from exucobot_bridge.nodes.mbs_sim import mbs_state_qos
+    from exucobot_bridge.nodes.session_topics import mbs_state_qos
     from exucobot_interfaces.msg import MbsState
 
     sim = InteractiveModel.load(model)

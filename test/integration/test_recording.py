@@ -13,6 +13,7 @@ from pathlib import Path
 import pytest
 from geometry_msgs.msg import PoseStamped, WrenchStamped
 from rclpy.serialization import deserialize_message
+from sensor_msgs.msg import JointState
 from support.disks import tiny_tmpfs
 
 from exucobot_bridge.harness.processes import NodeProcess, start_node
@@ -138,3 +139,76 @@ def test_an_unwritable_output_refuses_to_start(tmp_path):
     code = recorder.popen.wait(60)
     log = recorder.log()
     assert code == 2 and "refusing to start" in log and "not_a_dir is not a directory" in log, log
+
+
+def _channel_qos(path: Path) -> dict[str, str]:
+    from mcap.reader import make_reader
+    with path.open("rb") as f:
+        summary = make_reader(f).get_summary()
+    assert summary is not None
+    return {c.topic: c.metadata.get("offered_qos_profiles", "") for c in summary.channels.values()}
+
+
+def test_the_session_topics_are_subscribed_from_the_start_and_a_later_node_is_recorded_whole(
+        tmp_path):
+    """Before any publisher exists the recorder has a subscription on every session topic
+    (nodes/session_topics.py), as reliable as their publishers are; a node started after it is
+    matched on discovery and recorded from its first message, its channel carrying the QoS the
+    graph reports of it, not the table's. A publisher of another reliability
+    than the table's gets a subscription that matches it, logged by topic."""
+    from rclpy.qos import QoSProfile, ReliabilityPolicy
+
+    from exucobot_bridge.harness.processes import Observer
+    from exucobot_bridge.nodes.session_topics import SESSION_TOPICS
+
+    out = tmp_path / "late.mcap"
+    observer = Observer({})
+    recorder = start_node("recorder", tmp_path, "-p", f"output:={out}", params_file=None)
+    try:
+        wait_for_log(recorder, "subscribed before their publishers", 90.0)
+        for entry in SESSION_TOPICS:
+            observer.wait_for(lambda t=entry.topic: observer.node.count_subscribers(t) == 1,
+                              30.0, f"the recorder's subscription on {entry.topic}")
+            (info,) = observer.node.get_subscriptions_info_by_topic(entry.topic)
+            assert info.topic_type == entry.type_name, info
+            assert info.qos_profile.reliability == entry.offered_qos.reliability, entry.topic
+            assert observer.node.count_publishers(entry.topic) == 0
+        late = subprocess.Popen(
+            [sys.executable, str(SUPPORT / "sequenced_publisher.py"), "--duration", "1.0",
+             "--pose-topic", "/franka/ee_pose", "--wrench-topic", "/franka/user_wrench"],
+            stdout=(tmp_path / "late.log").open("w"), stderr=subprocess.STDOUT)
+        load = NodeProcess("sequenced_publisher", late, tmp_path / "late.log")
+        try:
+            wait_for_log(load, "published", 90.0)
+        finally:
+            load.stop()
+        # the table says reliable; a best-effort publisher of the topic gets a subscription
+        # that matches it
+        joints_pub = observer.node.create_publisher(
+            JointState, "/franka/joint_states",
+            QoSProfile(depth=10, reliability=ReliabilityPolicy.BEST_EFFORT))
+        wait_for_log(recorder, "topic /franka/joint_states: its publishers offer "
+                               "['sensor_msgs/msg/JointState'] ['best_effort']", 30.0)
+        observer.wait_for(lambda: joints_pub.get_subscription_count() == 1, 30.0,
+                          "the recorder's subscription matching the best-effort publisher")
+        for k in range(20):
+            msg = JointState()
+            msg.header.frame_id = str(k)
+            joints_pub.publish(msg)
+            time.sleep(0.02)
+        time.sleep(0.5)
+    finally:
+        observer.close()
+        assert recorder.stop(timeout_s=30.0) == 0, recorder.log()
+    sent = published(load)
+    assert sequence_numbers(out, "/franka/ee_pose", PoseStamped) == list(range(sent["pose"]))
+    assert sequence_numbers(out, "/franka/user_wrench", WrenchStamped) == list(
+        range(sent["wrench"]))
+    qos = _channel_qos(out)
+    # what the graph reports of the publisher (discovery carries no history: 'unknown', as
+    # rosbag2 records it too), not the table's keep last 10
+    assert "history: unknown" in qos["/franka/ee_pose"], qos["/franka/ee_pose"]
+    assert "reliability: best_effort" in qos["/franka/joint_states"], qos
+    assert len(sequence_numbers(out, "/franka/joint_states", JointState)) > 0
+    # session topics nobody published have no channel
+    assert "/exucobot/reference" not in qos and "/franka/status" not in qos, sorted(qos)

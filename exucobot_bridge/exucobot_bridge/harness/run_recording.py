@@ -20,18 +20,15 @@ from exucobot_bridge.harness.system_sim import SystemRun
 from exucobot_bridge.loop import loop_layout as L
 from exucobot_bridge.loop.loop_process import LoopSnapshot
 from exucobot_bridge.nodes import conversions as conv
-from exucobot_bridge.nodes.franka_bridge import STATE_QOS
-from exucobot_bridge.nodes.mbs_sim import REFERENCE_QOS
 from exucobot_bridge.nodes.recorder import offered_qos
+from exucobot_bridge.nodes.session_topics import session_topic
 from exucobot_bridge.recording.qos_yaml import offered_qos_yaml
 from exucobot_bridge.recording.session_writer import ChannelSpec, SessionWriter
 from exucobot_interfaces.msg import StreamerStatus
 
 FRAME = "panda_link0"
-CHANNELS = (("/exucobot/reference", "exucobot_interfaces/msg/ReferenceSample", REFERENCE_QOS),
-            ("/franka/ee_pose", "geometry_msgs/msg/PoseStamped", STATE_QOS),
-            ("/franka/external_wrench", "geometry_msgs/msg/WrenchStamped", STATE_QOS),
-            ("/franka/status", "exucobot_interfaces/msg/StreamerStatus", STATE_QOS))
+CHANNELS = tuple(session_topic(name) for name in (
+    "/exucobot/reference", "/franka/ee_pose", "/franka/external_wrench", "/franka/status"))
 
 
 def write_mcap(run: SystemRun, path: Path) -> int:
@@ -39,8 +36,9 @@ def write_mcap(run: SystemRun, path: Path) -> int:
     if not run.samples:
         raise ValueError("the run kept no messages: run it with keep_messages=True")
     writer = SessionWriter(Path(path))
-    for topic, type_name, qos in CHANNELS:
-        writer.add_channel(ChannelSpec(topic, type_name, offered_qos_yaml([offered_qos(qos)])))
+    for channel in CHANNELS:
+        writer.add_channel(ChannelSpec(channel.topic, channel.type_name,
+                                       offered_qos_yaml([offered_qos(channel.offered_qos)])))
     rows: list[tuple[int, str, Any]] = [
         (s.stamp_ns, "/exucobot/reference", conv.reference_to_msg(s, FRAME)) for s in run.samples]
     for topic, record, last_error in run.bridge_published:

@@ -34,6 +34,7 @@ from exucobot_bridge.analysis.tracking import percentiles
 from exucobot_bridge.errors import ConfigError
 from exucobot_bridge.nodes.node_main import run_node
 from exucobot_bridge.nodes.recorder import message_class
+from exucobot_bridge.nodes.session_topics import USER_WRENCH_OUTPUT_QOS
 from exucobot_bridge.recording.errors import RecordingError
 from exucobot_bridge.recording.replay_schedule import ReplayConfig, ReplaySchedule, plan_replay
 from exucobot_bridge.recording.session_reader import (
@@ -43,7 +44,6 @@ from exucobot_bridge.recording.session_reader import (
 )
 
 WRENCH_SCHEMA = "geometry_msgs/msg/WrenchStamped"
-OUTPUT_QOS = QoSProfile(depth=256)
 """Reliable, ~1 s of a 250 Hz recording: a subscriber that falls behind for longer than the
 history loses what it did not acknowledge (the bridge's subscription is as deep)."""
 MATCH_SETTLE_S = 0.25
@@ -126,7 +126,7 @@ class EffortReplay(Node):
         by_id = {id(m): d for m, d in zip(messages, decoded, strict=True)}
         self.wrenches = [by_id[id(m)] for m in self.schedule.messages]
         self.config = config
-        self.pub = self.create_publisher(WrenchStamped, output, OUTPUT_QOS)
+        self.pub = self.create_publisher(WrenchStamped, output, USER_WRENCH_OUTPUT_QOS)
         self.errors_s: list[float] = []
         self.sent = 0
         self._started = threading.Event()

@@ -16,7 +16,7 @@ from typing import Any
 
 from geometry_msgs.msg import PoseStamped, TwistStamped, WrenchStamped
 from rclpy.node import Node
-from rclpy.qos import QoSProfile, ReliabilityPolicy
+from rclpy.qos import QoSProfile
 from rclpy.subscription import Subscription
 from sensor_msgs.msg import JointState
 from std_srvs.srv import Trigger
@@ -36,6 +36,7 @@ from exucobot_bridge.loop.wrench_history import StampedWrench, WrenchGapFill
 from exucobot_bridge.nodes import conversions as conv
 from exucobot_bridge.nodes.node_main import run_node
 from exucobot_bridge.nodes.params import declare_config
+from exucobot_bridge.nodes.session_topics import REFERENCE_QOS, STATE_QOS, WRENCH_QOS
 from exucobot_bridge.robot.franka_config import FrankaConfig
 from exucobot_bridge.robot.mock_panda import MockPandaConfig
 from exucobot_bridge.trajectory.limit_profiles import PANDA, LimitProfile, profile_for
@@ -43,11 +44,6 @@ from exucobot_bridge.trajectory.streamer_config import StreamerConfig
 from exucobot_interfaces.msg import ReferenceSample as ReferenceSampleMsg
 from exucobot_interfaces.msg import StreamerStatus
 
-REFERENCE_QOS = QoSProfile(depth=10, reliability=ReliabilityPolicy.BEST_EFFORT)
-STATE_QOS = QoSProfile(depth=10)
-WRENCH_QOS = QoSProfile(depth=250)
-"""Reliable, ~1 s at 250 Hz, as mbs_sim subscribes: a reliable keep-last writer overwrites what
-a lagging reader has not acknowledged, so its history bounds the loss as much as the reader's."""
 USER_WRENCH_QOS = QoSProfile(depth=USER_WRENCH_RING_CAPACITY)
 """Reliable, as deep as the ring into the loop (~1 s at 250 Hz): every wrench of a push counts,
 also when this node falls behind for a while (a history of 10 lost wrenches of a replayed push

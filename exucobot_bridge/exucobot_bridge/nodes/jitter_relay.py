@@ -16,8 +16,8 @@ import numpy as np
 from rclpy.node import Node
 
 from exucobot_bridge.errors import ConfigError
-from exucobot_bridge.nodes.mbs_sim import REFERENCE_QOS
 from exucobot_bridge.nodes.node_main import run_node
+from exucobot_bridge.nodes.session_topics import REFERENCE_QOS
 from exucobot_interfaces.msg import ReferenceSample
 
 

@@ -14,9 +14,7 @@ import secrets
 import time
 
 from geometry_msgs.msg import PoseStamped, WrenchStamped
-from rclpy.duration import Duration
 from rclpy.node import Node
-from rclpy.qos import LivelinessPolicy, QoSProfile, ReliabilityPolicy
 from std_srvs.srv import Trigger
 
 from exucobot_bridge.effort import EffortFilter, EffortFilterConfig
@@ -26,30 +24,15 @@ from exucobot_bridge.model.signature import model_signature
 from exucobot_bridge.nodes import conversions as conv
 from exucobot_bridge.nodes.node_main import run_node
 from exucobot_bridge.nodes.params import declare_config, declare_str_list
+from exucobot_bridge.nodes.session_topics import (
+    REFERENCE_QOS,
+    STATE_QOS,
+    WRENCH_QOS,
+    mbs_state_qos,
+)
 from exucobot_bridge.simulation.sim_session import LogEvent, Phase, SimSession, SimSessionConfig
 from exucobot_interfaces.msg import MbsState, StreamerStatus
 from exucobot_interfaces.msg import ReferenceSample as ReferenceSampleMsg
-
-REFERENCE_QOS = QoSProfile(depth=10, reliability=ReliabilityPolicy.BEST_EFFORT)
-STATE_QOS = QoSProfile(depth=10)
-WRENCH_QOS = QoSProfile(depth=250)
-"""Reliable, ~1 s of the bridge's 250 Hz wrench: a node that falls behind takes every sample in
-order instead of losing the oldest (with 10, a node starved to a 1.2-core quota lost the
-untouched start of a replayed push and calibrated its deadband on the push itself)."""
-MBS_STATE_LEASE_S = 0.5
-
-
-def mbs_state_qos(state_rate_hz: float) -> QoSProfile:
-    """MbsState offered QoS (exucobot_vr/nodes/state_qos.py requests a compatible one): best
-    effort, keep last 1; deadline 2 state periods, liveliness AUTOMATIC with a 0.5 s lease (the
-    VR side requests >= both). No lifespan: keep last 1 already hands the reader only the newest
-    state, and a lifespan would drop that newest one exactly when the mirror is starved (or the
-    two PCs' clocks disagree), leaving the view empty for good; how old the shown state is,
-    the mirror's stale rule and frame log say."""
-    return QoSProfile(depth=1, reliability=ReliabilityPolicy.BEST_EFFORT,
-                      deadline=Duration(nanoseconds=int(2e9 / state_rate_hz)),
-                      liveliness=LivelinessPolicy.AUTOMATIC,
-                      liveliness_lease_duration=Duration(nanoseconds=int(MBS_STATE_LEASE_S * 1e9)))
 
 
 def parse_model_params(items: list[str]) -> dict[str, float]:

@@ -3,7 +3,10 @@
 Messages are taken serialized (raw subscriptions: no deserialize/serialize round trip) and written
 by a writer thread in the `ros2` profile (see recording/session_writer.py). Topics are discovered
 while running; each is subscribed with the reliability and durability its publishers offer, and
-their offered QoS is kept in the channel metadata. SIGINT/SIGTERM finish the file; a SIGKILL
+their offered QoS is kept in the channel metadata. The session's own topics
+(nodes/session_topics.py) are subscribed from the start, with the QoS their publishers offer, so
+a node started after the recorder is recorded from its first match on, not from whenever the
+recorder's next look at the graph finds it. SIGINT/SIGTERM finish the file; a SIGKILL
 leaves everything up to the last flushed chunk readable; a full disk stops the recording with an
 error and a readable file.
 """
@@ -30,6 +33,7 @@ from exucobot_bridge.nodes.executors import (
 )
 from exucobot_bridge.nodes.node_main import run_node
 from exucobot_bridge.nodes.params import declare_str_list
+from exucobot_bridge.nodes.session_topics import SESSION_TOPICS, SessionTopic
 from exucobot_bridge.recording.errors import DiskFullError, RecordingError
 from exucobot_bridge.recording.qos_yaml import OfferedQos, offered_qos_yaml
 from exucobot_bridge.recording.session_writer import ChannelSpec, SessionWriter, WriterConfig
@@ -107,7 +111,9 @@ class Recorder(Node):
         self._accepting = True
         self._subscribed: set[str] = set()
         self._skipped: set[str] = set()
-        self._raw_subscriptions: list[Any] = []
+        self._raw_subscriptions: dict[str, Any] = {}
+        self._awaiting_channel: dict[str, SessionTopic] = {}
+        """Session topics subscribed before a publisher showed up: no channel written yet."""
         self._thread = threading.Thread(target=self._write_loop, name="mcap-writer")
         self._discovery_s = discovery_s
 
@@ -121,6 +127,7 @@ class Recorder(Node):
         self._thread.start()
         self.create_timer(self._discovery_s, self._discover)
         self.create_timer(0.2, self._check_failure)
+        self._subscribe_session_topics()
         self._discover()
         which = ", ".join(self.topics) if self.topics else "every topic"
         self.get_logger().info(f"recording {which} into {self.output}")
@@ -131,8 +138,36 @@ class Recorder(Node):
             return topic in self.topics
         return topic not in self.exclude
 
+    def _subscribe_session_topics(self) -> None:
+        """Subscribe the session's topics now, with the reliability their publishers offer: a
+        publisher that comes later is matched on discovery. Each channel is written once its
+        publishers show up (or its first message comes), with the QoS they offer."""
+        early = []
+        for entry in SESSION_TOPICS:
+            if not self._wanted(entry.topic):
+                continue
+            reliable = entry.offered_qos.reliability == ReliabilityPolicy.RELIABLE
+            self._awaiting_channel[entry.topic] = entry
+            self._subscribed.add(entry.topic)
+            self._raw_subscriptions[entry.topic] = self.create_subscription(
+                message_class(entry.type_name), entry.topic, self._on_message(entry.topic),
+                self._reader_qos(reliable, latched=False), raw=True)
+            early.append(entry.topic)
+        if early:
+            self.get_logger().info("subscribed before their publishers: " + ", ".join(early))
+
+    def _reader_qos(self, reliable: bool, latched: bool) -> QoSProfile:
+        return QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=self.queue_depth,
+                          reliability=ReliabilityPolicy.RELIABLE if reliable
+                          else ReliabilityPolicy.BEST_EFFORT,
+                          durability=DurabilityPolicy.TRANSIENT_LOCAL if latched
+                          else DurabilityPolicy.VOLATILE)
+
     def _discover(self) -> None:
         for topic, types in self.get_topic_names_and_types():
+            if topic in self._awaiting_channel:
+                self._adopt(topic)
+                continue
             if topic in self._subscribed or topic in self._skipped or not self._wanted(topic):
                 continue
             if len(types) != 1:
@@ -140,6 +175,38 @@ class Recorder(Node):
                 self._skipped.add(topic)
                 continue
             self._subscribe(topic, types[0])
+
+    def _adopt(self, topic: str) -> None:
+        """A session topic subscribed early: once publishers show up, write its channel with
+        what they offer. Publishers of another type, or of a QoS other than the early
+        subscription's (another reliability; latched, which a volatile reader gets no history
+        of) get a subscription as any discovered topic gets, logged."""
+        entry = self._awaiting_channel[topic]
+        publishers = self.get_publishers_info_by_topic(topic)
+        if not publishers:
+            return
+        types = sorted({p.topic_type for p in publishers})
+        early_reliable = entry.offered_qos.reliability == ReliabilityPolicy.RELIABLE
+        reliable = all(p.qos_profile.reliability == ReliabilityPolicy.RELIABLE
+                       for p in publishers)
+        latched = all(p.qos_profile.durability == DurabilityPolicy.TRANSIENT_LOCAL
+                      for p in publishers)
+        if types == [entry.type_name] and reliable == early_reliable and not latched:
+            self._add_channel(topic, entry.type_name, publishers)
+            return
+        self.get_logger().warn(
+            f"topic {topic}: its publishers offer {types} "
+            f"{[str(p.qos_profile.reliability.name).lower() for p in publishers]}, the session "
+            f"expects [{entry.type_name}] {str(entry.offered_qos.reliability.name).lower()}: "
+            "subscribed again to match them")
+        del self._awaiting_channel[topic]
+        self.destroy_subscription(self._raw_subscriptions.pop(topic))
+        self._subscribed.discard(topic)
+        if len(types) != 1:
+            self.get_logger().warn(f"topic {topic} has several types {types}: not recorded")
+            self._skipped.add(topic)
+            return
+        self._subscribe(topic, types[0])
 
     def _subscribe(self, topic: str, type_name: str) -> None:
         try:
@@ -155,19 +222,28 @@ class Recorder(Node):
         profiles = [p.qos_profile for p in publishers]
         reliable = all(p.reliability == ReliabilityPolicy.RELIABLE for p in profiles)
         latched = all(p.durability == DurabilityPolicy.TRANSIENT_LOCAL for p in profiles)
-        qos = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=self.queue_depth,
-                         reliability=ReliabilityPolicy.RELIABLE if reliable
-                         else ReliabilityPolicy.BEST_EFFORT,
-                         durability=DurabilityPolicy.TRANSIENT_LOCAL if latched
-                         else DurabilityPolicy.VOLATILE)
-        type_hash = str(getattr(publishers[0], "topic_type_hash", "") or "")
-        spec = ChannelSpec(topic, type_name, offered_qos_yaml([offered_qos(p) for p in profiles]),
+        self._add_channel(topic, type_name, publishers)
+        self._subscribed.add(topic)
+        self._raw_subscriptions[topic] = self.create_subscription(
+            cls, topic, self._on_message(topic), self._reader_qos(reliable, latched), raw=True)
+
+    def _add_channel(self, topic: str, type_name: str, publishers: list[Any]) -> None:
+        """Queue the channel of `topic` for the writer, with its publishers' offered QoS (the
+        session table's when none is known yet: a first message before the graph shows its
+        publisher)."""
+        self._awaiting_channel.pop(topic, None)
+        if publishers:
+            offered = [offered_qos(p.qos_profile) for p in publishers]
+            type_hash = str(getattr(publishers[0], "topic_type_hash", "") or "")
+        else:
+            offered = [offered_qos(entry.offered_qos)
+                       for entry in SESSION_TOPICS if entry.topic == topic]
+            type_hash = ""
+        spec = ChannelSpec(topic, type_name, offered_qos_yaml(offered),
                            type_hash if type_hash.startswith("RIHS") else "")
         self._queue.append(("channel", spec))
-        self.received[topic] = 0
-        self._subscribed.add(topic)
-        self._raw_subscriptions.append(self.create_subscription(
-            cls, topic, self._on_message(topic), qos, raw=True))
+        self.received.setdefault(topic, 0)
+        reliable = all(q.reliability == "reliable" for q in offered)
         self.get_logger().info(f"recording {topic} [{type_name}], "
                                f"{'reliable' if reliable else 'best effort'}")
 
@@ -178,6 +254,10 @@ class Recorder(Node):
         def on_message(data: bytes, info: dict[str, int]) -> None:
             if not self._accepting:
                 return
+            if topic in self._awaiting_channel:  # before the next look at the graph
+                entry = self._awaiting_channel[topic]
+                self._add_channel(topic, entry.type_name,
+                                  self.get_publishers_info_by_topic(topic))
             received[topic] += 1
             queue.append(("msg", topic, int(info.get("received_timestamp") or time.time_ns()),
                           int(info.get("source_timestamp") or 0), data))

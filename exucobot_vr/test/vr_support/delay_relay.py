@@ -17,7 +17,7 @@ import rclpy
 from rclpy.qos import QoSProfile, ReliabilityPolicy
 
 from exucobot_bridge.nodes.dds_transport import use_project_transport
-from exucobot_bridge.nodes.mbs_sim import mbs_state_qos
+from exucobot_bridge.nodes.session_topics import mbs_state_qos
 from exucobot_interfaces.msg import MbsState
 
 

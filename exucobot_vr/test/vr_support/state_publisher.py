@@ -19,7 +19,7 @@ from rclpy.qos import QoSProfile
 
 from exucobot_bridge.model import SystemStateArrays
 from exucobot_bridge.nodes.conversions import mbs_state_to_msg
-from exucobot_bridge.nodes.mbs_sim import mbs_state_qos
+from exucobot_bridge.nodes.session_topics import mbs_state_qos
 from exucobot_interfaces.msg import MbsState
 
 
