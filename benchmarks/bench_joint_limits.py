@@ -7,7 +7,9 @@ Rendering (simulated-time harness, deterministic): the issue's stiffer model (a 
 200 N/m springs, 2.25 Hz) pushed with 4 N along x, y and z for 0.3 s, 6 s of robot time, with
 `LoopConfig(joint_limit_margin=0.0, **READY_POSE_ENVELOPE)` (the fixed 0.5 m/s, 1.5 m/s²,
 750 m/s³ box) and with the default joint map: ticks the guard clamped, the farthest the
-measured end effector was from the streamer's reference (mm), the robot's fault if any.
+measured end effector was from the streamer's reference and the RMS of that distance (mm), the
+robot's fault if any. Within the joint map also each over-limit policy (issue 13, item 2:
+'pursue', the default, 'rejoin', 'track').
 
 Cost (wall time on this machine, µs): one `LimitGuard.limit` at a pendulum-like wish with and
 without a joint map (p50 / p99 of 20000), one `JointRateMapper.update` (p50 / p99 of 2000, at
@@ -49,6 +51,10 @@ CONFIGURATIONS = {
         LoopConfig(realtime=False, joint_limit_margin=0.0, **READY_POSE_ENVELOPE),
     "joint map (margin 0.9)": LoopConfig(realtime=False),
 }
+"""What the guard plays within, side by side (rendering and cost), each with the default
+over-limit policy."""
+POLICIES = ("pursue", "rejoin", "track")
+"""Over-limit policies compared within the joint map (rendering only)."""
 CAPS = (PANDA.translation_velocity_m_s, PANDA.translation_acceleration_m_s2,
         PANDA.translation_jerk_m_s3)
 
@@ -65,6 +71,7 @@ def rendering(config: LoopConfig) -> dict[str, dict[str, object]]:
         swing = r.sample_position_base_m[:, axis] - r.sample_position_base_m[0, axis]
         out[name] = {"clamps": r.counters["clamps"], "rejected": r.counters["rejected"],
                      "max_offset_mm": float(offset.max() * 1e3),
+                     "rms_offset_mm": float(np.sqrt(np.mean(offset ** 2)) * 1e3),
                      "reference_swing_mm": float(np.abs(swing).max() * 1e3),
                      "fault": r.fault}
     return out
@@ -125,6 +132,9 @@ def loop_tick_cost(config: LoopConfig, ticks: int = 5000) -> dict[str, float]:
 
 def main() -> int:
     renders = {label: rendering(config) for label, config in CONFIGURATIONS.items()}
+    joint_map = CONFIGURATIONS["joint map (margin 0.9)"]
+    policies = {policy: rendering(replace(joint_map, streamer=replace(
+        joint_map.streamer, over_limit_policy=policy))) for policy in POLICIES}
     ticks = {label: loop_tick_cost(config) for label, config in CONFIGURATIONS.items()}
     cost = guard_cost()
     table = []
@@ -135,6 +145,15 @@ def main() -> int:
                       " / ".join(f"{per_axis[a]['max_offset_mm']:.1f}" for a in "xyz") + " mm",
                       "faults: " + (", ".join(f"{a}: {per_axis[a]['fault']}" for a in "xyz"
                                               if per_axis[a]["fault"]) or "none")])
+    for policy, per_axis in policies.items():
+        table.append([f"stiff model, joint map, over_limit_policy '{policy}': farthest from "
+                      "the reference / RMS, x / y / z",
+                      " / ".join(f"{per_axis[a]['max_offset_mm']:.1f}" for a in "xyz")
+                      + " mm; " + " / ".join(f"{per_axis[a]['rms_offset_mm']:.2f}"
+                                             for a in "xyz") + " mm",
+                      "clamped ticks " + " / ".join(str(per_axis[a]["clamps"]) for a in "xyz")
+                      + "; faults: " + (", ".join(f"{a}: {per_axis[a]['fault']}" for a in "xyz"
+                                                  if per_axis[a]["fault"]) or "none")])
     for label, t in ticks.items():
         table.append([f"ControlLoop.tick on the mock, 20 mm swing, {label}: p50 / p99",
                       f"{t['p50_us']:.1f} / {t['p99_us']:.1f} µs", ""])
@@ -149,8 +168,9 @@ def main() -> int:
         "machine": machine_info(),
         "configuration": {"model": "mass_spring_damper", "model_params": STIFF_SPRING,
                           "push_n": 4.0, "push_s": 0.3, "duration_s": 6.0,
-                          "configurations": list(CONFIGURATIONS)},
-        "rendering": renders, "loop_tick": ticks, "cost": cost, "table": table})
+                          "configurations": list(CONFIGURATIONS), "policies": list(POLICIES)},
+        "rendering": renders, "policies": policies, "loop_tick": ticks, "cost": cost,
+        "table": table})
     for row in table:
         print(" | ".join(row))
     return 0

@@ -1,5 +1,5 @@
 """Node side of the streamer's over-limit episodes: a log line for the times the command left
-a reference livelier than the limits (over_limit_policy 'rejoin' or 'track'), not only a
+a reference livelier than the limits (over_limit_policy 'pursue', 'rejoin' or 'track'), not only a
 counter.
 
 The loop keeps totals in the state record (episodes over, their time off the reference in all,

@@ -77,8 +77,14 @@ _REPLAN_STALL_S = 0.02
 
 
 _REJOINED_M = 1e-5
-"""'rejoin': the command is back on the reference once a blend has played out without a
-clamp and left it at most this far from it, m."""
+"""'rejoin', 'pursue': the command is back on the reference once a blend has played out
+without a clamp and left it at most this far from it, m."""
+_LATE_WINDOW_NS = 100_000_000
+"""'pursue': within this long after a late tick the wish is the reference's own, as 'rejoin'
+plays it, ns. The robot held the command through the missed time and judges the next one's
+change over one tick: the pursuit, integrating over the missed time, fell behind the velocity
+the reference needs and its rejoin blends then started from far off (a loop late at most ticks
+commanded 2.3 times the swing's peak speed)."""
 
 _MIN_PLAN_LIMIT = 1e-3
 """Smallest velocity (m/s) or acceleration (m/s²) limit handed to a Ruckig planner."""
@@ -136,8 +142,12 @@ class Streamer:
             c.start_tolerance_m,
         )
         self._guard = LimitGuard(profile, c.tick_s, c.limit_scale)
-        self._rejoin = c.over_limit_policy == "rejoin"
-        self._off_since_ns: int | None = None  # 'rejoin': the first clamp of this episode
+        self._pursue = c.over_limit_policy == "pursue"
+        self._rejoin = c.over_limit_policy == "rejoin" or self._pursue
+        omega = math.tau * c.pursuit_bandwidth_hz  # critically damped: kp = ω², kd = 2ω
+        self._pursuit_gains = (omega * omega, 2.0 * omega)
+        self._last_late_ns = -_LATE_WINDOW_NS  # 'pursue': the last late tick
+        self._off_since_ns: int | None = None  # 'rejoin', 'pursue': this episode's first clamp
         self._off_max_m = 0.0
         self._rejoining = False  # 'rejoin': the blend back onto the reference is playing
         self._episodes = 0
@@ -262,6 +272,7 @@ class Streamer:
         dt_s = self._elapsed_s(now_ns)
         missed = dt_s > 1.5 * self.config.tick_s  # the loop was late: the robot held the command
         if missed:
+            self._last_late_ns = now_ns
             self._integrate_held_command(dt_s - self.config.tick_s)
         self._advance[self._state](dt_s, missed)
         if self._state is WAITING_FOR_FILL and len(self._buffer) >= self._target_fill:
@@ -270,6 +281,9 @@ class Streamer:
         if self._guard_widened and state is not RAMPING_DOWN:
             self._guard_widened = not self._guard.narrow_translation_acceleration()
         vx, vy, vz = self._wish_into(self._ref, state)
+        if (self._pursue and state is PLAYING and self._off_since_ns is not None
+                and not self._rejoining and now_ns - self._last_late_ns >= _LATE_WINDOW_NS):
+            vx, vy, vz = self._pursuit_wish(dt_s)
         tracker = self._tracker
         if tracker is not None and tracker.active:
             if state is PLAYING:
@@ -380,12 +394,30 @@ class Streamer:
         p[2] += cmd[2] * tick_s
         return clamped
 
+    def _pursuit_wish(self, dt_s: float) -> tuple[float, float, float]:
+        """'pursue', while the guard clamps: the next velocity of a critically damped pursuit
+        of this tick's reference (p_ref, v_ref, a_ref in `_ref`; the command that follows it
+        exactly ends this tick at p_ref with v_ref) from the command (position p, velocity v
+        without the drift correction), `dt_s` after the last tick: v + dt·(a_ref + kp·e_p +
+        kd·e_v), e_p = p_ref − (p + v·tick), e_v = v_ref − (v + a_ref·dt), both 0 on the
+        reference. The guard keeps it within the limits. Played instead of the clamped
+        reference velocity, the command gives up the amplitude the limits cannot render rather
+        than chasing it at full acceleration into an overshoot at every reversal."""
+        r, p, v = self._ref, self._cmd_position, self._wished_velocity()
+        kp, kd = self._pursuit_gains
+        tick = self.config.tick_s
+        return tuple(  # type: ignore[return-value]
+            v[i] + dt_s * (r[6 + i] + kp * (r[i] - p[i] - v[i] * tick)
+                           + kd * (r[3 + i] - v[i] - r[6 + i] * dt_s))
+            for i in range(3))
+
     def _rejoin_after_clamps(self, clamped: bool, now_ns: int) -> None:
-        """'rejoin': while the guard clamps, the command is off the reference (how far, how
-        long: the episode); on the first tick it does not, blend from the command onto the
-        reference (a Ruckig plan of the offset to zero, as after a skip). The episode is over
-        once that blend has played out without a clamp: the command is back on the reference.
-        A clamp on the way back continues the same episode."""
+        """'rejoin', 'pursue': while the guard clamps, the command is off the reference (how
+        far, how long: the episode; 'pursue' wishes the pursuit meanwhile); on the first tick
+        it does not, blend from the command onto the reference (a Ruckig plan of the offset to
+        zero, as after a skip). The episode is over once that blend has played out without a
+        clamp: the command is back on the reference. A clamp on the way back continues the
+        same episode."""
         running = self._off_since_ns is not None
         if clamped:
             if not running:

@@ -29,6 +29,10 @@ def _check(ok: bool, name: str, value: object, valid: str) -> None:
         raise ConfigError(f"StreamerConfig.{name} = {value!r} is invalid; valid: {valid}")
 
 
+OVER_LIMIT_POLICIES = ("pursue", "rejoin", "track", "clamp")
+"""StreamerConfig.over_limit_policy choices, the default first."""
+
+
 @dataclass(frozen=True)
 class StreamerConfig:
     """Parameters of the 1 kHz trajectory streamer (SI units; positions in the robot base frame).
@@ -56,20 +60,27 @@ class StreamerConfig:
         time is skipped (oldest first) with a blend onto the newer reference. 0 = never skip
         (the skew regulation alone then recovers, at skew_bound).
     over_limit_policy: what the streamer does when the guard has to clamp the wish while
-        playing (a reference livelier than the envelope): 'rejoin' (play the clamped wish;
-        once the guard no longer clamps, blend from the command onto the reference within
-        `blend_fraction`, as after a skip; the episode is counted with how far and how
-        long), 'track' (trajectory/reference_tracking.py: re-plan every tick with Ruckig from
-        the command to the moving reference, within `tracking_fraction` of the limits per
-        axis, until back on it) or 'clamp' (play the clamped wish; the offset it leaves stays
-        until a blend or the drift correction takes it). CHANGELOG compares them.
+        playing (a reference livelier than the robot's limits): 'pursue' (the default: while
+        the guard clamps, wish the next velocity of a critically damped second-order pursuit
+        of the reference, its acceleration fed forward, natural frequency
+        `pursuit_bandwidth_hz`; once the guard no longer clamps, blend onto the reference as
+        'rejoin' does), 'rejoin' (play the clamped wish; once the guard no longer clamps,
+        blend from the command onto the reference within `blend_fraction`, as after a skip),
+        'track' (trajectory/reference_tracking.py: re-plan every tick with Ruckig from the
+        command to the moving reference, within `tracking_fraction` of the limits per axis,
+        until back on it) or 'clamp' (play the clamped wish; the offset it leaves stays until
+        a blend or the drift correction takes it). Each episode is counted with how far and
+        how long the command was off. benchmarks/bench_joint_limits.py compares them.
+    pursuit_bandwidth_hz: the pursuit's natural frequency, (0, 50] Hz: low, the command gives
+        up the amplitude the limits cannot render; high, it chases it (and overshoots).
     workspace_*: admissible sample positions, a box and a sphere (Panda reach ~0.855 m from
         the shoulder at z = 0.333 m). start_tolerance_m: first sample's distance to start.
     """
 
     target_fill: int = 3
     capacity: int = 16
-    over_limit_policy: str = "rejoin"
+    over_limit_policy: str = "pursue"
+    pursuit_bandwidth_hz: float = 0.25
     tracking_fraction: float = 0.9
     hold_timeout_s: float = 0.05
     resume_policy: str = "catch_up"
@@ -104,8 +115,10 @@ class StreamerConfig:
             f"integer in [1, capacity={self.capacity}]",
         )
         _check(1 <= self.capacity <= 4096, "capacity", self.capacity, "integer in [1, 4096]")
-        _check(self.over_limit_policy in ("track", "clamp", "rejoin"), "over_limit_policy",
-               self.over_limit_policy, "'rejoin', 'track' or 'clamp'")
+        _check(self.over_limit_policy in OVER_LIMIT_POLICIES, "over_limit_policy",
+               self.over_limit_policy, "one of " + ", ".join(map(repr, OVER_LIMIT_POLICIES)))
+        _check(0.0 < self.pursuit_bandwidth_hz <= 50.0, "pursuit_bandwidth_hz",
+               self.pursuit_bandwidth_hz, "(0, 50] Hz")
         _check(0.0 < self.tracking_fraction <= 1.0, "tracking_fraction", self.tracking_fraction,
                "(0, 1]")
         _check(0.0 <= self.hold_timeout_s <= 5.0, "hold_timeout_s", self.hold_timeout_s, "[0, 5] s")

@@ -51,18 +51,27 @@ def horizontal_log_decrements(result: SystemRun) -> tuple[float, float]:
 
 
 def test_uncompensated_mass_twice_the_simulated_one_makes_the_delayed_loop_swing_grow():
-    """The swing grows, every reference sample admitted against the robot's limits and
-    followed within the joint limits of each configuration (over_limit_policy), until the
-    robot's own collision reflex stops it: the model, driven by its own delayed inertia, pushes
-    the knob harder than the reflex threshold. (Within the fixed 1.5 m/s² envelope the growth
-    ended in a limit cycle at the envelope instead; before that, samples beyond it were
-    dropped and the swing read as growing.) The robot stops within its limits, the fault named
-    -- not a joint limit."""
+    """The loop is unstable: every reference sample admitted against the robot's limits and
+    followed within the joint limits of each configuration (over_limit_policy), the model,
+    driven by its own delayed inertia, pushes the knob harder than the robot's collision
+    reflex threshold within the first swing after the push -- the robot stops within its
+    limits, the fault named, not a joint limit. The compensated case below, the same push,
+    decays at the predicted rate without a fault. (Within the fixed 1.5 m/s² envelope the
+    growth ended in a limit cycle at the envelope instead; before that, samples beyond it were
+    dropped and the swing read as growing. A log decrement of this run's swing was asserted
+    here once: it was taken across the trace frozen by the reflex, a verdict that could not
+    fail.)"""
     result = run_with(UNMODELLED_KG, compensated_kg=0.0, delay_ms=ROS_DELAY_MS)
     assert result.counters["clamps"] > 0 and result.counters["rejected"] == 0
     assert result.fault.startswith("cartesian_reflex"), result.fault
-    for decrement in horizontal_log_decrements(result):
-        assert decrement < 0.5 * PREDICTED, f"log decrement {decrement:.3f}: it should not decay"
+    d = displacement_m(result)
+    moving = np.flatnonzero(np.linalg.norm(np.diff(d, axis=0), axis=1) > 1e-7)
+    stopped_s = result.t_s[moving[-1]]
+    push_end_s = result.model_start_s + DIAGONAL_PUSH.start_s + DIAGONAL_PUSH.duration_s
+    # the loop's own swing tripped the reflex, after the push, while the swing was large
+    assert push_end_s + 0.1 < stopped_s < SWING_FROM_S + theory().damped_period_s, stopped_s
+    swing = np.linalg.norm(d[:, 0:2], axis=1)
+    assert swing[moving[-1]] > 0.5 * swing.max(), (swing[moving[-1]], swing.max())
 
 
 def test_inertia_compensation_of_the_same_mass_makes_the_same_case_decay_as_the_damping_predicts():

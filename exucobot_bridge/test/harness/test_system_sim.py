@@ -162,8 +162,10 @@ def test_a_model_livelier_than_the_envelope_is_followed_within_the_joint_limits(
     """Around the ready pose the joint limits (times the 0.9 margin) allow about 2.2 m/s²
     along x, 5.3 along y, 3.8 along z: along y the swing is rendered as the model asks (no
     clamp at all; within the fixed 1.5 m/s² box it was clamped and left the reference by
-    ~20 mm), along x and z the command leaves the reference where the joints cannot follow
-    and rejoins it."""
+    ~20 mm). Along z the guard clamps at the peaks and the pursuit (over_limit_policy
+    'pursue') keeps the robot within the mock's own lag of the reference all the same. Along
+    x the command leaves the reference where the joints cannot follow, by 6.0 mm at most (the
+    chase of 'rejoin' left it by 24 mm: bench_joint_limits), and rejoins it."""
     force = [0.0, 0.0, 0.0]
     force[axis] = 4.0
     loop = Scenario().loop
@@ -172,14 +174,20 @@ def test_a_model_livelier_than_the_envelope_is_followed_within_the_joint_limits(
     assert_inside_the_envelope(r, loop)  # and no robot error
     assert r.counters["rejected"] == 0  # admitted against the robot's limits, none dropped
     lag_s = MockPandaConfig().velocity_lag_s
+    stats = r.streamer_stats
+    assert stats is not None
     if axis == 1:
         assert r.counters["clamps"] == 0  # the joints allow what the model asks
-        # and the robot follows all along, off by the mock's velocity lag times the speed
+    else:
+        assert r.counters["clamps"] > 0  # it does ask for more than the joints allow
+        assert stats.finished_tracking_episodes == stats.tracking_episodes >= 1, stats
+    if axis != 0:
+        # the robot follows all along, off by the mock's velocity lag times the speed
         speed_all = np.linalg.norm(np.diff(r.reference_base_m, axis=0), axis=1) / 1e-3
         off_all = np.linalg.norm(r.reference_base_m - r.measured_base_m, axis=1)
         assert off_all.max() <= lag_s * speed_all.max() + 1e-4, (off_all.max(), speed_all.max())
     else:
-        assert r.counters["clamps"] > 0  # it does ask for more than the joints allow
+        assert stats.farthest_off_reference_m < 0.007, stats
     # back on the reference: in the last second the robot is off by no more than the mock's
     # velocity lag times the speed (and a tenth of a millimetre)
     last = r.t_s > r.t_s[-1] - 1.0

@@ -77,7 +77,7 @@ def test_the_loop_record_carries_an_over_limit_episode_to_the_report() -> None:
     assert channels.state.record.view(np.int64)[L.S_EPISODES] == 1
     # the swing out of reach, the way back on and the step at its end: one episode, which the
     # record carries and the report says once
-    assert episode.max_offset_m > 0.01 and episode.duration_s > 1.0, episode
+    assert episode.max_offset_m > 0.005 and episode.duration_s > 1.0, episode
     assert len(lines) == 1, lines
     assert (f"the command left it for {episode.duration_s:.3f} s, by up to "
             f"{episode.max_offset_m * 1e3:.1f} mm, and is back on it") in lines[0]

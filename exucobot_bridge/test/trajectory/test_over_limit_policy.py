@@ -1,7 +1,8 @@
 """A reference livelier than the envelope (a ±15 mm sinusoid asking 3 m/s² against 1.5 m/s²,
 the issue's stiffer model): every policy stays within the envelope and admits every sample
-(judged against the robot's own limits); 'rejoin' and 'track' are back on the reference once it
-is at rest ('track' within its rejoin tolerance), 'clamp' keeps the offset it lost."""
+(judged against the robot's own limits); 'pursue', 'rejoin' and 'track' are back on the
+reference once it is at rest ('track' within its rejoin tolerance), 'clamp' keeps the offset it
+lost; 'pursue' stays closer to the swing than 'rejoin' and 'track'."""
 
 from __future__ import annotations
 
@@ -15,6 +16,7 @@ from exucobot_bridge.trajectory.limit_guard import backward_euler_peaks, within_
 from exucobot_bridge.trajectory.limit_profiles import PANDA
 from exucobot_bridge.trajectory.reference_sample import ReferenceSample
 from exucobot_bridge.trajectory.streamer import Streamer, StreamerConfig
+from exucobot_bridge.trajectory.streamer_config import OVER_LIMIT_POLICIES
 
 ENVELOPE = envelope_profile(LoopConfig(joint_limit_margin=0.0, **READY_POSE_ENVELOPE))
 AMPLITUDE_M, PEAK_ACCELERATION_M_S2 = 0.015, 3.0
@@ -50,10 +52,14 @@ def run(policy: str) -> tuple[Streamer, np.ndarray, np.ndarray]:
 
 @pytest.fixture(scope="module")
 def runs() -> dict[str, tuple[Streamer, np.ndarray, np.ndarray]]:
-    return {policy: run(policy) for policy in ("rejoin", "track", "clamp")}
+    return {policy: run(policy) for policy in OVER_LIMIT_POLICIES}
 
 
-@pytest.mark.parametrize("policy", ["rejoin", "track", "clamp"])
+def test_pursue_is_the_default() -> None:
+    assert StreamerConfig().over_limit_policy == OVER_LIMIT_POLICIES[0] == "pursue"
+
+
+@pytest.mark.parametrize("policy", OVER_LIMIT_POLICIES)
 def test_every_policy_stays_within_the_envelope_and_admits_every_sample(runs, policy) -> None:
     streamer, twists, _ = runs[policy]
     assert within_limits(backward_euler_peaks(twists), ENVELOPE)
@@ -61,12 +67,12 @@ def test_every_policy_stays_within_the_envelope_and_admits_every_sample(runs, po
     assert streamer.stats.clamps > 0  # the reference asks for more than the envelope
 
 
-@pytest.mark.parametrize("policy", ["rejoin", "track"])
-def test_rejoin_and_track_are_back_on_the_reference_once_it_rests(runs, policy) -> None:
+@pytest.mark.parametrize("policy", ["pursue", "rejoin", "track"])
+def test_pursue_rejoin_and_track_are_back_on_the_reference_once_it_rests(runs, policy) -> None:
     streamer, _, offsets = runs[policy]
-    # rejoin blends the offset out; track ends within its rejoin tolerance (0.1 mm) and keeps
-    # what is left
-    bound_m = 5e-5 if policy == "rejoin" else 1e-4
+    # pursue and rejoin blend the offset out; track ends within its rejoin tolerance (0.1 mm)
+    # and keeps what is left
+    bound_m = 1e-4 if policy == "track" else 5e-5
     assert offsets[int((SWING_S + 0.5) * 1000):].max() < bound_m
     stats = streamer.stats
     episode = stats.last_tracking_episode
@@ -78,6 +84,20 @@ def test_rejoin_and_track_are_back_on_the_reference_once_it_rests(runs, policy) 
     assert stats.time_off_reference_s >= episode.duration_s
     assert stats.farthest_off_reference_m >= episode.max_offset_m
     assert stats.farthest_off_reference_m > 0.01  # the swing was out of reach by centimetres
+
+
+def test_pursue_stays_closer_to_the_swing_than_rejoin_and_track(runs) -> None:
+    """While the swing asks twice what the envelope allows, 'rejoin' chases the reference's
+    velocity at full acceleration and overshoots at every reversal, 'track' re-plans a
+    time-optimal arrival at a target that has moved on; the pursuit plays the reference's
+    acceleration within the limits and gives up the amplitude it cannot render."""
+    swing = slice(0, int(SWING_S * 1000))
+    farthest = {p: runs[p][2][swing].max() for p in ("pursue", "rejoin", "track")}
+    rms = {p: float(np.sqrt(np.mean(runs[p][2][swing] ** 2))) for p in farthest}
+    print("farthest (mm):", {p: round(v * 1e3, 2) for p, v in farthest.items()},
+          "RMS (mm):", {p: round(v * 1e3, 2) for p, v in rms.items()})
+    assert farthest["pursue"] < 0.75 * min(farthest["rejoin"], farthest["track"]), farthest
+    assert rms["pursue"] < 0.75 * min(rms["rejoin"], rms["track"]), rms
 
 
 def test_clamp_keeps_the_offset_it_lost(runs) -> None:

@@ -41,7 +41,8 @@ def test_an_invalid_config_value_names_the_field_and_the_valid_range(field, valu
 
 
 def _lag_error(resume: str, drift: str, wave: Sinusoid,
-               over_limit: str = "rejoin") -> tuple[np.ndarray, Streamer, dict]:
+               over_limit: str = StreamerConfig.over_limit_policy
+               ) -> tuple[np.ndarray, Streamer, dict]:
     """|commanded - reference 3 periods earlier| per tick over 4 s of a 30 Hz stream."""
     period = 1 / 30
     config = StreamerConfig(resume_policy=resume, drift_policy=drift,
@@ -77,7 +78,7 @@ def test_a_start_in_motion_blends_onto_the_moving_reference_while_full_duration_
     assert s2.stats.clamps > 0  # the velocity step of principle 2 is absorbed by the guard
     assert np.min(full[1000:3900]) > 0.01  # and leaves a drift that stays (thesis)
     assert np.max(corrected[2500:3900]) < 0.002  # the bounded correction removes it
-    # over_limit_policy 'rejoin' (the default): once the guard stops clamping, a blend from
+    # over_limit_policy 'pursue' (the default): once the guard stops clamping, a blend from
     # the command takes the drift out, within the limits
     assert s3.stats.tracking_episodes >= 1 and s3.stats.last_tracking_episode is not None
     assert np.max(rejoined[2500:3900]) < 0.002
