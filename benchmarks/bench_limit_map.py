@@ -4,12 +4,12 @@ limit map), beside the fixed envelope the streamer plays in today; and what comp
 
 For a grid of end-effector positions around the Panda's ready pose (the knob's orientation
 held, joints found by damped least-squares IK from the ready pose), the worst-direction
-translation limits the robot's joint limits allow there (`kinematics/translation_envelope.py`,
-first order), and the acceleration along each base axis alone: min / median / max over the
-grid. The braking budget a stop gets there (`kinematics/stop_budget.py`, the loop's
-`stop_joint_margin`) from 0.5 m/s along ±x, ±y, ±z, the moving configuration's term
-included. Cost: `PandaKinematics.update(q)` + `translation_envelope` per call, and one stop
-budget, µs of wall time (p50 / p99 of 5000 calls at configurations along a swing). Writes
+translation limits the robot's joint limits allow there at rest (`kinematics/joint_rate_map.py`
+with margin 1, the loop's own map), and the acceleration along each base axis alone: min /
+median / max over the grid. The braking budget a stop gets there (`kinematics/stop_budget.py`,
+the loop's `stop_joint_margin`) from 0.5 m/s along ±x, ±y, ±z, the moving configuration's term
+included. Cost: one `JointRateMapper.update` per call, and one stop budget, µs of wall time
+(p50 / p99 of 5000 calls at configurations along a swing). Writes
 benchmarks/results/limit_map.json.
 
 Usage: python benchmarks/bench_limit_map.py [--step-m 0.05]
@@ -25,9 +25,9 @@ import numpy as np
 import pinocchio as pin
 from bench_common import machine_info, write_result
 
+from exucobot_bridge.kinematics.joint_rate_map import JointRateMapper
 from exucobot_bridge.kinematics.panda_kinematics import READY_Q_RAD, PandaKinematics
 from exucobot_bridge.kinematics.stop_budget import JointLimitedStop
-from exucobot_bridge.kinematics.translation_envelope import translation_envelope
 from exucobot_bridge.loop.loop_config import READY_POSE_ENVELOPE as BOX
 from exucobot_bridge.loop.loop_config import LoopConfig
 from exucobot_bridge.trajectory.limit_profiles import FR3, PANDA, LimitProfile
@@ -89,9 +89,7 @@ def stop_budgets(kin: PandaKinematics, stop: JointLimitedStop, q: np.ndarray
         for sign in (1.0, -1.0):
             v = np.zeros(3)
             v[axis] = sign * STOP_SPEED_M_S
-            kin.update(q)
-            dq = kin.joint_velocity_for(np.concatenate([v, np.zeros(3)]), 1e-3)
-            budgets.append(stop.acceleration_m_s2(q, dq, v, _shares(v)))
+            budgets.append(stop.acceleration_m_s2(q, v, _shares(v)))
     return budgets
 
 
@@ -112,6 +110,7 @@ def limit_map(kin: PandaKinematics, profile: LimitProfile, step_m: float) -> dic
     braking: list[list[float]] = [[] for _ in range(6)]
     stop = JointLimitedStop(PandaKinematics(limits=profile), profile,
                             LoopConfig().stop_joint_margin)
+    mapper = _mapper(profile)
     rng = np.random.default_rng(13)
     for dx in axes[0]:
         q_row = READY_Q_RAD.copy()
@@ -125,8 +124,7 @@ def limit_map(kin: PandaKinematics, profile: LimitProfile, step_m: float) -> dic
                 shares.append(velocity_product_share(kin, q, profile, 0.5, rng))
                 for i, budget in enumerate(stop_budgets(kin, stop, q)):
                     braking[i].append(budget)
-                kin.update(q)
-                envelope = translation_envelope(kin, profile)
+                envelope = mapper.update(q, np.zeros(3))
                 for key in worst:
                     worst[key].append(getattr(envelope, key))
                 for axis in range(3):
@@ -140,20 +138,27 @@ def limit_map(kin: PandaKinematics, profile: LimitProfile, step_m: float) -> dic
                                                                    "+z", "-z"))}}
 
 
-def cost_us(kin: PandaKinematics, calls: int = 5000) -> dict[str, float]:
+def _mapper(profile: LimitProfile) -> JointRateMapper:
+    """The joint map at margin 1 within the robot's own Cartesian limits."""
+    return JointRateMapper(PandaKinematics(limits=profile), profile, 1.0,
+                           (profile.translation_velocity_m_s,
+                            profile.translation_acceleration_m_s2, profile.translation_jerk_m_s3))
+
+
+def cost_us(calls: int = 5000) -> dict[str, float]:
     qs = [READY_Q_RAD + 0.3 * np.sin(2 * np.pi * i / calls) * np.ones(7) for i in range(calls)]
+    mapper = _mapper(PANDA)
     times = []
     for q in qs:
         start = time.perf_counter_ns()
-        kin.update(q)
-        translation_envelope(kin, PANDA)
+        mapper.update(q, np.zeros(3))
         times.append((time.perf_counter_ns() - start) * 1e-3)
     stop = JointLimitedStop(PandaKinematics(), PANDA, LoopConfig().stop_joint_margin)
     v = np.array([0.3, 0.2, -0.1])
     stop_times = []
     for q in qs:
         start = time.perf_counter_ns()
-        stop.acceleration_m_s2(q, np.zeros(7), v, _shares(v))
+        stop.acceleration_m_s2(q, v, _shares(v))
         stop_times.append((time.perf_counter_ns() - start) * 1e-3)
     return {"p50_us": float(np.percentile(times, 50)), "p99_us": float(np.percentile(times, 99)),
             "stop_budget_p50_us": float(np.percentile(stop_times, 50)),
@@ -167,7 +172,7 @@ def main() -> int:
     kin = PandaKinematics()
     loop = LoopConfig()
     maps = {p.name: limit_map(kin, p, args.step_m) for p in (PANDA, FR3)}
-    cost = cost_us(kin)
+    cost = cost_us()
     panda = maps["panda"]["worst_direction"]  # type: ignore[index]
     axis = maps["panda"]["axis_acceleration_m_s2"]  # type: ignore[index]
     table = [
@@ -185,7 +190,7 @@ def main() -> int:
          "joint's limit: median / max over the grid",
          f"{maps['panda']['velocity_product_share_at_0_5_m_s']['median']:.0%} / "  # type: ignore[index]
          f"{maps['panda']['velocity_product_share_at_0_5_m_s']['max']:.0%}", ""],
-        ["update(q) + translation_envelope: p50 / p99",
+        ["JointRateMapper.update at rest: p50 / p99",
          f"{cost['p50_us']:.1f} / {cost['p99_us']:.1f} µs", "once per tick fits 1 ms"],
         ["Panda, a stop's braking budget from 0.5 m/s, min / median / max over the grid: "
          "along +x, +y, +z", "; ".join(
@@ -194,7 +199,7 @@ def main() -> int:
              for k in ("+x", "+y", "+z")) + " m/s²",
          f"stop_joint_margin {loop.stop_joint_margin}; the fixed envelope braked at "
          f"{0.9 * BOX['envelope_acceleration_m_s2']:.2f} m/s²"],
-        ["one stop budget (two Jacobian updates): p50 / p99",
+        ["one stop budget (a Jacobian and its time variation): p50 / p99",
          f"{cost['stop_budget_p50_us']:.1f} / {cost['stop_budget_p99_us']:.1f} µs",
          "once per stop, in the tick it begins"],
     ]

@@ -11,7 +11,9 @@ by
     ddq_i = R_i · x + c_i,      |R_i · x| ≤ A · Σ_k |R_ik| w_k,
 
 where c_i = (dR/dt · v)_i is what the changing configuration adds at the present end-effector
-velocity v (it shrinks with the square of the speed as the stop goes on). The largest A that
+velocity v (it shrinks with the square of the speed as the stop goes on); dR/dt along the joint
+motion R v, from Pinocchio's Jacobian time variation (`PandaKinematics.
+translation_rows_and_rates`, the joint map's own). The largest A that
 keeps every joint within `margin` of its limit L_i is
 
     A = min_i (margin · L_i − |c_i|) / Σ_k |R_ik| w_k
@@ -31,15 +33,12 @@ from exucobot_bridge.errors import ConfigError
 from exucobot_bridge.kinematics.panda_kinematics import PandaKinematics
 from exucobot_bridge.trajectory.limit_profiles import LimitProfile
 
-_DERIVATIVE_STEP_S = 1e-3
-"""Time step of the finite difference of R along the measured joint velocity, s."""
-
 
 class JointLimitedStop:
     """The stop's norm acceleration budget at the measured configuration (m/s²).
 
-    `acceleration_m_s2(...)` costs two Jacobian updates (a few hundred µs in Python): it is
-    meant to run once, when a stop begins, not every tick.
+    `acceleration_m_s2(...)` costs one Jacobian and its time variation (as one joint map
+    update): it is meant to run once, when a stop begins, not every tick.
     """
 
     def __init__(self, kinematics: PandaKinematics, profile: LimitProfile, margin: float,
@@ -52,22 +51,16 @@ class JointLimitedStop:
         self._damping = damping
         self.margin = margin
 
-    def acceleration_m_s2(self, q_rad: np.ndarray, dq_rad_s: np.ndarray,
-                          velocity_base_m_s: Sequence[float],
+    def acceleration_m_s2(self, q_rad: np.ndarray, velocity_base_m_s: Sequence[float],
                           shares: Sequence[float]) -> float:
         """The largest norm budget A (m/s², at most the robot's Cartesian limit) for a stop
         whose per-axis accelerations are within A·shares, from end-effector velocity
-        `velocity_base_m_s` at joints `q_rad`, `dq_rad_s`; 0.0 when no budget is left (the
+        `velocity_base_m_s` at joints `q_rad`; 0.0 when no budget is left (the
         configuration's own term already uses the joint limits up)."""
-        q = np.asarray(q_rad, dtype=float)
         v = np.asarray(velocity_base_m_s, dtype=float)
-        kin = self._kin
-        kin.update(q)
-        rows = kin.damped_pinv(self._damping)[:, :3]  # (7, 3) rad per m
-        kin.update(q + np.asarray(dq_rad_s, dtype=float) * _DERIVATIVE_STEP_S)
-        rows_ahead = kin.damped_pinv(self._damping)[:, :3]
-        kin.update(q)
-        configuration_term = np.abs((rows_ahead - rows) @ v) / _DERIVATIVE_STEP_S  # rad/s²
+        rows, rates = self._kin.translation_rows_and_rates(
+            np.asarray(q_rad, dtype=float), v, self._damping)  # rad/m, rad/(m·s)
+        configuration_term = np.abs(rates @ v)  # rad/s²
         per_unit = np.abs(rows) @ np.asarray(shares, dtype=float)  # rad/s² per m/s² of A
         room = self._budget - configuration_term
         if np.any(room <= 0.0):

@@ -138,8 +138,7 @@ class ControlLoop:
                            shares: Sequence[float]) -> float:
         """A stop's braking budget at the measured joints of this tick (streamer callback)."""
         assert self._stop_budget is not None
-        return self._stop_budget.acceleration_m_s2(self.state.q_rad, self.state.dq_rad_s,
-                                                   velocity_base_m_s, shares)
+        return self._stop_budget.acceleration_m_s2(self.state.q_rad, velocity_base_m_s, shares)
 
     @property
     def published_wrench_base(self) -> np.ndarray:

@@ -13,9 +13,9 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from exucobot_bridge.errors import ConfigError
+from exucobot_bridge.kinematics.joint_rate_map import JointRateMapper
 from exucobot_bridge.kinematics.panda_kinematics import READY_Q_RAD, PandaKinematics
 from exucobot_bridge.kinematics.stop_budget import JointLimitedStop
-from exucobot_bridge.kinematics.translation_envelope import translation_envelope
 from exucobot_bridge.trajectory.limit_profiles import FR3, PANDA
 
 KIN = PandaKinematics()
@@ -48,10 +48,8 @@ def test_no_split_of_the_budget_moves_a_joint_beyond_the_margin(offsets, velocit
                                                                 margin) -> None:
     q = READY_Q_RAD + np.asarray(offsets)
     v = np.asarray(velocity)
-    CHECK.update(q)
-    dq = CHECK.joint_velocity_for(np.concatenate([v, np.zeros(3)]), DAMPING)
     shares = _shares(v)
-    budget = JointLimitedStop(KIN, PANDA, margin).acceleration_m_s2(q, dq, v, shares)
+    budget = JointLimitedStop(KIN, PANDA, margin).acceleration_m_s2(q, v, shares)
     limit = margin * np.asarray(PANDA.joints.ddq_max_rad_s2)
     worst = 0.0
     for signs in itertools.product((-1.0, 1.0), repeat=3):  # |R_i·x| is largest at a corner
@@ -64,14 +62,16 @@ def test_no_split_of_the_budget_moves_a_joint_beyond_the_margin(offsets, velocit
 
 
 def test_at_rest_along_an_axis_it_is_the_axis_bound_of_the_envelope_times_the_margin() -> None:
-    KIN.update(READY_Q_RAD)
-    axis_bounds = translation_envelope(KIN, PANDA, DAMPING).axis_acceleration_m_s2
+    caps = (PANDA.translation_velocity_m_s, PANDA.translation_acceleration_m_s2,
+            PANDA.translation_jerk_m_s3)
+    axis_bounds = JointRateMapper(PandaKinematics(), PANDA, 1.0, caps, DAMPING).update(
+        READY_Q_RAD, np.zeros(3)).axis_acceleration_m_s2
     stop = JointLimitedStop(KIN, PANDA, 0.9)
     for k in range(3):
         direction = np.zeros(3)
         direction[k] = 1.0
         shares = _shares(direction)
-        budget = stop.acceleration_m_s2(READY_Q_RAD, np.zeros(7), np.zeros(3), shares)
+        budget = stop.acceleration_m_s2(READY_Q_RAD, np.zeros(3), shares)
         # the two other axes keep a 1e-3 share each (and the axis' own share is 1 − 1e-6):
         # within 1 % of the pure axis bound
         assert budget == pytest.approx(0.9 * axis_bounds[k], rel=1e-2), (k, budget)
@@ -80,18 +80,16 @@ def test_at_rest_along_an_axis_it_is_the_axis_bound_of_the_envelope_times_the_ma
 def test_the_moving_configuration_takes_its_share_of_the_joint_limits() -> None:
     stop = JointLimitedStop(KIN, PANDA, 0.9)
     v = np.array([0.5, 0.0, 0.0])
-    KIN.update(READY_Q_RAD)
-    dq = KIN.joint_velocity_for(np.concatenate([v, np.zeros(3)]), DAMPING)
-    moving = stop.acceleration_m_s2(READY_Q_RAD, dq, v, _shares(v))
-    at_rest = stop.acceleration_m_s2(READY_Q_RAD, np.zeros(7), np.zeros(3), _shares(v))
+    moving = stop.acceleration_m_s2(READY_Q_RAD, v, _shares(v))
+    at_rest = stop.acceleration_m_s2(READY_Q_RAD, np.zeros(3), _shares(v))
     assert moving < at_rest
-    assert stop.acceleration_m_s2(READY_Q_RAD, dq * 40.0, v * 40.0, _shares(v)) == 0.0
+    assert stop.acceleration_m_s2(READY_Q_RAD, v * 40.0, _shares(v)) == 0.0
 
 
 def test_the_budget_is_capped_by_the_cartesian_limit() -> None:
     generous = JointLimitedStop(KIN, FR3, 1.0)
     slow = np.array([0.0, 0.01, 0.0])
-    assert generous.acceleration_m_s2(READY_Q_RAD, np.zeros(7), slow, _shares(slow)) \
+    assert generous.acceleration_m_s2(READY_Q_RAD, slow, _shares(slow)) \
         <= FR3.translation_acceleration_m_s2
 
 
