@@ -191,7 +191,8 @@ def main() -> int:
          f"{maps['panda']['velocity_product_share_at_0_5_m_s']['median']:.0%} / "  # type: ignore[index]
          f"{maps['panda']['velocity_product_share_at_0_5_m_s']['max']:.0%}", ""],
         ["JointRateMapper.update at rest: p50 / p99",
-         f"{cost['p50_us']:.1f} / {cost['p99_us']:.1f} µs", "once per tick fits 1 ms"],
+         f"{cost['p50_us']:.1f} / {cost['p99_us']:.1f} µs",
+         f"the loop runs one every {loop.joint_map_ticks} ticks"],
         ["Panda, a stop's braking budget from 0.5 m/s, min / median / max over the grid: "
          "along +x, +y, +z", "; ".join(
              f"{b[k]['min']:.2f} / {b[k]['median']:.2f} / {b[k]['max']:.2f}"
