@@ -51,6 +51,8 @@ class Session:
     params: NodeProcess | None = None
     killed_ns: int = 0
     """Wall clock (time.time_ns) when the first simulation was SIGKILLed."""
+    killed_at: int = 0
+    """Length of the main mirror's log when the first simulation was SIGKILLed."""
 
 
 def _start_vr(name: str, log_dir: Path, *args: str, display: str | None = None,
@@ -134,7 +136,7 @@ def _session(root: Path) -> Iterator[Session]:
                 for p in (main, fk, bad, params):
                     assert p.stop(timeout_s=EVENT_S) == 0, p.log()[-3000:]
                 session = Session(main, fk, bad, dirs, sim_restarted=True, robot=robot,
-                                  params=params, killed_ns=killed_ns)
+                                  params=params, killed_ns=killed_ns, killed_at=killed_at)
             finally:  # before Xvfb goes: a renderer that loses its display aborts
                 for p in reversed(procs):
                     p.stop()
@@ -214,9 +216,12 @@ def test_dead_simulation_is_noticed_shown_stale_and_the_mirror_recovers(
     log = session.main.log()
     # the dead writer's lease expiry and the new writer's first states are separate DDS
     # events: under load the liveliness report came after the new stream (seen); what holds
-    # is that both happen, and the view turns live again after it turned stale
+    # is that both happen, and the view turns live again after it turned stale. Which of the
+    # two comes last in the log is not: a mirror starved under load turns stale and live again
+    # after the recovery too (seen under a 1.2-core quota)
     assert "lost liveliness" in log
-    assert log.rindex("stale: no MbsState for") < log.rindex("MbsState stream live")
+    stale = log.index("stale: no MbsState for", session.killed_at)
+    assert log.find("MbsState stream live", stale) > stale, log[session.killed_at:][-3000:]
 
 
 def test_the_bridge_follows_the_restarted_simulation_as_a_new_stream(session: Session) -> None:
