@@ -40,16 +40,51 @@ def wait_for_loop_time(observer: Observer, after_s: float) -> None:
                       120.0, f"the loop's wrench stamped after {after_s:.3f}")
 
 
-def felt_from(observer: Observer, since_s: float) -> float:
-    """Loop time (s) at which the published wrench first moved 2.5 N off its rest after `since_s`
-    (Franka's convention: the robot reports minus the user's push)."""
+def felt_at(observer: Observer, since_s: float, rest_n: float) -> float | None:
+    """Loop time (s) at which the published wrench first moved 2.5 N off `rest_n` after
+    `since_s` (Franka's convention: the robot reports minus the user's push); None before."""
     rows = observer.get("/franka/external_wrench")
     t = np.array([header_s(r.msg) for r in rows])
     fx = np.array([r.msg.wrench.force.x for r in rows])
-    rest = np.median(fx[(t > since_s - 0.3) & (t < since_s)])
-    moved = np.flatnonzero((t > since_s) & (fx < rest - 2.5))
-    assert len(moved), "the push was not felt"
-    return float(t[moved[0]])
+    moved = np.flatnonzero((t > since_s) & (fx < rest_n - 2.5))
+    return float(t[moved[0]]) if len(moved) else None
+
+
+def rest_before(observer: Observer, since_s: float) -> float:
+    """The published force along x (N) before `since_s`: the median of the 0.3 s before."""
+    rows = observer.get("/franka/external_wrench")
+    t = np.array([header_s(r.msg) for r in rows])
+    fx = np.array([r.msg.wrench.force.x for r in rows])
+    return float(np.median(fx[(t > since_s - 0.3) & (t < since_s)]))
+
+
+def wait_until_felt(observer: Observer, since_s: float, rest_n: float) -> float:
+    """Until the push sent from `since_s` is felt; returns its loop time (s). A wait, not a
+    verdict on when: a node starved under load takes the wrenches late (an unstamped one is
+    then timed by that late arrival), so a wait that ends at a fixed loop time after the send
+    can end before the push is applied."""
+    observer.wait_for(lambda: felt_at(observer, since_s, rest_n) is not None, 120.0,
+                      f"the push sent at {since_s:.3f} felt (2.5 N off the rest {rest_n:.2f} N)")
+    felt = felt_at(observer, since_s, rest_n)
+    assert felt is not None
+    return felt
+
+
+def wait_until_released(observer: Observer, after_s: float, rest_n: float) -> float:
+    """Until 0.3 s of loop time after `after_s` are back within 1 N of `rest_n`; returns the
+    loop time (s) the last of them is stamped."""
+    def released() -> float | None:
+        rows = observer.get("/franka/external_wrench")[-1000:]
+        t = np.array([header_s(r.msg) for r in rows])
+        fx = np.array([r.msg.wrench.force.x for r in rows])
+        pushed = np.flatnonzero((t > after_s) & (np.abs(fx - rest_n) > 1.0))
+        start = t[pushed[-1]] if len(pushed) else after_s
+        return float(t[-1]) if len(t) and t[-1] > start + 0.3 else None
+    observer.wait_for(lambda: released() is not None, 120.0,
+                      f"the push after {after_s:.3f} released (within 1 N of the rest)")
+    done = released()
+    assert done is not None
+    return done
 
 
 def test_a_stamped_wrench_is_never_felt_before_its_delay_an_unstamped_one_is_felt_and_named(
@@ -63,14 +98,14 @@ def test_a_stamped_wrench_is_never_felt_before_its_delay_an_unstamped_one_is_fel
                           "DDS discovery of the bridge")
         wait_for_loop_time(observer, time.time() + 0.3)  # a rest before the push
         sent = push(observer, pub, stamped=True)
-        wait_for_loop_time(observer, sent + 1.0)  # released: the timeout (0.2 s) ends it
-        felt = felt_from(observer, sent)
+        rest = rest_before(observer, sent)
+        felt = wait_until_felt(observer, sent, rest)
         assert felt >= sent + DELAY_S - 0.002, felt - sent  # never before its due time
+        wait_until_released(observer, felt, rest)  # the timeout (0.2 s) ends it
         assert "header stamp" not in bridge.log()
 
         sent = push(observer, pub, stamped=False)
-        wait_for_loop_time(observer, sent + 1.0)
-        felt_from(observer, sent)  # felt, by arrival
+        wait_until_felt(observer, sent, rest)  # felt, by arrival
         log = bridge.log()
         assert log.count("user wrench without a header stamp: applied by arrival time") == 1, log
     finally:
