@@ -4,7 +4,14 @@ A user model is a module with ``build(mbs, params) -> ModelBuild``; :class:`Inte
 loads it, adds the force at the UIP, the pre-step hook and the step-wise solver, and exposes
 the UIP motion and the system state. ``simulation.RealtimePacer`` keeps it in real
 time.
+
+`InteractiveModel` (Exudyn) is imported on first use: the nodes that only read model states
+(the bridge, the recorder) then start without importing Exudyn.
 """
+
+from __future__ import annotations
+
+from typing import TYPE_CHECKING, Any
 
 from exucobot_bridge.model.errors import (
     ModelBuildError,
@@ -13,11 +20,13 @@ from exucobot_bridge.model.errors import (
     SolverError,
     WrenchError,
 )
-from exucobot_bridge.model.interactive_model import InteractiveModel
 from exucobot_bridge.model.model_build import ModelBuild, PreStepHook
 from exucobot_bridge.model.model_config import AXIS_NAMES, ModelConfig
 from exucobot_bridge.model.model_loader import bundled_model_names, load_model_module
 from exucobot_bridge.model.model_state import SystemStateArrays, UipState
+
+if TYPE_CHECKING:
+    from exucobot_bridge.model.interactive_model import InteractiveModel
 
 __all__ = [
     "AXIS_NAMES",
@@ -35,3 +44,10 @@ __all__ = [
     "bundled_model_names",
     "load_model_module",
 ]
+
+
+def __getattr__(name: str) -> Any:
+    if name == "InteractiveModel":
+        from exucobot_bridge.model.interactive_model import InteractiveModel
+        return InteractiveModel
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")

@@ -29,8 +29,8 @@ import os
 import socket
 from collections.abc import MutableMapping
 from dataclasses import dataclass
+from html import escape  # XML-safe (&, <, >, quotes); xml.sax.saxutils imports urllib
 from pathlib import Path
-from xml.sax.saxutils import escape
 
 from exucobot_bridge.errors import ConfigError
 

@@ -85,13 +85,23 @@ class FrankaBridge(Node):
             inertia_compensation=inertia))
         if backend != "mock":
             franka.require_ip(str(backend))
+        self._rates = rates
+        self._robot_name = profile.name
+        self._started = False
+
+    def start(self) -> None:
+        """Start the control loop (connect to the robot) and the node's I/O; run_node calls it
+        once the executor and parameter checks passed, so a refused start never reaches the
+        robot (nodes/node_main.py, StartsAfterChecks)."""
         self.loop = LoopProcess(self.config)
+        self._started = True
         try:
-            self._connect(rates)
+            self._connect(self._rates)
         except BaseException:
             self.loop.close()  # the robot ramps to rest; the loop process does not outlive us
             raise
-        self.get_logger().info(f"control loop started: backend {backend}, robot {profile.name}")
+        self.get_logger().info(f"control loop started: backend {self.config.backend}, robot "
+                               f"{self._robot_name}")
 
     def _connect(self, rates: dict[str, float]) -> None:
         """Publishers, subscriptions, the recover service and the output timers."""
@@ -242,7 +252,10 @@ class FrankaBridge(Node):
         self._status_pub.publish(msg)
 
     def close(self) -> None:
-        """Ramp the robot to rest and end the loop process (also after a crash)."""
+        """Ramp the robot to rest and end the loop process (also after a crash); nothing to do
+        for a node refused before start()."""
+        if not self._started:
+            return
         try:
             arrivals = self._user_wrenches.arrivals
             if arrivals.received:

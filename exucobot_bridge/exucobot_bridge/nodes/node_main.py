@@ -33,9 +33,10 @@ STOP_POLL_S = 0.05
 
 @runtime_checkable
 class StartsAfterChecks(Protocol):
-    """A node that opens what outlives it (the recorder's file) only once run_node has
-    accepted its parameters: `start()` runs after the executor and parameter checks, so a
-    refused start leaves nothing behind. It may raise ConfigError (a refusal, exit 2)."""
+    """A node that opens what outlives it (the recorder's file, the bridge's robot connection)
+    only once run_node has accepted its parameters: `start()` runs after the executor and
+    parameter checks, so a refused start leaves nothing behind and never reaches the robot. It
+    may raise ConfigError or another ExucobotBridgeError (a refusal, exit 2)."""
 
     def start(self) -> None: ...
 
@@ -127,9 +128,9 @@ def run_node(make_node: Callable[[], Node], args: list[str] | None = None,
             node.get_logger().warning(problem)
         if isinstance(node, StartsAfterChecks):
             node.start()
-    except (ConfigError, ValueError, ParameterException) as exc:
-        # a bad executor, strict_parameters or what start() opens: refuse, after closing
-        # what the node started
+    except (ValueError, ParameterException, ExucobotBridgeError) as exc:
+        # a bad executor, strict_parameters or what start() opens (a robot that does not
+        # connect): refuse, after closing what the node started
         print(f"refusing to start: {exc}", file=sys.stderr)
         _close(node, None)
         rclpy.try_shutdown()
