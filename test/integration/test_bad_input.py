@@ -11,7 +11,7 @@ from pathlib import Path
 import pytest
 from geometry_msgs.msg import WrenchStamped
 
-from exucobot_bridge.harness.processes import Observer, start_node
+from exucobot_bridge.harness.processes import Observer, run_entry_point, start_node
 
 pytestmark = pytest.mark.dds
 PUSH = f"input:={Path(sys.prefix) / 'share/exucobot_bridge/data/user_push.mcap'}"
@@ -40,9 +40,35 @@ PUSH = f"input:={Path(sys.prefix) / 'share/exucobot_bridge/data/user_push.mcap'}
      "executor='multi' is not an executor; choose one of events, single_threaded"),
     ("recorder", ("-p", "executor:=events"),
      "executor='events' is not one this node can run on; choose one of single_threaded"),
+    ("mock_panda", ("-p", "executor:=multi"), "executor='multi' is not an executor"),
+    ("mock_panda", ("-p", "strict_parameters:=true", "-p", "pose_rate:=100.0"), "pose_rate"),
 ])
-def test_node_refuses_to_start_on_invalid_input_and_names_it(tmp_path, executable, args,
+def test_node_refuses_to_start_on_invalid_input_and_names_it(capfd, executable, args,
                                                              named) -> None:
+    """In this process (harness/processes.py, run_entry_point): the executable's own entry
+    function and command line; that the process exits with its code is the test below."""
+    code = run_entry_point(executable, *args)
+    out, err = capfd.readouterr()
+    log = out + err
+    assert code == 2, f"{executable} {args} exited {code}:\n{log}"
+    assert "refusing to start" in log and named in log, log
+    assert "Traceback" not in log, log
+    assert "control loop started" not in log, "a refused bridge started its control loop"
+
+
+@pytest.mark.parametrize(("executable", "args", "named"), [
+    ("franka_bridge", ("-p", "backend:=fr4"), "unknown backend 'fr4'; choose one of: mock"),
+    ("mock_panda", ("-p", "strict_parameters:=true", "-p", "mock.push_forc:=[5.0, 0.0, 0.0]"),
+     "mock.push_forc"),
+    ("mbs_sim", ("-p", "model:=no_such_model"), "no_such_model"),
+    ("effort_replay", (), "the MCAP file to replay is not set"),
+    ("recorder", ("-p", "executor:=events"), "executor='events' is not one this node can run"),
+])
+def test_the_refusing_process_exits_2_and_names_it_on_its_log(tmp_path, executable, args,
+                                                               named) -> None:
+    """A real process per executable: the console script turns the refusal into exit code 2,
+    the name of the problem is in its output, and a bridge refused by a parameter check
+    (strict_parameters) never started its control loop."""
     proc = start_node(executable, tmp_path, *args)
     try:
         code = proc.popen.wait(timeout=60)
@@ -52,6 +78,7 @@ def test_node_refuses_to_start_on_invalid_input_and_names_it(tmp_path, executabl
     assert code == 2, f"{executable} {args} exited {code}:\n{log}"
     assert "refusing to start" in log and named in log, log
     assert "Traceback" not in log, log
+    assert "control loop started" not in log, "a refused bridge started its control loop"
 
 
 @pytest.mark.parametrize("refusal", [

@@ -70,6 +70,41 @@ def start_node(executable: str, log_dir: Path, *ros_args: str,
     return NodeProcess(executable, popen, log_path)
 
 
+def run_entry_point(executable: str, *ros_args: str,
+                    params_file: Path | str | None = "default", timeout_s: float = 60.0) -> int:
+    """Run an executable's console-script function (the one `BIN/executable` calls, looked up
+    in the installed entry points) in this process with the command line `start_node` would
+    give it; its exit code. For starts that end on their own (a refusal): the same code path
+    as the process without the cost of a new interpreter importing rclpy, Exudyn and
+    Pinocchio. One that does not end within `timeout_s` is stopped by SIGTERM (run_node's stop:
+    exit 0). Output goes to this process's stdout/stderr (pytest's capfd takes it)."""
+    from importlib.metadata import entry_points
+    found = [e for e in entry_points(group="console_scripts") if e.name == executable]
+    if len(found) != 1:
+        raise LookupError(f"no console script {executable!r} installed (found {len(found)})")
+    main = found[0].load()
+    argv = [str(BIN / executable), "--ros-args"]
+    if params_file == "default":
+        params_file = default_config()
+    if params_file is not None:
+        argv += ["--params-file", str(params_file)]
+    argv += list(ros_args)
+    handlers = {sig: signal.getsignal(sig) for sig in (signal.SIGINT, signal.SIGTERM)}
+    timer = threading.Timer(timeout_s, os.kill, (os.getpid(), signal.SIGTERM))
+    previous_argv = sys.argv
+    sys.argv = argv
+    timer.start()
+    try:
+        code = main()
+    finally:
+        timer.cancel()
+        timer.join()
+        sys.argv = previous_argv
+        for sig, handler in handlers.items():
+            signal.signal(sig, handler)
+    return int(code or 0)
+
+
 @dataclass
 class Recorded:
     stamp_s: float

@@ -1,4 +1,5 @@
-"""vr_sync refuses to start on invalid input and names it (exit 2, no traceback)."""
+"""vr_sync refuses to start on invalid input and names it (exit 2, no traceback): each case
+through vr_sync's entry function in the test process, one as a real process."""
 
 from __future__ import annotations
 
@@ -7,7 +8,7 @@ import os
 import openvr
 import pytest
 
-from exucobot_bridge.harness.processes import start_node
+from exucobot_bridge.harness.processes import run_entry_point, start_node
 
 pytestmark = pytest.mark.dds
 
@@ -32,14 +33,31 @@ if not openvr.isRuntimeInstalled():
                   "no OpenVR runtime (SteamVR) is installed"))
 
 
-@pytest.mark.parametrize(("args", "named"), CASES)
-def test_vr_sync_refuses_to_start_and_names_the_problem(tmp_path, monkeypatch, args,
-                                                         named) -> None:
+def _without_display(monkeypatch) -> None:
     monkeypatch.delenv("DISPLAY", raising=False)
     monkeypatch.delenv("WAYLAND_DISPLAY", raising=False)
     assert "DISPLAY" not in os.environ
+
+
+@pytest.mark.parametrize(("args", "named"), CASES)
+def test_vr_sync_refuses_to_start_and_names_the_problem(capfd, monkeypatch, args,
+                                                         named) -> None:
+    """In this process (run_entry_point: vr_sync's own entry function and command line); that
+    the process exits with the code is the test below."""
+    _without_display(monkeypatch)
     extra = () if "render:=true" in args or "render:=false" in args else ("-p", "render:=false")
-    proc = start_node("vr_sync", tmp_path, *args, *extra, params_file=None)
+    code = run_entry_point("vr_sync", *args, *extra, params_file=None)
+    out, err = capfd.readouterr()
+    log = out + err
+    assert code == 2, f"vr_sync {args} exited {code}:\n{log}"
+    assert "refusing to start" in log and named in log, log
+    assert "Traceback" not in log, log
+
+
+def test_the_refusing_vr_sync_process_exits_2_and_names_it(tmp_path, monkeypatch) -> None:
+    _without_display(monkeypatch)
+    args, named = CASES[0]
+    proc = start_node("vr_sync", tmp_path, *args, "-p", "render:=false", params_file=None)
     try:
         code = proc.popen.wait(timeout=60)
     finally:
