@@ -179,17 +179,18 @@ class EffortReplay(Node):
                     return
             if self._stop.wait(MATCH_SETTLE_S):
                 return
-        due = self.schedule.due_s
+        schedule = self.schedule
+        start = time.monotonic()
+        start_wall_ns = time.time_ns()
         passes = 0
         while not self._stop.is_set():
-            start = time.monotonic()
-            start_wall_ns = time.time_ns()
             for i, wrench in enumerate(self.wrenches):
-                target = start + float(due[i])
+                due_s = schedule.send_time_s(passes, i)
+                target = start + due_s
                 wait = target - time.monotonic()
                 if wait > 0 and self._stop.wait(wait):
                     return
-                due_ns = start_wall_ns + round(float(due[i]) * 1e9)
+                due_ns = start_wall_ns + round(due_s * 1e9)
                 wrench.header.stamp.sec, wrench.header.stamp.nanosec = divmod(due_ns, 10**9)
                 self.pub.publish(wrench)
                 self.errors_s.append(time.monotonic() - target)
@@ -197,8 +198,8 @@ class EffortReplay(Node):
             passes += 1
             if not self.config.loop:
                 return
-            gap = self.schedule.period_s - float(due[-1])
-            if self._stop.wait(gap):
+            wait = start + schedule.send_time_s(passes, 0) - time.monotonic()
+            if wait > 0 and self._stop.wait(wait):
                 return
 
     def timing_summary(self) -> str:

@@ -35,6 +35,12 @@ class ReplaySchedule:
     period_s: float
     """one pass including the gap before it starts over, s"""
 
+    def send_time_s(self, pass_index: int, message_index: int) -> float:
+        """When message `message_index` of pass `pass_index` (0 = the first) is due, s after
+        the replay started: passes follow each other every `period_s` on the replay's own
+        clock, so a pass that ran late does not delay the ones after it."""
+        return pass_index * self.period_s + float(self.due_s[message_index])
+
 
 def recorded_time_ns(m: RecordedMessage) -> int:
     """The publisher's send time if the recording has it, else the recorder's receipt time."""

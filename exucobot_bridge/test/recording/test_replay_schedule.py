@@ -21,6 +21,16 @@ def test_recorded_send_times_are_kept_relative_to_the_first() -> None:
     assert plan.period_s == pytest.approx(0.012 + 0.006)  # plus the median step
 
 
+def test_a_looped_replay_keeps_one_period_between_passes_on_its_own_clock() -> None:
+    """Pass k is due k periods after the replay started, whenever the pass before it ended:
+    each pass used to start over from when the last one had finished, so a late pass shifted
+    every later one (a loaded machine: the second push came 30 ms late at rate 4)."""
+    plan = plan_replay(messages([1000.0, 1004.0, 1012.0]), ReplayConfig(loop=True))
+    assert [plan.send_time_s(0, i) for i in range(3)] == pytest.approx([0.0, 0.004, 0.012])
+    assert [plan.send_time_s(3, i) for i in range(3)] == pytest.approx(
+        [3 * 0.018, 3 * 0.018 + 0.004, 3 * 0.018 + 0.012])
+
+
 def test_rate_scales_and_offset_skips() -> None:
     plan = plan_replay(messages([100.0, 110.0, 120.0, 130.0]),
                        ReplayConfig(rate=2.0, start_offset_s=0.015))
