@@ -8,67 +8,23 @@ bound is the model's: playout + hold + v/a + a/j with what the stop was planned 
 
 from __future__ import annotations
 
-import math
-
-import numpy as np
 import pytest
 
 from exucobot_bridge.errors import ConfigError
-from exucobot_bridge.loop import loop_layout as L
-from exucobot_bridge.loop.control_loop import ControlLoop
+from exucobot_bridge.harness.stall_stop import DIRECTIONS_BASE as DIRECTIONS
+from exucobot_bridge.harness.stall_stop import stall_stop
 from exucobot_bridge.loop.loop_config import LoopConfig
-from exucobot_bridge.loop.loop_layout import LoopChannels
-from exucobot_bridge.robot.mock_panda import MockPanda, MockPandaConfig
-from exucobot_bridge.trajectory.reference_sample import ReferenceSample
-from exucobot_bridge.trajectory.streamer_config import StreamerConfig
-
-RAMP_UP_S = 0.6
-CRUISE_S = 0.05
-_D = 1.0 / math.sqrt(3)
-DIRECTIONS = {"x": (1.0, 0.0, 0.0), "y": (0.0, 1.0, 0.0), "z": (0.0, 0.0, -1.0),
-              "-x": (-1.0, 0.0, 0.0), "-y": (0.0, -1.0, 0.0), "up": (0.0, 0.0, 1.0),
-              "diagonal": (_D, _D, -_D), "diagonal_back": (-_D, -_D, -_D),
-              "diagonal_up": (-_D, _D, _D)}
 
 
 def _stop_ms(speed_m_s: float, direction: tuple[float, float, float],
              stop_joint_margin: float = LoopConfig.stop_joint_margin
              ) -> tuple[float, float, float]:
     """(ms from the last sample's due time to rest, the model's bound in ms, the stop's
-    acceleration budget in m/s²)."""
-    config = LoopConfig(backend="mock", realtime=False, streamer=StreamerConfig(target_fill=4),
-                        stop_joint_margin=stop_joint_margin,
-                        mock=MockPandaConfig(force_noise_std_n=0.0, torque_noise_std_nm=0.0))
-    channels = LoopChannels(memoryview(bytearray(L.regions().total)))
-    loop = ControlLoop(config, MockPanda(config.mock), channels)
-    p0 = loop.state.position_base_m.copy()
-    u = np.array(direction)
-    samples = round((RAMP_UP_S + CRUISE_S) / 0.005)
-    speeds = []
-    for tick in range(samples * 5 + 1500):
-        if tick % 5 == 0 and tick // 5 < samples:
-            t = (tick + 5) * 1e-3
-            if t < RAMP_UP_S:  # a cosine ramp up to the speed: a = v·π/(2 T) at most
-                s = speed_m_s * (t - RAMP_UP_S / math.pi * math.sin(math.pi * t / RAMP_UP_S)) / 2
-                v = speed_m_s * (1.0 - math.cos(math.pi * t / RAMP_UP_S)) / 2
-            else:
-                s = speed_m_s * RAMP_UP_S / 2 + speed_m_s * (t - RAMP_UP_S)
-                v = speed_m_s
-            channels.ring.push(ReferenceSample.from_arrays(tick // 5, t, 0.005, 0, p0 + u * s,
-                                                           u * v))
-        loop.tick()
-        speeds.append(float(np.linalg.norm(channels.state.record[L.S_TWIST:L.S_TWIST + 3])))
-    assert loop.state.error is None, channels.read_text()["last_error"]
-    last_due_ms = samples * 5
-    speeds_a = np.array(speeds)
-    rest_ms = last_due_ms + int(np.argmax(speeds_a[last_due_ms:] == 0.0))
-    assert np.all(speeds_a[rest_ms:] == 0.0), "it coasts"
-    stats = loop.streamer.stats
-    budget = stats.last_stop_acceleration_m_s2
-    a, j = stats.last_stop_planned_m_s2, stats.last_stop_planned_jerk_m_s3
-    playout_s = config.streamer.target_fill * 0.005  # what was buffered when samples stopped
-    bound_ms = (playout_s + config.streamer.hold_timeout_s + speed_m_s / a + a / j) * 1e3 + 2.0
-    return rest_ms - last_due_ms, bound_ms, budget
+    acceleration budget in m/s²), of a stop that ended at rest within the robot's limits."""
+    stop = stall_stop(speed_m_s, direction, stop_joint_margin)
+    assert stop.error is None, stop.error
+    assert not stop.coasted, "it coasts"
+    return stop.rest_ms, stop.bound_ms, stop.budget_m_s2
 
 
 CASES = [pytest.param(speed, direction, id=f"{speed}-{direction}")
