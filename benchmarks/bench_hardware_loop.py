@@ -90,7 +90,7 @@ def run_in_process_bridge(ros_args: list[str]) -> int:
             if self._thread.is_alive():
                 self.request_stop()
                 self._thread.join(self.config.stop_timeout_s + 5.0)
-            return bool(self.snapshot().int(L.S_FINISHED))
+            return bool(self.snapshot().fields["finished"])
 
     franka_bridge.LoopProcess = InProcessLoop  # type: ignore[misc]
     return run_node(franka_bridge.FrankaBridge, ["franka_bridge", "--ros-args", *ros_args])

@@ -37,9 +37,8 @@ Array = NDArray[np.float64]
 # reports it in F_T_EE). The FR3 has the Panda's kinematic parameters.
 FRANKY_SIM_FLANGE_TO_EE_M = 0.1034
 SAMPLE_PERIOD_TICKS = 5  # 200 Hz references, as mbs_sim sends them
-COUNTERS = {"clamps": L.S_CLAMPS, "rejected": L.S_REJECTED, "skipped": L.S_SKIPPED,
-            "underruns": L.S_UNDERRUNS, "late": L.S_LATE, "errors": L.S_ERRORS,
-            "missed_ticks": L.S_MISSED_TICKS}
+COUNTERS = ("clamps", "rejected", "skipped", "underruns", "late", "errors", "missed_ticks")
+"""The loop's counters a run reports, by their names in loop_layout.STATE_DTYPE."""
 
 
 def loop_config(**overrides: object) -> LoopConfig:
@@ -133,7 +132,8 @@ class LockstepLoop:
         tr.reference_base_m.append(record[L.S_REF_POS:L.S_REF_POS + 3].copy())
         tr.state.append(L.STATE_NAMES[int(ints[L.S_STATE])])
         tr.mode.append(state.robot_mode)
-        tr.counters = {name: int(ints[word]) for name, word in COUNTERS.items()}
+        final = L.state_fields(record)
+        tr.counters = {name: int(final[name]) for name in COUNTERS}
         tr.last_error = self.channels.read_text()["last_error"]
 
     def push(self, sample: ReferenceSample, due_s: float) -> None:

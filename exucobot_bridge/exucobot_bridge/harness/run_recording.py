@@ -12,7 +12,6 @@ from __future__ import annotations
 from pathlib import Path
 from typing import Any
 
-import numpy as np
 from geometry_msgs.msg import PoseStamped, WrenchStamped
 from rclpy.serialization import serialize_message
 
@@ -42,12 +41,12 @@ def write_mcap(run: SystemRun, path: Path) -> int:
     rows: list[tuple[int, str, Any]] = [
         (s.stamp_ns, "/exucobot/reference", conv.reference_to_msg(s, FRAME)) for s in run.samples]
     for topic, record, last_error in run.bridge_published:
-        snap = LoopSnapshot(0, record, record.view(np.int64))
+        snap = LoopSnapshot(0, record, L.state_fields(record))
         msg: PoseStamped | WrenchStamped | StreamerStatus = (
             conv.pose_msg(snap, FRAME) if topic == "/franka/ee_pose" else
             conv.wrench_msg(snap, FRAME) if topic == "/franka/external_wrench" else
             conv.status_msg(snap, {"last_error": last_error}, FRAME))
-        rows.append((snap.int(L.S_WALL_TIME_NS), topic, msg))
+        rows.append((int(snap.fields["wall_time_ns"]), topic, msg))
     rows.sort(key=lambda row: row[0])
     for stamp_ns, topic, msg in rows:
         writer.write(topic, stamp_ns, stamp_ns, serialize_message(msg))

@@ -112,10 +112,9 @@ class SystemRun:
             "sample_position_base_m", "sample_sim_time_s")}
 
 
-COUNTERS = {"underruns": L.S_UNDERRUNS, "late": L.S_LATE, "duplicates": L.S_DUPLICATES,
-            "dropped": L.S_DROPPED, "rejected": L.S_REJECTED, "clamps": L.S_CLAMPS,
-            "skipped": L.S_SKIPPED, "errors": L.S_ERRORS, "ring_dropped": L.S_RING_DROPPED,
-            "missed_ticks": L.S_MISSED_TICKS}
+COUNTERS = ("underruns", "late", "duplicates", "dropped", "rejected", "clamps", "skipped",
+            "errors", "ring_dropped", "missed_ticks")
+"""The loop's counters a run reports, by their names in loop_layout.STATE_DTYPE."""
 
 
 class RobotRig(Protocol):
@@ -319,7 +318,8 @@ def run(scenario: Scenario, keep_messages: bool = False,
     if callback_rig is not None:
         callback_rig.finish()
     model.close()
-    counters = {name: int(ints[word]) for name, word in COUNTERS.items()}
+    final = L.state_fields(record)
+    counters = {name: int(final[name]) for name in COUNTERS}
     start_events = [t for t, _, text in events if text.endswith("simulation running")]
     return SystemRun(
         np.asarray(np.arange(0, n, tick_every) * 1e-3, dtype=np.float64), reference, measured,

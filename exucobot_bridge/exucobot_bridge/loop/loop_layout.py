@@ -10,6 +10,7 @@ loop-period histogram (loop → node, counters).
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import cast
 
 import numpy as np
 
@@ -19,26 +20,72 @@ from exucobot_bridge.shared_memory.seqlock_slot import SeqlockSlot
 from exucobot_bridge.trajectory.sample_ring import SampleRing
 from exucobot_bridge.trajectory.streamer_config import StreamerState
 
-# --- state slot (loop -> node); integer words are read through an int64 view -----------------
-S_TICK, S_ROBOT_TIME_NS, S_WALL_TIME_NS = 0, 1, 2
-S_Q, S_DQ, S_POS, S_QUAT, S_WRENCH, S_TWIST, S_REF_POS = 3, 10, 17, 20, 24, 30, 36
-S_STATE, S_FILL, S_TARGET, S_UNDERRUNS, S_LATE, S_DUPLICATES, S_DROPPED, S_REJECTED = range(39, 47)
-S_DRIFT, S_CLAMPS, S_SKEW, S_MODE, S_SUCCESS, S_ERRORS, S_OVERRUNS = range(47, 54)
-S_PERIOD_LAST, S_PERIOD_MAX, S_RUNNING, S_RING_DROPPED, S_REF_SEQUENCE = range(54, 59)
-S_FINISHED = 59  # 1 once the loop ended the motion (ramp to rest, then motion_finished)
-S_GAPS = 60  # loop periods >= GAP_S: the robot aborts after 20 lost packets (20 ms)
+# --- state slot (loop -> node) -----------------------------------------------------------------
+_I, _F = np.int64, np.float64
+STATE_DTYPE = np.dtype([
+    ("tick", _I), ("robot_time_ns", _I), ("wall_time_ns", _I),
+    ("q_rad", _F, (7,)), ("dq_rad_s", _F, (7,)), ("position_base_m", _F, (3,)),
+    ("orientation_base_xyzw", _F, (4,)),
+    ("wrench_base", _F, (6,)),  # the published wrench: O_F_ext_hat_K less the EE inertia
+    ("twist_base", _F, (6,)),  # the command of the tick, m/s and rad/s
+    ("reference_position_base_m", _F, (3,)),
+    ("streamer_state", _I),  # index into STATE_NAMES
+    ("fill", _I), ("target_fill", _I), ("underruns", _I), ("late", _I), ("duplicates", _I),
+    ("dropped", _I), ("rejected", _I), ("drift_m", _F), ("clamps", _I), ("skew_factor", _F),
+    ("mode", _I),  # index into ROBOT_MODES
+    ("success_rate", _F), ("errors", _I), ("overruns", _I),
+    ("period_last_s", _F), ("period_max_s", _F), ("running", _I), ("ring_dropped", _I),
+    ("reference_sequence", _I),
+    ("finished", _I),  # 1 once the loop ended the motion (ramp to rest, then motion_finished)
+    ("gaps", _I),  # loop periods >= GAP_S: the robot aborts after 20 lost packets (20 ms)
+    ("missed_ticks", _I),  # robot ticks the loop did not see (robot clock steps > 1 ms, summed)
+    ("robot_step_max_ns", _I),  # largest robot-clock step between two loop ticks, ns
+    ("skipped", _I),  # samples skipped by the streamer's lag recovery
+    # over-limit episodes (StreamerStats): how many are over, their time off the reference in
+    # all (s) and the farthest (m); the last one's duration (s) and largest offset (m)
+    ("episodes", _I), ("time_off_s", _F), ("farthest_m", _F), ("episode_s", _F),
+    ("episode_max_m", _F),
+])
+"""The state slot's one layout: 8-byte words, integers and floats by name. The node reads it by
+name (`state_fields`); the loop writes it every tick through the word indices below, derived
+from this dtype (a float64 view and an int64 view of the words: a structured field write costs
+several times an index write, at 1 kHz)."""
+STATE_WORDS = STATE_DTYPE.itemsize // 8
 GAP_S = 0.020
-S_MISSED_TICKS = 61  # robot ticks the loop did not see (robot clock steps > 1 ms, summed)
-S_ROBOT_STEP_MAX_NS = 62  # largest robot-clock step between two loop ticks, ns
-S_SKIPPED = 63  # samples skipped by the streamer's lag recovery
-# over-limit episodes (StreamerStats): how many are over, their time off the reference in all
-# (s) and the farthest (m); the last one's duration (s) and largest offset (m)
-S_EPISODES, S_TIME_OFF_S, S_FARTHEST_M, S_EPISODE_S, S_EPISODE_MAX_M = range(64, 69)
-STATE_WORDS = 69
-INT_WORDS = (S_TICK, S_ROBOT_TIME_NS, S_WALL_TIME_NS, S_STATE, S_FILL, S_TARGET, S_UNDERRUNS,
-             S_LATE, S_DUPLICATES, S_DROPPED, S_REJECTED, S_CLAMPS, S_MODE, S_ERRORS, S_OVERRUNS,
-             S_RUNNING, S_RING_DROPPED, S_REF_SEQUENCE, S_FINISHED, S_GAPS,
-             S_MISSED_TICKS, S_ROBOT_STEP_MAX_NS, S_SKIPPED, S_EPISODES)
+
+
+def _word(name: str) -> int:
+    return int(STATE_DTYPE.fields[name][1]) // 8  # type: ignore[index]
+
+
+S_TICK, S_ROBOT_TIME_NS, S_WALL_TIME_NS = (_word(n) for n in (
+    "tick", "robot_time_ns", "wall_time_ns"))
+S_Q, S_DQ, S_POS, S_QUAT, S_WRENCH, S_TWIST, S_REF_POS = (_word(n) for n in (
+    "q_rad", "dq_rad_s", "position_base_m", "orientation_base_xyzw", "wrench_base",
+    "twist_base", "reference_position_base_m"))
+S_STATE, S_FILL, S_TARGET, S_UNDERRUNS, S_LATE, S_DUPLICATES, S_DROPPED, S_REJECTED = (
+    _word(n) for n in ("streamer_state", "fill", "target_fill", "underruns", "late",
+                       "duplicates", "dropped", "rejected"))
+S_DRIFT, S_CLAMPS, S_SKEW, S_MODE, S_SUCCESS, S_ERRORS, S_OVERRUNS = (_word(n) for n in (
+    "drift_m", "clamps", "skew_factor", "mode", "success_rate", "errors", "overruns"))
+S_PERIOD_LAST, S_PERIOD_MAX, S_RUNNING, S_RING_DROPPED, S_REF_SEQUENCE = (_word(n) for n in (
+    "period_last_s", "period_max_s", "running", "ring_dropped", "reference_sequence"))
+S_FINISHED, S_GAPS, S_MISSED_TICKS, S_ROBOT_STEP_MAX_NS, S_SKIPPED = (_word(n) for n in (
+    "finished", "gaps", "missed_ticks", "robot_step_max_ns", "skipped"))
+S_EPISODES, S_TIME_OFF_S, S_FARTHEST_M, S_EPISODE_S, S_EPISODE_MAX_M = (_word(n) for n in (
+    "episodes", "time_off_s", "farthest_m", "episode_s", "episode_max_m"))
+INT_WORDS = tuple(_word(n) for n in STATE_DTYPE.names or ()
+                  if STATE_DTYPE.fields[n][0].kind == "i")  # type: ignore[index]
+
+
+def state_fields(words: np.ndarray) -> np.void:
+    """The state record `words` (STATE_WORDS float64 words) by name: a structured view of the
+    same memory (fields are views too; `int(...)`/`float(...)` or `.copy()` to keep a value)."""
+    if words.dtype != np.float64 or words.shape != (STATE_WORDS,):
+        raise ValueError(f"a state record is {STATE_WORDS} float64 words, got "
+                         f"{words.dtype} {words.shape}")
+    return cast("np.void", words.view(STATE_DTYPE)[0])
+
 
 # --- command slot (node -> loop) --------------------------------------------------------------
 C_STOP, C_RECOVER, C_RESYNC = 0, 1, 2

@@ -112,9 +112,9 @@ def loop_period_summary(channels: LoopChannels) -> dict[str, object]:
     """Loop-period statistics from the shared histogram (10 µs bins) and state slot: ticks,
     p50/p99/p99.9 (bin centres, ms), exact max (ms), periods >= 20 ms, the raw histogram."""
     hist = channels.period_histogram.copy()
-    state = np.zeros(L.STATE_WORDS)
-    channels.state.read_into(state)
-    ints = state.view(np.int64)
+    words = np.zeros(L.STATE_WORDS)
+    channels.state.read_into(words)
+    state = L.state_fields(words)
     n = int(hist.sum())
     centres_ms = (np.arange(L.HIST_BINS) + 0.5) * L.HIST_BIN_S * 1e3
     cumulative = np.cumsum(hist)
@@ -126,12 +126,12 @@ def loop_period_summary(channels: LoopChannels) -> dict[str, object]:
     nonzero = np.nonzero(hist)[0]
     return {"periods": n, "p50_ms": pct(0.5) if n else None, "p99_ms": pct(0.99) if n else None,
             "p999_ms": pct(0.999) if n else None,
-            "max_ms": float(state[L.S_PERIOD_MAX]) * 1e3,
-            "gaps_ge_20ms": int(ints[L.S_GAPS]),
-            "over_1_5ms": int(ints[L.S_OVERRUNS]),
-            "missed_robot_ticks": int(ints[L.S_MISSED_TICKS]),
-            "robot_clock_step_max_ms": int(ints[L.S_ROBOT_STEP_MAX_NS]) * 1e-6,
-            "ticks": int(ints[L.S_TICK]),
+            "max_ms": float(state["period_max_s"]) * 1e3,
+            "gaps_ge_20ms": int(state["gaps"]),
+            "over_1_5ms": int(state["overruns"]),
+            "missed_robot_ticks": int(state["missed_ticks"]),
+            "robot_clock_step_max_ms": int(state["robot_step_max_ns"]) * 1e-6,
+            "ticks": int(state["tick"]),
             "histogram_bin_ms": L.HIST_BIN_S * 1e3,
             "histogram": {str(int(i)): int(hist[i]) for i in nonzero}}
 
@@ -155,13 +155,9 @@ class LoopSnapshot:
 
     version: int
     record: np.ndarray
-    ints: np.ndarray
-
-    def vec(self, start: int, n: int) -> np.ndarray:
-        return self.record[start:start + n]
-
-    def int(self, index: int) -> int:
-        return int(self.ints[index])
+    """STATE_WORDS float64 words (loop_layout.STATE_DTYPE), this snapshot's own copy."""
+    fields: np.void
+    """The same words by name (a view of `record`): `snap.fields["errors"]`."""
 
 
 def start_wait_reason(config: LoopConfig) -> str:
@@ -250,7 +246,7 @@ class LoopProcess:
         to pass) before SlotReadError says the writer stopped."""
         out = np.zeros(L.STATE_WORDS)
         version = self.channels.state.read_into(out, timeout_s=SNAPSHOT_STUCK_S)
-        return LoopSnapshot(version, out, out.view(np.int64))
+        return LoopSnapshot(version, out, L.state_fields(out))
 
     def text(self) -> dict[str, str]:
         return self.channels.read_text()
@@ -267,7 +263,7 @@ class LoopProcess:
             self._process.join(timeout_s if timeout_s is not None else
                                self.config.stop_timeout_s + 2.0)
         if self.channels is not None and not self._process.is_alive():
-            finished = bool(self.snapshot().int(L.S_FINISHED))
+            finished = bool(self.snapshot().fields["finished"])
         self.terminated = self._process.is_alive()
         if self.terminated:
             self._process.terminate()

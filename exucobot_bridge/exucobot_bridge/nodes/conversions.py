@@ -91,7 +91,7 @@ def wrench_from_msg(msg: WrenchStamped) -> np.ndarray:
 def pose_msg(snap: LoopSnapshot, frame_id: str) -> PoseStamped:
     msg = PoseStamped()
     _stamp(msg.header, snap, frame_id)
-    p, q = snap.vec(L.S_POS, 3), snap.vec(L.S_QUAT, 4)
+    p, q = snap.fields["position_base_m"], snap.fields["orientation_base_xyzw"]
     msg.pose.position.x, msg.pose.position.y, msg.pose.position.z = map(float, p)
     o = msg.pose.orientation
     o.x, o.y, o.z, o.w = map(float, q)
@@ -102,20 +102,20 @@ def joint_state_msg(snap: LoopSnapshot) -> JointState:
     msg = JointState()
     _stamp(msg.header, snap)
     msg.name = list(PANDA_JOINTS)
-    msg.position = snap.vec(L.S_Q, 7).tolist()
-    msg.velocity = snap.vec(L.S_DQ, 7).tolist()
+    msg.position = snap.fields["q_rad"].tolist()
+    msg.velocity = snap.fields["dq_rad_s"].tolist()
     return msg
 
 
 def _stamp(header: Header, snap: LoopSnapshot, frame_id: str = "") -> None:
     """Stamp with the control loop's wall clock at that tick."""
-    header.stamp = time_msg(snap.int(L.S_WALL_TIME_NS))
+    header.stamp = time_msg(int(snap.fields["wall_time_ns"]))
     header.frame_id = frame_id
 
 
 def wrench_msg(snap: LoopSnapshot, frame_id: str) -> WrenchStamped:
-    return stamped_wrench_msg(StampedWrench(snap.int(L.S_WALL_TIME_NS), snap.vec(L.S_WRENCH, 6)),
-                              frame_id)
+    f = snap.fields
+    return stamped_wrench_msg(StampedWrench(int(f["wall_time_ns"]), f["wrench_base"]), frame_id)
 
 
 def stamped_wrench_msg(wrench: StampedWrench, frame_id: str) -> WrenchStamped:
@@ -130,7 +130,7 @@ def stamped_wrench_msg(wrench: StampedWrench, frame_id: str) -> WrenchStamped:
 def twist_msg(snap: LoopSnapshot, frame_id: str) -> TwistStamped:
     msg = TwistStamped()
     _stamp(msg.header, snap, frame_id)
-    t = snap.vec(L.S_TWIST, 6)
+    t = snap.fields["twist_base"]
     msg.twist.linear, msg.twist.angular = _v3(t[:3]), _v3(t[3:])
     return msg
 
@@ -142,26 +142,27 @@ def status_msg(snap: LoopSnapshot, text: dict[str, str], frame_id: str,
     the node's intake figures of the status window (periods: the window's loop periods, None
     when unknown; ring_full: samples the ring refused; arrival_gap_max_s: the largest gap
     between arriving samples)."""
+    f = snap.fields
     msg = StreamerStatus()
-    msg.header.stamp = time_msg(snap.int(L.S_WALL_TIME_NS))
+    msg.header.stamp = time_msg(int(f["wall_time_ns"]))
     msg.header.frame_id = frame_id
-    msg.state = L.STATE_NAMES[snap.int(L.S_STATE)]
-    msg.buffer_fill, msg.buffer_target = snap.int(L.S_FILL), snap.int(L.S_TARGET)
-    msg.underruns, msg.late_samples = snap.int(L.S_UNDERRUNS), snap.int(L.S_LATE)
-    msg.duplicate_samples = snap.int(L.S_DUPLICATES)
-    msg.dropped_samples = snap.int(L.S_DROPPED) + ring_full
-    msg.skipped_samples = snap.int(L.S_SKIPPED)
+    msg.state = L.STATE_NAMES[int(f["streamer_state"])]
+    msg.buffer_fill, msg.buffer_target = int(f["fill"]), int(f["target_fill"])
+    msg.underruns, msg.late_samples = int(f["underruns"]), int(f["late"])
+    msg.duplicate_samples = int(f["duplicates"])
+    msg.dropped_samples = int(f["dropped"]) + ring_full
+    msg.skipped_samples = int(f["skipped"])
     msg.reference_arrival_gap_max = arrival_gap_max_s
-    msg.rejected_samples = snap.int(L.S_REJECTED)
+    msg.rejected_samples = int(f["rejected"])
     msg.last_reject_reason = text.get("last_reject_reason", "")
-    msg.drift, msg.skew_factor = float(snap.record[L.S_DRIFT]), float(snap.record[L.S_SKEW])
-    msg.limit_clamps = snap.int(L.S_CLAMPS)
+    msg.drift, msg.skew_factor = float(f["drift_m"]), float(f["skew_factor"])
+    msg.limit_clamps = int(f["clamps"])
     if periods is not None:
         msg.loop_period_mean, msg.loop_period_p99 = periods.mean_s, periods.p99_s
         msg.loop_period_max, msg.loop_overruns = periods.max_s, periods.overruns
         msg.loop_period_histogram_bin_s = periods.histogram_bin_s
         msg.loop_period_histogram = list(periods.histogram)
-    msg.robot_mode = L.ROBOT_MODES[snap.int(L.S_MODE)]
-    msg.command_success_rate = float(snap.record[L.S_SUCCESS])
+    msg.robot_mode = L.ROBOT_MODES[int(f["mode"])]
+    msg.command_success_rate = float(f["success_rate"])
     msg.last_error = text.get("last_error", "")
     return msg

@@ -23,7 +23,6 @@ from std_srvs.srv import Trigger
 
 from exucobot_bridge.effort.inertia_compensation import InertiaCompensationConfig
 from exucobot_bridge.errors import ConfigError
-from exucobot_bridge.loop import loop_layout as L
 from exucobot_bridge.loop.loop_config import BACKEND_LIMITS, LoopConfig, ScriptedPush
 from exucobot_bridge.loop.loop_process import LoopProcess
 from exucobot_bridge.loop.reference_intake import ReferenceIntake
@@ -214,7 +213,7 @@ class FrankaBridge(Node):
             return
         self._last_version = snap.version
         self._pose_pub.publish(conv.pose_msg(snap, self.frame_id))
-        errors = snap.int(L.S_ERRORS)
+        errors = int(snap.fields["errors"])
         if errors != self._last_errors:
             self._last_errors = errors
             self.get_logger().error(f"robot error: {self.loop.text()['last_error']} — motion "
@@ -226,7 +225,7 @@ class FrankaBridge(Node):
     def _publish_wrench(self) -> None:
         history = self.loop.drain_wrench_history()  # before the snapshot: none newer than it
         snap = self.loop.snapshot()
-        latest = StampedWrench(snap.int(L.S_WALL_TIME_NS), snap.vec(L.S_WRENCH, 6))
+        latest = StampedWrench(int(snap.fields["wall_time_ns"]), snap.fields["wrench_base"])
         for wrench in self._wrench_fill.take(history, latest):
             self._wrench_pub.publish(conv.stamped_wrench_msg(wrench, self.frame_id))
 
@@ -235,15 +234,14 @@ class FrankaBridge(Node):
 
     def _publish_status(self) -> None:
         snap, text = self.loop.snapshot(), self.loop.text()
-        rejected = self._rejections.take(snap.int(L.S_REJECTED), text["last_reject_reason"],
+        rejected = self._rejections.take(int(snap.fields["rejected"]), text["last_reject_reason"],
                                          time.monotonic())
         if rejected is not None:
             self.get_logger().warning(rejected)
-        rec = snap.record
+        f = snap.fields
         episode = self._episodes.take(
-            EpisodeTotals(snap.int(L.S_EPISODES), float(rec[L.S_TIME_OFF_S]),
-                          float(rec[L.S_FARTHEST_M]), float(rec[L.S_EPISODE_S]),
-                          float(rec[L.S_EPISODE_MAX_M])), time.monotonic())
+            EpisodeTotals(int(f["episodes"]), float(f["time_off_s"]), float(f["farthest_m"]),
+                          float(f["episode_s"]), float(f["episode_max_m"])), time.monotonic())
         if episode is not None:
             self.get_logger().info(episode)
         periods = self._loop_periods.take(self.loop.period_histogram())

@@ -1,0 +1,54 @@
+"""The state slot's one layout (loop_layout.STATE_DTYPE): the loop writes it through word
+indices derived from the dtype, the node reads it by name; both must agree on every field."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from exucobot_bridge.loop import loop_layout as L
+from exucobot_bridge.loop.control_loop import ControlLoop
+from exucobot_bridge.loop.loop_config import LoopConfig
+from exucobot_bridge.loop.loop_layout import LoopChannels
+from exucobot_bridge.robot.mock_panda import MockPanda
+
+
+def test_the_fields_tile_the_words_one_after_another() -> None:
+    offset = 0
+    for name in L.STATE_DTYPE.names or ():
+        field, at = L.STATE_DTYPE.fields[name][:2]
+        assert at == offset, f"{name} at byte {at}, expected {offset}"
+        assert field.base.itemsize == 8 and field.base.kind in "if", name
+        offset += field.itemsize
+    assert offset == L.STATE_DTYPE.itemsize == 8 * L.STATE_WORDS
+
+
+def test_what_the_loop_writes_by_word_the_node_reads_by_name() -> None:
+    config = LoopConfig(backend="mock", realtime=False)
+    channels = LoopChannels(memoryview(bytearray(L.regions().total)))
+    loop = ControlLoop(config, MockPanda(config.mock), channels)
+    for _ in range(25):
+        loop.tick()
+    words = np.zeros(L.STATE_WORDS)
+    channels.state.read_into(words)
+    fields = L.state_fields(words)
+    state = loop.state
+    assert int(fields["tick"]) == 25
+    assert int(fields["robot_time_ns"]) == state.time_ns
+    np.testing.assert_array_equal(fields["q_rad"], state.q_rad)
+    np.testing.assert_array_equal(fields["dq_rad_s"], state.dq_rad_s)
+    np.testing.assert_array_equal(fields["position_base_m"], state.position_base_m)
+    np.testing.assert_array_equal(fields["orientation_base_xyzw"], state.orientation_base_xyzw)
+    np.testing.assert_array_equal(fields["wrench_base"], loop.published_wrench_base)
+    assert L.STATE_NAMES[int(fields["streamer_state"])] == loop.streamer.state.name
+    assert L.ROBOT_MODES[int(fields["mode"])] == state.robot_mode
+    assert int(fields["target_fill"]) == config.streamer.target_fill
+    assert float(fields["success_rate"]) == state.control_command_success_rate
+    for name in L.STATE_DTYPE.names or ():
+        kind = L.STATE_DTYPE.fields[name][0].base.kind
+        assert (L.STATE_DTYPE.fields[name][1] // 8 in L.INT_WORDS) == (kind == "i"), name
+
+
+def test_a_record_of_another_size_is_refused_by_name() -> None:
+    with pytest.raises(ValueError, match=r"a state record is 69 float64 words"):
+        L.state_fields(np.zeros(L.STATE_WORDS - 1))
