@@ -88,8 +88,13 @@ def state_fields(words: np.ndarray) -> np.void:
 
 
 # --- command slot (node -> loop) --------------------------------------------------------------
-C_STOP, C_RECOVER, C_RESYNC = 0, 1, 2
-COMMAND_WORDS = 8
+COMMAND_DTYPE = np.dtype([("stop", _F), ("recover", _F), ("resync", _F),  # request counters
+                          ("spare", _F, (5,))])
+"""The command slot: each request is a counter the node increments and the loop acts on when it
+changes."""
+COMMAND_WORDS = COMMAND_DTYPE.itemsize // 8
+C_STOP, C_RECOVER, C_RESYNC = (int(COMMAND_DTYPE.fields[n][1]) // 8  # type: ignore[index]
+                               for n in ("stop", "recover", "resync"))
 
 # --- text slot (loop -> node): last robot error, last rejection reason, UTF-8, NUL padded -------
 TEXT_BYTES = 256

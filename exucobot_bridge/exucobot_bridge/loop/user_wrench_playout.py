@@ -15,7 +15,12 @@ import numpy as np
 
 from exucobot_bridge.errors import ConfigError
 from exucobot_bridge.loop.user_wrench_intake import UserWrenchArrivals
-from exucobot_bridge.loop.wrench_history import RECORD_WORDS, StampedWrenchRing
+from exucobot_bridge.loop.wrench_history import (
+    RECORD_WORDS,
+    STAMP_WORD,
+    WRENCH_WORDS,
+    StampedWrenchRing,
+)
 from exucobot_bridge.shared_memory.spsc_ring import SpscRing
 
 __all__ = ["CAPACITY", "UserWrenchArrivals", "UserWrenchPlayout", "UserWrenchRing"]
@@ -59,10 +64,10 @@ class UserWrenchPlayout:
             slot = ring.peek()
             if slot < 0:
                 break
-            due_ns = int(ring.record_ints[slot, 0]) + self._delay_ns
+            due_ns = int(ring.record_ints[slot, STAMP_WORD]) + self._delay_ns
             if due_ns > now_wall_ns:
                 break
-            self._wrench[:] = ring.records[slot, 1:7]
+            self._wrench[:] = ring.records[slot, WRENCH_WORDS]
             self._due_ns = due_ns
             ring.release()
         if self._due_ns is None or now_wall_ns - self._due_ns >= self._timeout_ns:

@@ -26,7 +26,14 @@ from exucobot_bridge.errors import ConfigError
 from exucobot_bridge.shared_memory.spsc_ring import SpscRing
 
 HISTORY_CAPACITY = 2048
-RECORD_WORDS = 8  # word 0: stamp (int64 ns, wall clock), 1-3: force N, 4-6: torque N·m
+RECORD_DTYPE = np.dtype([("stamp_ns", np.int64),  # wall clock
+                         ("wrench_base", np.float64, (6,)),  # force N, torque N·m
+                         ("spare", np.float64)])  # unused: 8 words, one 64-byte cache line
+"""One record of the ring, 8-byte words (the SpscRing's float64 and int64 views of them)."""
+RECORD_WORDS = RECORD_DTYPE.itemsize // 8
+STAMP_WORD = int(RECORD_DTYPE.fields["stamp_ns"][1]) // 8  # type: ignore[index]
+WRENCH_WORDS = slice(int(RECORD_DTYPE.fields["wrench_base"][1]) // 8,  # type: ignore[index]
+                     int(RECORD_DTYPE.fields["wrench_base"][1]) // 8 + 6)  # type: ignore[index]
 
 
 class StampedWrenchRing(SpscRing):
@@ -45,8 +52,8 @@ class StampedWrenchRing(SpscRing):
         slot = self.reserve()
         if slot < 0:
             return False
-        self.records[slot, 1:7] = wrench_base
-        self.record_ints[slot, 0] = stamp_ns
+        self.records[slot, WRENCH_WORDS] = wrench_base
+        self.record_ints[slot, STAMP_WORD] = stamp_ns
         self.commit()
         return True
 
@@ -65,7 +72,8 @@ class WrenchHistoryRing(StampedWrenchRing):
         """Node side: every record, oldest first (copies), the ring left empty."""
         out = []
         while (slot := self.peek()) >= 0:
-            out.append((int(self.record_ints[slot, 0]), self.records[slot, 1:7].copy()))
+            out.append((int(self.record_ints[slot, STAMP_WORD]),
+                        self.records[slot, WRENCH_WORDS].copy()))
             self.release()
         return out
 

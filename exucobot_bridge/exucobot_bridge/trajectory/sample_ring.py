@@ -17,8 +17,15 @@ import numpy as np
 from exucobot_bridge.shared_memory.spsc_ring import SpscRing
 from exucobot_bridge.trajectory.reference_sample import ReferenceSample
 
-RECORD_WORDS = 16
-_SEQUENCE, _SIM_TIME, _DURATION, _STAMP, _POS, _VEL, _ACC, _JERK = 0, 1, 2, 3, 4, 7, 10, 13
+RECORD_DTYPE = np.dtype([
+    ("sequence", np.int64), ("sim_time_s", np.float64), ("duration_s", np.float64),
+    ("stamp_ns", np.int64), ("position_base_m", np.float64, (3,)),
+    ("velocity_base_m_s", np.float64, (3,)), ("acceleration_base_m_s2", np.float64, (3,)),
+    ("jerk_base_m_s3", np.float64, (3,))])
+"""One record of the ring, 8-byte words (the SpscRing's float64 and int64 views of them)."""
+RECORD_WORDS = RECORD_DTYPE.itemsize // 8
+_SEQUENCE, _SIM_TIME, _DURATION, _STAMP, _POS, _VEL, _ACC, _JERK = (
+    int(RECORD_DTYPE.fields[name][1]) // 8 for name in RECORD_DTYPE.names or ())  # type: ignore[index]
 
 
 class SampleRing(SpscRing):
@@ -57,8 +64,8 @@ class SampleRing(SpscRing):
     def pop_into(self, out: np.ndarray) -> bool:
         """Consumer side: copy the oldest record into `out` (float64, RECORD_WORDS), no allocation.
 
-        Sequence and stamp are stored as int64 bit patterns; read them with
-        `out.view(np.int64)[0]` and `[3]`. Returns False if the ring is empty.
+        Its words are a RECORD_DTYPE record (`out.view(RECORD_DTYPE)[0]["sequence"]`). Returns
+        False if the ring is empty.
         """
         slot = self.peek()
         if slot < 0:
@@ -79,10 +86,10 @@ class SampleRing(SpscRing):
             r[_SIM_TIME],
             r[_DURATION],
             int(ints[_STAMP]),
-            (r[4], r[5], r[6]),
-            (r[7], r[8], r[9]),
-            (r[10], r[11], r[12]),
-            (r[13], r[14], r[15]),
+            (r[_POS], r[_POS + 1], r[_POS + 2]),
+            (r[_VEL], r[_VEL + 1], r[_VEL + 2]),
+            (r[_ACC], r[_ACC + 1], r[_ACC + 2]),
+            (r[_JERK], r[_JERK + 1], r[_JERK + 2]),
         )
         self.release()
         return sample

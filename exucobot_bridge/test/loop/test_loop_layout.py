@@ -1,5 +1,6 @@
-"""The state slot's one layout (loop_layout.STATE_DTYPE): the loop writes it through word
-indices derived from the dtype, the node reads it by name; both must agree on every field."""
+"""The loop's shared-memory records, one NumPy structured dtype each (the state and command
+slots, the reference-sample and stamped-wrench rings): word indices derived from the dtype on
+the 1 kHz path, names elsewhere; both must agree on every field."""
 
 from __future__ import annotations
 
@@ -7,20 +8,27 @@ import numpy as np
 import pytest
 
 from exucobot_bridge.loop import loop_layout as L
+from exucobot_bridge.loop import wrench_history
 from exucobot_bridge.loop.control_loop import ControlLoop
 from exucobot_bridge.loop.loop_config import LoopConfig
 from exucobot_bridge.loop.loop_layout import LoopChannels
 from exucobot_bridge.robot.mock_panda import MockPanda
+from exucobot_bridge.trajectory import sample_ring
 
 
-def test_the_fields_tile_the_words_one_after_another() -> None:
+@pytest.mark.parametrize(("dtype", "words"), [
+    (L.STATE_DTYPE, L.STATE_WORDS), (L.COMMAND_DTYPE, L.COMMAND_WORDS),
+    (sample_ring.RECORD_DTYPE, sample_ring.RECORD_WORDS),
+    (wrench_history.RECORD_DTYPE, wrench_history.RECORD_WORDS)],
+    ids=["state", "command", "reference sample", "stamped wrench"])
+def test_the_fields_tile_the_words_one_after_another(dtype: np.dtype, words: int) -> None:
     offset = 0
-    for name in L.STATE_DTYPE.names or ():
-        field, at = L.STATE_DTYPE.fields[name][:2]
+    for name in dtype.names or ():
+        field, at = dtype.fields[name][:2]
         assert at == offset, f"{name} at byte {at}, expected {offset}"
         assert field.base.itemsize == 8 and field.base.kind in "if", name
         offset += field.itemsize
-    assert offset == L.STATE_DTYPE.itemsize == 8 * L.STATE_WORDS
+    assert offset == dtype.itemsize == 8 * words
 
 
 def test_what_the_loop_writes_by_word_the_node_reads_by_name() -> None:
