@@ -2,7 +2,8 @@
 
 Property-based tests run a fixed set of examples: Hypothesis draws new examples on every run
 unless told otherwise, so a CI run could fail on an example no earlier run tried (it did once,
-in test_mock_panda). `derandomize` makes the examples a function of the test alone.
+in test_mock_panda). `derandomize` makes the examples a function of the test alone (with
+Hypothesis' constants from imported local modules switched off, below).
 Explore with new examples: `HYPOTHESIS_PROFILE=explore make test`.
 
 Tests can run on two pytest-xdist workers (`pytest -n 2 --dist loadgroup`: a file's
@@ -35,6 +36,27 @@ settings.register_profile("ci", derandomize=True, database=None, print_blob=True
                           deadline=None)
 settings.register_profile("explore", derandomize=False, deadline=None)
 settings.load_profile(os.environ.get("HYPOTHESIS_PROFILE", "ci"))
+
+
+def _examples_independent_of_imported_modules() -> None:
+    """Hypothesis (6.13x on) also draws constants it collects from every local module imported
+    at the time (`providers._get_local_constants`): which modules a pytest-xdist worker has
+    imported depends on which tests it ran before, so a derandomized test drew other examples
+    in other runs (test_lag_recovery's random stalls failed in one distribution of the tests
+    and passed alone). Collect none: the examples are a function of the test alone again.
+    Hypothesis is pinned; if its internals move this fails loudly instead of going quiet."""
+    from hypothesis.internal.conjecture import providers
+    if not callable(getattr(providers, "_get_local_constants", None)) or \
+            not hasattr(providers, "Constants"):
+        raise RuntimeError("conftest: hypothesis.internal.conjecture.providers no longer has "
+                           "_get_local_constants/Constants; re-check how its examples depend "
+                           "on imported modules")
+    empty = providers.Constants()
+    providers._get_local_constants = lambda: empty
+
+
+if os.environ.get("HYPOTHESIS_PROFILE", "ci") == "ci":
+    _examples_independent_of_imported_modules()
 
 
 def _domain_slot() -> None:
