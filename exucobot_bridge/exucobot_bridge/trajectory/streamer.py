@@ -471,7 +471,10 @@ class Streamer:
             return
         if fill < self._window_min:  # an excess: how long, and its lowest value
             self._window_min = fill
-        self._window_t_s += dt_s
+        # one observation stands for at most one sample period: a stalled loop's single late
+        # tick would otherwise close a whole window on one point of the fill's sawtooth and
+        # skip an excess that never persisted (a sample below target − 1 on average after)
+        self._window_t_s += min(dt_s, self._mean_duration_s)
         if self._window_t_s >= self._window_s:
             self._skip_excess()
 

@@ -14,7 +14,7 @@ import math
 from typing import NamedTuple
 
 import numpy as np
-from hypothesis import HealthCheck, given, settings
+from hypothesis import HealthCheck, example, given, settings
 from hypothesis import strategies as st
 
 from exucobot_bridge.trajectory.limit_guard import backward_euler_peaks, within_limits
@@ -188,6 +188,9 @@ def test_a_first_sample_already_moving_starts_on_schedule_without_filling_the_bu
 
 
 @settings(max_examples=20, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+# a loop stall while the fill's sawtooth was at its top closed the skip window on that one
+# tick and skipped a sample more: the delay sat 0.9 period low, 5.2 ms off 1 s later
+@example(loop_stalls=[(2300, 150)], producer_stall=(300, 132), phase=0.0)
 @given(
     loop_stalls=st.lists(st.tuples(st.integers(300, 2500), st.integers(2, 150)), max_size=4),
     producer_stall=st.tuples(st.integers(300, 2500), st.integers(0, 200)),
