@@ -56,14 +56,21 @@ def stop_process(popen: subprocess.Popen[Any], sig: int = signal.SIGINT,
     return popen.returncode
 
 
-def start_node(executable: str, log_dir: Path, *ros_args: str,
-               params_file: Path | str | None = "default") -> NodeProcess:
+def command_line(executable: str, ros_args: tuple[str, ...] | list[str],
+                 params_file: Path | str | None = "default") -> list[str]:
+    """`BIN/executable --ros-args [--params-file FILE] ROS_ARGS...`; "default": the installed
+    config/haptic.yaml, None: no params file."""
     args = [str(BIN / executable), "--ros-args"]
     if params_file == "default":
         params_file = default_config()
     if params_file is not None:
         args += ["--params-file", str(params_file)]
-    args += list(ros_args)
+    return args + list(ros_args)
+
+
+def start_node(executable: str, log_dir: Path, *ros_args: str,
+               params_file: Path | str | None = "default") -> NodeProcess:
+    args = command_line(executable, ros_args, params_file)
     log_path = log_dir / f"{executable}.log"
     out = log_path.open("w")
     popen = subprocess.Popen(args, stdout=out, stderr=subprocess.STDOUT, env=dict(os.environ))
@@ -83,12 +90,7 @@ def run_entry_point(executable: str, *ros_args: str,
     if len(found) != 1:
         raise LookupError(f"no console script {executable!r} installed (found {len(found)})")
     main = found[0].load()
-    argv = [str(BIN / executable), "--ros-args"]
-    if params_file == "default":
-        params_file = default_config()
-    if params_file is not None:
-        argv += ["--params-file", str(params_file)]
-    argv += list(ros_args)
+    argv = command_line(executable, ros_args, params_file)
     handlers = {sig: signal.getsignal(sig) for sig in (signal.SIGINT, signal.SIGTERM)}
     timer = threading.Timer(timeout_s, os.kill, (os.getpid(), signal.SIGTERM))
     previous_argv = sys.argv
