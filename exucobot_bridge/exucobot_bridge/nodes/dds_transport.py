@@ -42,6 +42,13 @@ LOOPBACK = "127.0.0.1"
 MAX_INITIAL_PEERS_RANGE = 32
 """Participants per host and domain reached by the initial announcements (Fast DDS: 4): a test
 session runs up to 10 participants in one domain, e.g. four mirrors beside the simulation."""
+ANNOUNCEMENT_PERIOD_NS = 500_000_000
+"""How often a participant announces itself (SPDP), ns (Fast DDS: 3 s). Discovery here is
+unicast to the initial peers, no multicast: a participant that missed the first exchange with
+one started after it (seen in about half of the starts of a node beside an observer) met it
+only at its next periodic announcement, up to 3 s later -- a recorder or an observer then
+missed the first seconds of a stream. 0.5 s bounds that wait; the cost is one small datagram
+per peer port every 0.5 s."""
 
 
 @dataclass(frozen=True)
@@ -105,6 +112,11 @@ def profile_xml(interfaces: tuple[str, ...], peers: tuple[str, ...]) -> str:
   <participant profile_name="exucobot_participant" is_default_profile="true">
     <rtps>
       <builtin>
+        <discovery_config>
+          <leaseAnnouncement>
+            <sec>0</sec><nanosec>{ANNOUNCEMENT_PERIOD_NS}</nanosec>
+          </leaseAnnouncement>
+        </discovery_config>
         <initialPeersList>{initial}</initialPeersList>
       </builtin>
       <userTransports><transport_id>exucobot_udpv4</transport_id></userTransports>

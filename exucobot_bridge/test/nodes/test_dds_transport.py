@@ -38,6 +38,13 @@ def test_the_default_is_udpv4_bound_to_loopback_without_shared_memory(tmp_path):
     peers = participant.findall("p:rtps/p:builtin/p:initialPeersList/p:locator/p:udpv4/"
                                 "p:address", NS)
     assert [a.text for a in peers] == ["127.0.0.1"]
+    # announced every 0.5 s, not Fast DDS's 3 s: a peer that missed the first exchange is met
+    # within 0.5 s (unicast discovery, no multicast)
+    announcement = participant.find("p:rtps/p:builtin/p:discovery_config/p:leaseAnnouncement",
+                                    NS)
+    assert announcement is not None
+    assert (int(announcement.findtext("p:sec", namespaces=NS)),
+            int(announcement.findtext("p:nanosec", namespaces=NS))) == (0, 500_000_000)
 
 
 def test_the_same_choice_twice_is_the_same_file_and_a_child_process_chooses_again(tmp_path):
