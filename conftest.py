@@ -7,8 +7,9 @@ Hypothesis' constants from imported local modules switched off, below).
 Explore with new examples: `HYPOTHESIS_PROFILE=explore make test`.
 
 Tests can run on two pytest-xdist workers (`pytest -n 2 --dist loadgroup`: a file's
-module-scoped sessions stay on one worker); each worker takes DDS domains of its own. `make
-test` runs the tests without ROS 2 processes on two, then the `dds` tests on one (Makefile).
+module-scoped sessions stay on one worker, the real-process sessions run one at a time); each
+worker takes DDS domains of its own. `make test` runs the tests without ROS 2 processes on
+two, then the `dds` tests on two (Makefile).
 
 Every process runs on the project's Fast DDS transport, UDPv4 on loopback (no shared memory).
 Stale Fast DDS shared-memory segments of earlier runs, or of a process that chose its own
@@ -102,14 +103,17 @@ REAL_PROCESSES_GROUP = "real_processes"
 
 
 def pytest_collection_modifyitems(config: object, items: list) -> None:
-    """Work units of `pytest -n 2 --dist loadgroup`: every test that starts real ROS 2
-    processes (marker `dds`) runs on one worker, one after another, so two sessions never
-    compete with each other for the 2 cores; every other file is a unit of its own (its module
-    fixtures run once) and shares the other worker. `make test` does not use this grouping:
-    it runs the tests without `dds` on two workers, then the `dds` ones alone on one
-    (Makefile; on this 2-core machine real-process contracts broke beside CPU-bound tests)."""
+    """Work units of `pytest -n 2 --dist loadgroup`: every `dds` test that runs a session (the
+    1 kHz loop, a simulation, a renderer, franky-sim, for seconds) is in one group, so it runs
+    on one worker, one after another: two sessions never compete with each other for the 2
+    cores. Every other file is a unit of its own (its module fixtures run once), and so is each
+    file of `dds` tests marked `beside_sessions` (processes that start, are judged by their
+    exit code, log or a round trip, and end): they run on the other worker, beside the
+    sessions. `make test` runs the tests without `dds` on two workers, then the `dds` ones on
+    two with this grouping (Makefile)."""
     import pytest
     for item in items:
-        group = (REAL_PROCESSES_GROUP if item.get_closest_marker("dds") is not None
-                 else item.nodeid.split("::", 1)[0])
+        one_at_a_time = (item.get_closest_marker("dds") is not None
+                         and item.get_closest_marker("beside_sessions") is None)
+        group = REAL_PROCESSES_GROUP if one_at_a_time else item.nodeid.split("::", 1)[0]
         item.add_marker(pytest.mark.xdist_group(group))

@@ -76,6 +76,7 @@ def test_message_survives_serialization_round_trip(name: str) -> None:
 
 
 @pytest.mark.dds
+@pytest.mark.beside_sessions
 @pytest.mark.parametrize("name", sorted(CASES))
 def test_message_arrives_equal_in_another_process_over_fast_dds(name: str) -> None:
     msg_type, make = CASES[name]

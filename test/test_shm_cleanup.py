@@ -21,7 +21,7 @@ FASTDDS = Path(sys.prefix) / "bin" / "fastdds"
 SEGMENT = re.compile(r"^fastrtps_[0-9a-f]{16}$")  # a participant's segment (ports are shared)
 PARTICIPANT = Path(__file__).parent / "support" / "shm_participant.py"
 
-pytestmark = [pytest.mark.dds,
+pytestmark = [pytest.mark.dds, pytest.mark.beside_sessions,
               pytest.mark.skipif(not SHM.is_dir(), reason="no /dev/shm on this machine")]
 
 

@@ -13,7 +13,7 @@ from geometry_msgs.msg import WrenchStamped
 
 from exucobot_bridge.harness.processes import Observer, run_entry_point, start_node
 
-pytestmark = pytest.mark.dds
+pytestmark = [pytest.mark.dds, pytest.mark.beside_sessions]
 PUSH = f"input:={Path(sys.prefix) / 'share/exucobot_bridge/data/user_push.mcap'}"
 
 

@@ -15,7 +15,7 @@ from geometry_msgs.msg import PoseStamped
 
 from exucobot_bridge.harness.processes import Observer, start_node
 
-pytestmark = pytest.mark.dds
+pytestmark = [pytest.mark.dds, pytest.mark.beside_sessions]
 
 START_S = 300.0
 """How long the bridge may take to start: a wait, not a verdict."""

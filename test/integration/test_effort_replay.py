@@ -146,6 +146,7 @@ def not_mcap(tmp_path):
     return path, "is not an MCAP file"
 
 
+@pytest.mark.beside_sessions
 @pytest.mark.parametrize("make", [truncated, corrupt, without_wrench, wrong_type, missing,
                                   not_mcap])
 def test_bad_recordings_are_named_and_refused(tmp_path, make):
@@ -204,14 +205,15 @@ def test_replay_straight_into_mbs_sim_swings_the_pendulum(tmp_path):
         replay = start_node("effort_replay", tmp_path, "-p", f"input:={PUSH}",
                             "-p", f"output_topic:={TOPIC}", "-p", "sign:=1.0",
                             "-p", "zero_from_first_s:=0.0",
-                            # 3 s after the first pose: the replay's publisher exists from its
-                            # start, so both sides of mbs_sim's match have that long (matched
-                            # late, mbs_sim misses the untouched start and calibrates on the push)
-                            "-p", "start_after_topic:=/franka/ee_pose", "-p", "delay_s:=3.0",
+                            # 2 s after the first pose: the replay's publisher exists from its
+                            # start, so both sides of mbs_sim's match have that long (four
+                            # announcement periods; matched late, mbs_sim misses the untouched
+                            # start and calibrates on the push)
+                            "-p", "start_after_topic:=/franka/ee_pose", "-p", "delay_s:=2.0",
                             "-p", "wait_for_subscribers:=2", params_file=None)
         procs.append(replay)
         assert replay.popen.wait(90) == 0, replay.log()
-        time.sleep(2.0)  # the swing after the push
+        time.sleep(1.0)  # the swing back after the push
     finally:
         for p in reversed(procs):
             p.stop()

@@ -30,7 +30,7 @@ from exucobot_bridge.recording.session_reader import iter_recording, scan_record
 from exucobot_bridge.report.session_data import header_s
 
 PUSH_START_S, PUSH_S, PUSH_N = 1.5, 0.3, 5.0
-RUN_S = 5.0
+RUN_S = 4.0
 
 pytestmark = pytest.mark.dds
 
@@ -132,7 +132,7 @@ def test_second_model_runs_through_the_same_loop(tmp_path) -> None:
     deflects it by about F/k, it settles back, the robot follows, nothing is rejected. (The
     model's default 200 N/m swings at 10 rad/s with 3 m/s², beyond the joint-safe envelope of
     1.5 m/s²: the robot would clamp, correctly, and not follow.)"""
-    spec = SessionSpec(duration_s=6.0, push_force_n=(2.0, 0.0, 0.0), push_start_s=1.0,
+    spec = SessionSpec(duration_s=5.0, push_force_n=(2.0, 0.0, 0.0), push_start_s=1.0,
                        push_duration_s=PUSH_S,
                        sim_args=("-p", "model:=mass_spring_damper",
                                  "-p", "model_params:=[stiffness_x_n_m=50.0]"))

@@ -51,6 +51,7 @@ def test_a_further_signal_while_stopping_is_reported_not_raised(stop_request, ca
 
 
 @pytest.mark.dds
+@pytest.mark.beside_sessions
 def test_a_node_taking_typed_messages_and_stepping_exudyn_exits_0_on_every_signal(tmp_path):
     """mbs_sim converts every 1 kHz pose and 250 Hz wrench into Python messages (where rclpy's
     handler once turned a SIGINT into a RuntimeError, in vr_sync) and steps Exudyn at 200 Hz;

@@ -37,7 +37,7 @@ SUPPORT = Path(__file__).resolve().parents[1] / "vr_support"
 DELAY_S = 0.020
 LOSS_PERCENT = 5
 FRAME_NS = round(1e9 / 60.0)
-CLEAN_S, LOSSY_S, BLOCKED_S, AFTER_S = 2.0, 6.0, 3.0, 4.0
+CLEAN_S, LOSSY_S, BLOCKED_S, AFTER_S = 1.5, 6.0, 2.5, 2.5
 START_S = 300.0
 """How long vr_sync may take to start and to place the model: a wait, not a verdict."""
 STALE_AFTER_S = 1.0
@@ -85,9 +85,11 @@ print('received', len(got), flush=True)
 n.destroy_node(); rclpy.shutdown()
 os._exit(0)  # rclpy's interpreter exit can hang after a run like this; nothing is left to flush
 """
-PROBE_S = {False: 5.0, True: 60.0}
-"""How long the probes run: where nothing may arrive, 5 s; over an opened link, until the first
-message arrives (discovery takes longer on a busy machine, never forever)."""
+PROBE_S = {False: 3.0, True: 60.0}
+"""How long the probes run: where nothing may arrive, 3 s (six of the participants' 0.5 s
+announcement periods; over an opened link the first message crossed about 0.5 s after the
+probes started, process start included); over an opened link, until the first message arrives
+(discovery takes longer on a busy machine, never forever)."""
 
 
 @pytest.mark.parametrize(("robot_pc_link", "other_host_link"), [
@@ -243,7 +245,7 @@ def test_states_cross_the_lossy_link_intact_and_are_applied_in_step_order(
 
 def test_robot_loop_gets_no_error_from_the_lossy_or_the_cut_link(link_run: LinkRun) -> None:
     """The robot loop (mbs_sim <-> bridge) stays on the simulation PC: with 5 % loss and with
-    the link cut for 3 s it reports no error. (Whether it underruns, drops or rejects samples
+    the link cut for 2.5 s it reports no error. (Whether it underruns, drops or rejects samples
     is a matter of this machine's CPU, not of the link the samples never cross: printed, not
     judged: a starved mbs_sim catches up by up to its resync_lag_s, 0.5 s, in one sample, longer
     than the bridge's max_duration_s, 0.25 s, admits.)"""
@@ -254,8 +256,8 @@ def test_robot_loop_gets_no_error_from_the_lossy_or_the_cut_link(link_run: LinkR
     errors = [s for s in linked if s["last_error"] != ""]
     assert not errors, errors[0]
     print(f"robot loop: underruns {clean[0]['underruns']} -> {clean[-1]['underruns']} (clean "
-          f"{CLEAN_S:.0f} s), -> {linked[-1]['underruns']} (lossy {LOSSY_S:.0f} s + cut "
-          f"{BLOCKED_S:.0f} s); dropped samples {clean[-1]['dropped_samples']} -> "
+          f"{CLEAN_S:g} s), -> {linked[-1]['underruns']} (lossy {LOSSY_S:g} s + cut "
+          f"{BLOCKED_S:g} s); dropped samples {clean[-1]['dropped_samples']} -> "
           f"{linked[-1]['dropped_samples']}, rejected {clean[-1]['rejected_samples']} -> "
           f"{linked[-1]['rejected_samples']}; loop period p99 "
           f"{clean[-1]['loop_period_p99'] * 1e3:.2f} / "

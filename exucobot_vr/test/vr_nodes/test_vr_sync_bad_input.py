@@ -10,7 +10,7 @@ import pytest
 
 from exucobot_bridge.harness.processes import run_entry_point, start_node
 
-pytestmark = pytest.mark.dds
+pytestmark = [pytest.mark.dds, pytest.mark.beside_sessions]
 
 CASES = [
     (("-p", "ee_source:=tcp"), "unknown ee_source 'tcp'; choose one of: pose, joint_states"),

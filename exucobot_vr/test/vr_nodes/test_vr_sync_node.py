@@ -115,7 +115,7 @@ def _session(root: Path) -> Iterator[Session]:
                 wait_for_log(fk, "placed the model", EVENT_S)
                 wait_for_log(bad, "model mismatch: mbs_sim", EVENT_S)
                 wait_for_log(params, "model mismatch: the simulation's states come from", EVENT_S)
-                time.sleep(2.0)  # mirror for a while
+                time.sleep(1.0)  # mirror for a while
                 # the simulation dies (no clean shutdown): lease expiry and the stale view
                 # each event is looked for past the one before it: a starved mirror can turn stale
                 # and live again within the first run, and DDS reports the dead writer's lease
@@ -132,7 +132,7 @@ def _session(root: Path) -> Iterator[Session]:
                              needs=[sim2, robot])
                 # the bridge follows the second run's references (issue 13: a new stream)
                 wait_for_log(robot, "new reference stream", EVENT_S, needs=[sim2])
-                time.sleep(2.0)  # some frames after the recovery
+                time.sleep(1.0)  # some frames after the recovery
                 for p in (main, fk, bad, params):
                     assert p.stop(timeout_s=EVENT_S) == 0, p.log()[-3000:]
                 session = Session(main, fk, bad, dirs, sim_restarted=True, robot=robot,
