@@ -29,6 +29,7 @@ def recorded_times_s() -> np.ndarray:
     return np.array([m.publish_time_ns * 1e-9 for m in iter_recording(PUSH, [TOPIC])])
 
 
+@pytest.mark.beside_sessions
 @pytest.mark.parametrize("rate", [1.0, 2.0])
 def test_replay_keeps_the_recorded_timing(tmp_path, rate):
     observer = Observer({"/replayed": WrenchStamped})
@@ -61,6 +62,7 @@ def test_replay_keeps_the_recorded_timing(tmp_path, rate):
     print(match[0])
 
 
+@pytest.mark.beside_sessions
 def test_loop_starts_over_until_stopped(tmp_path):
     observer = Observer({"/replayed": WrenchStamped})
     try:
@@ -83,6 +85,7 @@ def test_loop_starts_over_until_stopped(tmp_path):
     assert sent[pushes[1]] - sent[pushes[0]] == pytest.approx(one_pass_s, abs=0.02)
 
 
+@pytest.mark.beside_sessions
 def test_replayed_wrench_is_the_users_force_without_the_sensor_offset(tmp_path):
     observer = Observer({"/replayed": WrenchStamped})
     try:

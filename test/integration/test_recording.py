@@ -79,6 +79,7 @@ def test_nothing_is_lost_at_full_load_with_the_bridge_publishing_its_pose_at_1kh
     assert "lost 0" in recorder.log()
 
 
+@pytest.mark.beside_sessions
 @pytest.mark.parametrize("sig", [signal.SIGINT, signal.SIGTERM])
 def test_sigint_and_sigterm_finish_the_file(tmp_path, sig):
     out = tmp_path / "s.mcap"
@@ -94,6 +95,7 @@ def test_sigint_and_sigterm_finish_the_file(tmp_path, sig):
     assert scan.complete and scan.counts["/load/pose"] == published(load)["pose"]
 
 
+@pytest.mark.beside_sessions
 def test_after_sigkill_the_flushed_chunks_stay_readable(tmp_path):
     out = tmp_path / "s.mcap"
     recorder = start_node("recorder", tmp_path, "-p", f"output:={out}",
@@ -113,6 +115,7 @@ def test_after_sigkill_the_flushed_chunks_stay_readable(tmp_path):
     assert len(seqs) > 0 and seqs == list(range(len(seqs)))
 
 
+@pytest.mark.beside_sessions
 def test_a_full_disk_stops_the_recorder_with_a_message_and_a_readable_file(tmp_path):
     with tiny_tmpfs(tmp_path / "disk", "256k") as disk:
         out = disk / "s.mcap"
@@ -131,6 +134,7 @@ def test_a_full_disk_stops_the_recorder_with_a_message_and_a_readable_file(tmp_p
         assert len(seqs) > 100 and seqs == list(range(len(seqs)))
 
 
+@pytest.mark.beside_sessions
 def test_an_unwritable_output_refuses_to_start(tmp_path):
     blocker = tmp_path / "not_a_dir"
     blocker.write_text("")

@@ -195,6 +195,15 @@ def _wait(observer: Observer, running: list[NodeProcess], predicate: Callable[[]
                      f"for {what}; its log ends:\n{node.log()[-3000:]}")
 
 
+def _replay_count(replay: NodeProcess) -> int:
+    """How many messages effort_replay announced it replays ("replaying N messages")."""
+    match = re.search(r"replaying (\d+) messages", replay.log())
+    if match is None:
+        raise NodeExited(f"effort_replay did not announce what it replays; its log ends:\n"
+                         f"{replay.log()[-3000:]}")
+    return int(match[1])
+
+
 def _observe(spec: SessionSpec, log_dir: Path, relay: list[str] | None,
              observer: Observer) -> SessionResult:
     f = spec.push_force_n
@@ -283,6 +292,12 @@ def _observe(spec: SessionSpec, log_dir: Path, relay: list[str] | None,
             running.remove(replay)  # with exit_when_done it ends once it has played
             end_s = max(end_s, observer.get("/franka/user_wrench")[0].stamp_s
                         + spec.duration_s - spec.replay_delay_s)
+            # and at least until this observer has every wrench the replay announced: how
+            # long a loaded machine takes to deliver them is not the session's to cut short
+            total = _replay_count(replay)
+            _wait(observer, running,
+                  lambda: len(observer.get("/franka/user_wrench")) >= total, 90.0,
+                  f"all {total} replayed wrenches at this observer")
         _wait(observer, running, lambda: time.time() > end_s, spec.duration_s + 90.0,
               f"{spec.duration_s} s of the session")
     finally:

@@ -26,6 +26,7 @@ from typing import Any
 import numpy as np
 import rclpy
 from geometry_msgs.msg import WrenchStamped
+from rclpy.duration import Duration
 from rclpy.node import Node
 from rclpy.qos import QoSProfile, ReliabilityPolicy
 from rclpy.serialization import deserialize_message
@@ -44,8 +45,10 @@ from exucobot_bridge.recording.session_reader import (
 )
 
 WRENCH_SCHEMA = "geometry_msgs/msg/WrenchStamped"
-"""Reliable, ~1 s of a 250 Hz recording: a subscriber that falls behind for longer than the
-history loses what it did not acknowledge (the bridge's subscription is as deep)."""
+"""The type the replayed topic must have in the recording."""
+ACK_TIMEOUT_S = 10.0
+"""How long a replay that ends by itself waits for its subscribers to acknowledge the last
+wrenches (the writer's history holds 10 s of them, session_topics.USER_WRENCH_OUTPUT_QOS)."""
 MATCH_SETTLE_S = 0.25
 """After waiting for subscriptions: the publisher sees a match before the subscriber's side has
 matched it, and what is sent in between can be lost."""
@@ -211,6 +214,12 @@ class EffortReplay(Node):
 
     def _check_done(self) -> None:
         if self.exit_when_done and self._started.is_set() and not self._thread.is_alive():
+            # every subscriber has acknowledged what was sent before the writer goes: a reader
+            # that lagged behind would otherwise lose the end of the replay with it
+            if not self.pub.wait_for_all_acked(Duration(seconds=ACK_TIMEOUT_S)):
+                self.get_logger().warning(
+                    f"not every subscriber acknowledged the replay within {ACK_TIMEOUT_S:g} s; "
+                    "exiting anyway")
             self.get_logger().info(self.timing_summary())
             rclpy.try_shutdown()
 

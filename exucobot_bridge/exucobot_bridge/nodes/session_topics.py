@@ -22,8 +22,11 @@ WRENCH_QOS = QoSProfile(depth=250)
 keep-last writer overwrites what a lagging reader has not acknowledged, so its history bounds
 the loss as much as the reader's (with 10, a node starved to a 1.2-core quota lost the untouched
 start of a replayed push and calibrated its deadband on the push itself)."""
-USER_WRENCH_OUTPUT_QOS = QoSProfile(depth=256)
-"""effort_replay's user wrenches: reliable, ~1 s at 250 Hz, every wrench of a push counts."""
+USER_WRENCH_OUTPUT_QOS = QoSProfile(depth=2500)
+"""effort_replay's user wrenches: reliable, 10 s at 250 Hz, every wrench of a push counts: a
+reliable keep-last writer overwrites what a reader has not acknowledged, and with 256 (~1 s)
+a starved observer missed 62 of a push's 695 wrenches (two sessions side by side on 2 cores).
+A replay is a file's worth of small messages; 10 s of them is about 0.3 MB of history."""
 MBS_STATE_LEASE_S = 0.5
 DEFAULT_STATE_RATE_HZ = 60.0
 """mbs_sim's default `state_rate_hz` (SimSessionConfig), for the offered QoS of the table."""
