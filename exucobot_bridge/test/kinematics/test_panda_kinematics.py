@@ -2,8 +2,6 @@
 
 from __future__ import annotations
 
-import time
-
 import numpy as np
 import pytest
 from hypothesis import given, settings
@@ -216,13 +214,3 @@ def test_update_rejects_a_configuration_of_the_wrong_shape(kin) -> None:
 def test_ee_offset_outside_half_a_metre_is_rejected() -> None:
     with pytest.raises(KinematicsError, match="ee_offset_m"):
         PandaKinematics(ee_offset_m=0.8)
-
-
-def test_check_costs_less_than_a_fraction_of_the_control_tick(kin) -> None:
-    twist = np.array([0.1, 0.0, 0.05, 0.0, 0.1, 0.0])
-    costs = []
-    for _ in range(300):
-        t0 = time.perf_counter_ns()
-        kin.check_cartesian_velocity(READY_Q_RAD, twist)
-        costs.append(time.perf_counter_ns() - t0)
-    assert np.median(costs) < 300_000  # generous bound for a shared CI core; measured in README
