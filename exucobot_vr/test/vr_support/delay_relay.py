@@ -9,6 +9,7 @@ delay) and offers mbs_sim's QoS on the output.
 from __future__ import annotations
 
 import collections
+import os
 import sys
 import threading
 import time
@@ -36,30 +37,38 @@ def main() -> None:
             queue.append((time.monotonic() + delay_s, msg))
             ready.notify()
 
+    stop = threading.Event()
+
     def release() -> None:
-        while rclpy.ok():
+        while not stop.is_set():
             with ready:
-                while not queue and rclpy.ok():
+                while not queue and not stop.is_set():
                     ready.wait(0.1)
                 if not queue:
                     continue
                 due, msg = queue[0]
-            wait = due - time.monotonic()
-            if wait > 0:
-                time.sleep(wait)
+            if stop.wait(max(0.0, due - time.monotonic())):
+                return
             with ready:
                 queue.popleft()
             pub.publish(msg)
 
     node.create_subscription(MbsState, in_topic, on_state,
                              QoSProfile(depth=50, reliability=ReliabilityPolicy.BEST_EFFORT))
-    threading.Thread(target=release, daemon=True).start()
+    releaser = threading.Thread(target=release, daemon=True)
+    releaser.start()
     try:
         rclpy.spin(node)
     except (KeyboardInterrupt, rclpy.executors.ExternalShutdownException):
         pass
     finally:
+        stop.set()  # no publish races the shutdown
+        releaser.join(2.0)
         rclpy.try_shutdown()
+    # rclpy's interpreter exit can hang after a run like this (the two-machine run once waited
+    # 60 s for one of its processes to end); nothing is left to flush
+    sys.stdout.flush()
+    os._exit(0)
 
 
 if __name__ == "__main__":

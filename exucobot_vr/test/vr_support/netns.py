@@ -10,6 +10,7 @@ from __future__ import annotations
 import contextlib
 import os
 import shutil
+import signal
 import subprocess
 import sys
 from collections.abc import Iterator
@@ -23,6 +24,9 @@ from exucobot_bridge.harness.processes import stop_process
 BIN = Path(sys.prefix) / "bin"
 DDS_VARIABLES = ("FASTRTPS_DEFAULT_PROFILES_FILE", "EXUCOBOT_DDS_INTERFACES")
 """Not inherited into a namespace: each process there chooses its transport from `ros_env`."""
+STOP_TIMEOUT_S = 15.0
+"""How long a process in a namespace has to end after SIGINT before it is killed (the nodes
+take well under 1 s; 60 s before, which one hanging process added to the run)."""
 
 
 @dataclass(frozen=True)
@@ -138,5 +142,8 @@ def netns_process(pair: NetnsPair, ns: str, argv: list[str], env: dict[str, str]
     try:
         yield popen
     finally:
-        stop_process(popen, timeout_s=60.0)
+        code = stop_process(popen, timeout_s=STOP_TIMEOUT_S)
+        if code == -signal.SIGKILL:  # said, so that a hang is seen rather than only slow
+            print(f"{log_path.stem} did not end within {STOP_TIMEOUT_S:g} s of SIGINT: killed",
+                  flush=True)
         log.close()

@@ -6,6 +6,7 @@
 from __future__ import annotations
 
 import json
+import os
 import sys
 import time
 
@@ -37,6 +38,10 @@ def main() -> None:
         with open(sys.argv[1], "w") as f:
             json.dump(rows, f)
         rclpy.try_shutdown()
+    # rclpy's interpreter exit can hang after a run like this (the two-machine run once waited
+    # 60 s for one of its processes to end); the JSON is written and closed
+    sys.stdout.flush()
+    os._exit(0)
 
 
 if __name__ == "__main__":
