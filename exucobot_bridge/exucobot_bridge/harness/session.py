@@ -199,8 +199,8 @@ def _replay_count(replay: NodeProcess) -> int:
     """How many messages effort_replay announced it replays ("replaying N messages")."""
     match = re.search(r"replaying (\d+) messages", replay.log())
     if match is None:
-        raise NodeExited(f"effort_replay did not announce what it replays; its log ends:\n"
-                         f"{replay.log()[-3000:]}")
+        raise RuntimeError(f"effort_replay did not announce what it replays; its log ends:\n"
+                           f"{replay.log()[-3000:]}")
     return int(match[1])
 
 
