@@ -18,7 +18,9 @@ import subprocess
 import numpy as np
 import pytest
 import yaml
+from geometry_msgs.msg import PoseStamped, TwistStamped, WrenchStamped
 from rclpy.serialization import deserialize_message
+from sensor_msgs.msg import JointState
 from support.foxglove import foxglove_counts
 
 from exucobot_bridge.analysis.tracking import tracking
@@ -105,6 +107,22 @@ def test_measured_end_effector_moves_along_the_reference(pushed_loop) -> None:
     first = d[moved[0]]
     assert first[0] > 0.0 and abs(first[0]) > 2.0 * max(abs(first[1]), abs(first[2])), (
         f"first excursion {np.round(first * 1e3, 2)} mm is not along +x")
+
+
+def test_state_topics_send_each_loop_tick_once_and_in_order(recorded_session) -> None:
+    """The bridge's state topics come from timers topped up from the loop's tick history
+    (loop/tick_history.py): whatever the timers' lateness, each message is a tick of its own,
+    stamped by the loop, none twice, none backwards (as recorded, in arrival order)."""
+    types = {"/franka/ee_pose": PoseStamped, "/franka/joint_states": JointState,
+             "/franka/external_wrench": WrenchStamped, "/franka/commanded_twist": TwistStamped}
+    stamps: dict[str, list[int]] = {topic: [] for topic in types}
+    for m in iter_recording(recorded_session):
+        if m.topic in types:
+            stamp = deserialize_message(m.data, types[m.topic]).header.stamp
+            stamps[m.topic].append(stamp.sec * 1_000_000_000 + stamp.nanosec)
+    for topic, values in stamps.items():
+        assert len(values) > 10, (topic, len(values))
+        assert np.all(np.diff(values) > 0), (topic, int(np.diff(values).min()))
 
 
 def test_loop_runs_without_robot_error(pushed_loop) -> None:

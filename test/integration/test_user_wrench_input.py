@@ -117,7 +117,7 @@ def test_a_stamped_wrench_is_never_felt_before_its_delay_an_unstamped_one_is_fel
 def test_a_bridge_node_without_cpu_for_300_ms_leaves_no_gap_in_the_published_wrench(tmp_path):
     """SIGSTOP stops the node's process for 300 ms while its 1 kHz loop (a process of its own)
     goes on: the wrenches of that time come out after SIGCONT, one per period, stamped when the
-    loop measured them (loop/wrench_history.py). Before, the topic had a 300 ms hole: a push
+    loop measured them (loop/tick_history.py). Before, the topic had a 300 ms hole: a push
     in it never reached mbs_sim or the recording (then none is stamped inside the stop). Bound:
     5 of the 65 periods inside it, a contract, not a rate: the loop itself loses ticks on a
     loaded machine (a 139 ms hole of the loop's own was seen with a test suite running beside;

@@ -43,8 +43,8 @@ def write_mcap(run: SystemRun, path: Path) -> int:
     for topic, record, last_error in run.bridge_published:
         snap = LoopSnapshot(0, record, L.state_fields(record))
         msg: PoseStamped | WrenchStamped | StreamerStatus = (
-            conv.pose_msg(snap, FRAME) if topic == "/franka/ee_pose" else
-            conv.wrench_msg(snap, FRAME) if topic == "/franka/external_wrench" else
+            conv.pose_msg(snap.fields, FRAME) if topic == "/franka/ee_pose" else
+            conv.wrench_msg(snap.fields, FRAME) if topic == "/franka/external_wrench" else
             conv.status_msg(snap, {"last_error": last_error}, FRAME))
         rows.append((int(snap.fields["wall_time_ns"]), topic, msg))
     rows.sort(key=lambda row: row[0])

@@ -39,8 +39,8 @@ from exucobot_bridge.loop import loop_layout as L
 from exucobot_bridge.loop.control_loop import ControlLoop
 from exucobot_bridge.loop.loop_layout import LoopChannels, regions
 from exucobot_bridge.loop.reference_intake import ReferenceIntake
+from exucobot_bridge.loop.tick_history import TickBacklog
 from exucobot_bridge.loop.user_wrench_intake import UserWrenchIntake
-from exucobot_bridge.loop.wrench_history import StampedWrench, WrenchGapFill
 from exucobot_bridge.model import InteractiveModel
 from exucobot_bridge.robot.backend import CONTROL_PERIOD_NS, RobotBackend
 from exucobot_bridge.robot.mock_panda import MockPanda
@@ -228,7 +228,8 @@ def run(scenario: Scenario, keep_messages: bool = False,
                "status": round(1e9 / sc.status_rate_hz)}
     next_sim_tick_ns = 0  # on the simulation PC's clock, since the start
     next_pub = {"pose": 0, "wrench": 0, "status": 0}
-    wrench_fill = WrenchGapFill(periods["wrench"])
+    ticks = TickBacklog(L.TICK_WORDS, L.S_WALL_TIME_NS)
+    wrench_fill = ticks.fill(periods["wrench"])
     stalls = [(round(s.start_s * 1e9), round((s.start_s + s.duration_s) * 1e9))
               for s in sc.sim_stalls]
 
@@ -296,10 +297,10 @@ def run(scenario: Scenario, keep_messages: bool = False,
                     links["pose"].send(now_ns, (FRAME,
                                                 record[L.S_POS:L.S_POS + 3].copy()))
                 elif name == "wrench":  # the node's gap fill (one wrench when on time)
-                    latest = StampedWrench(int(ints[L.S_WALL_TIME_NS]),
-                                           record[L.S_WRENCH:L.S_WRENCH + 6].copy())
-                    for wrench in wrench_fill.take(channels.wrench_history.drain(), latest):
-                        links["wrench"].send(now_ns, (FRAME, wrench.wrench_base))
+                    ticks.add(channels.tick_history.drain())
+                    for words in wrench_fill.take(record[:L.TICK_WORDS].copy()):
+                        links["wrench"].send(now_ns, (FRAME,
+                                                      words[L.S_WRENCH:L.S_WRENCH + 6].copy()))
                 else:
                     links["status"].send(now_ns, (L.ROBOT_MODES[int(ints[L.S_MODE])],
                                                   channels.read_text()["last_error"]))

@@ -478,14 +478,14 @@ class ControlLoop:
             wrench = wrench - self._injected_wrench
         self._inertia_out = self._inertia.update(st.time_ns, st.position_base_m, wrench)
         rec[L.S_WRENCH:L.S_WRENCH + 6] = self._inertia_out
-        # every tick's wrench for the node's gap fill (loop/wrench_history.py); a full ring
-        # (no node draining it, or one starved > 2 s) refuses the record, counted
-        self.ch.wrench_history.push(int(ints[L.S_WALL_TIME_NS]), self._inertia_out)
         if out is not None:
             rec[L.S_TWIST:L.S_TWIST + 6] = out.twist_base
             rec[L.S_REF_POS:L.S_REF_POS + 3] = out.position_base_m
         else:
             rec[L.S_TWIST:L.S_TWIST + 6] = 0.0
+        # every tick's leading words for the node's publishers (loop/tick_history.py); a full
+        # ring (no node draining it, or one starved > 2 s) refuses the record, counted
+        self.ch.tick_history.push(rec[:L.TICK_WORDS])
         ints[L.S_STATE] = L.STATE_NAMES.index(self.streamer.state.name)
         ints[L.S_FILL], ints[L.S_TARGET] = stats.fill, stats.target_fill
         ints[L.S_UNDERRUNS], ints[L.S_LATE] = stats.underruns, stats.late

@@ -2,7 +2,8 @@
 
 One `LoopChannels` object maps a single shared-memory block into the regions both sides use:
 the reference SampleRing (node → loop), the UserWrenchRing (node → loop), the
-WrenchHistoryRing (loop → node: every tick's wrench, for gap-free publication), the command slot
+TickHistoryRing (loop → node: every tick's leading state words, for publication at the configured
+rates without gaps; loop/tick_history.py), the command slot
 (node → loop), the state slot (loop → node, rewritten every tick), the text slot and the
 loop-period histogram (loop → node, counters).
 """
@@ -14,8 +15,8 @@ from typing import cast
 
 import numpy as np
 
+from exucobot_bridge.loop.tick_history import TickHistoryRing
 from exucobot_bridge.loop.user_wrench_playout import UserWrenchRing
-from exucobot_bridge.loop.wrench_history import WrenchHistoryRing
 from exucobot_bridge.shared_memory.seqlock_slot import SeqlockSlot
 from exucobot_bridge.trajectory.sample_ring import SampleRing
 from exucobot_bridge.trajectory.streamer_config import StreamerState
@@ -52,6 +53,14 @@ from this dtype (a float64 view and an int64 view of the words: a structured fie
 several times an index write, at 1 kHz)."""
 STATE_WORDS = STATE_DTYPE.itemsize // 8
 GAP_S = 0.020
+TICK_FIELDS = ("tick", "robot_time_ns", "wall_time_ns", "q_rad", "dq_rad_s", "position_base_m",
+               "orientation_base_xyzw", "wrench_base", "twist_base")
+"""The leading fields of the state record that the loop also keeps for every tick
+(TickHistoryRing): what the node's state topics publish."""
+TICK_DTYPE = np.dtype([(n, STATE_DTYPE.fields[n][0]) for n in TICK_FIELDS])  # type: ignore[index]
+"""A tick record: the first TICK_WORDS words of a state record, by the same names (packed:
+the same offsets as there, since TICK_FIELDS lead the state record; test_loop_layout)."""
+TICK_WORDS = TICK_DTYPE.itemsize // 8
 
 
 def _word(name: str) -> int:
@@ -85,6 +94,15 @@ def state_fields(words: np.ndarray) -> np.void:
         raise ValueError(f"a state record is {STATE_WORDS} float64 words, got "
                          f"{words.dtype} {words.shape}")
     return cast("np.void", words.view(STATE_DTYPE)[0])
+
+
+def tick_fields(words: np.ndarray) -> np.void:
+    """A tick record (TICK_WORDS float64 words, or a whole state record's leading words) by
+    name, like `state_fields`."""
+    if words.dtype != np.float64 or words.shape[-1:] != (TICK_WORDS,) or words.ndim != 1:
+        raise ValueError(f"a tick record is {TICK_WORDS} float64 words, got "
+                         f"{words.dtype} {words.shape}")
+    return cast("np.void", np.ascontiguousarray(words).view(TICK_DTYPE)[0])
 
 
 # --- command slot (node -> loop) --------------------------------------------------------------
@@ -121,7 +139,7 @@ def mode_code(mode: str) -> int:
 class Regions:
     ring: int
     user_wrench: int
-    wrench_history: int
+    tick_history: int
     command: int
     state: int
     text: int
@@ -135,12 +153,12 @@ def regions() -> Regions:
 
     ring = 0
     user_wrench = ring + up(SampleRing.nbytes(RING_CAPACITY))
-    wrench_history = user_wrench + up(UserWrenchRing.nbytes())
-    command = wrench_history + up(WrenchHistoryRing.nbytes())
+    tick_history = user_wrench + up(UserWrenchRing.nbytes())
+    command = tick_history + up(TickHistoryRing.nbytes_for(TICK_WORDS))
     state = command + up(SeqlockSlot.nbytes(COMMAND_WORDS))
     text = state + up(SeqlockSlot.nbytes(STATE_WORDS))
     hist = text + up(SeqlockSlot.nbytes(TEXT_BYTES * len(TEXT_FIELDS) // 8))
-    return Regions(ring, user_wrench, wrench_history, command, state, text, hist,
+    return Regions(ring, user_wrench, tick_history, command, state, text, hist,
                    hist + 8 * HIST_BINS)
 
 
@@ -152,13 +170,13 @@ class LoopChannels:
         if len(buffer) < r.total:
             raise ValueError(f"loop shared memory has {len(buffer)} bytes, needs {r.total}")
         self._slices = [buffer[a:b] for a, b in (
-            (r.ring, r.user_wrench), (r.user_wrench, r.wrench_history),
-            (r.wrench_history, r.command), (r.command, r.state),
+            (r.ring, r.user_wrench), (r.user_wrench, r.tick_history),
+            (r.tick_history, r.command), (r.command, r.state),
             (r.state, r.text), (r.text, r.hist), (r.hist, r.total))]
-        ring, user_wrench, wrench_history, command, state, text, hist = self._slices
+        ring, user_wrench, tick_history, command, state, text, hist = self._slices
         self.ring = SampleRing(ring, RING_CAPACITY)
         self.user_wrench = UserWrenchRing(user_wrench)
-        self.wrench_history = WrenchHistoryRing(wrench_history)
+        self.tick_history = TickHistoryRing(tick_history, TICK_WORDS)
         self.command = SeqlockSlot(command, COMMAND_WORDS)
         self.state = SeqlockSlot(state, STATE_WORDS)
         self.text = SeqlockSlot(text, TEXT_BYTES * len(TEXT_FIELDS) // 8)
@@ -169,7 +187,7 @@ class LoopChannels:
         memory can be unmapped; the channels are unusable afterwards. (NumPy arrays keep no
         export of the buffer: an array taken from these channels must not be used after the
         segment is closed.)"""
-        for name in ("ring", "user_wrench", "wrench_history", "command", "state", "text",
+        for name in ("ring", "user_wrench", "tick_history", "command", "state", "text",
                      "period_histogram"):
             self.__dict__.pop(name, None)
         for view in self._slices:

@@ -221,10 +221,10 @@ class LoopProcess:
         loop to apply `user_wrench_delay_s` later; False if the ring was full (counted)."""
         return self.channels.user_wrench.push(sent_wall_ns, wrench_base)
 
-    def drain_wrench_history(self) -> list[tuple[int, np.ndarray]]:
-        """Every tick's (wall ns, wrench) the loop kept since the last call, oldest first
-        (loop/wrench_history.py)."""
-        return self.channels.wrench_history.drain()
+    def drain_tick_history(self) -> np.ndarray:
+        """Every tick record (loop_layout.TICK_WORDS words) the loop kept since the last call,
+        oldest first (loop/tick_history.py)."""
+        return self.channels.tick_history.drain()
 
     def request_recover(self) -> None:
         self._command[L.C_RECOVER] += 1

@@ -15,18 +15,41 @@ import numpy as np
 
 from exucobot_bridge.errors import ConfigError
 from exucobot_bridge.loop.user_wrench_intake import UserWrenchArrivals
-from exucobot_bridge.loop.wrench_history import (
-    RECORD_WORDS,
-    STAMP_WORD,
-    WRENCH_WORDS,
-    StampedWrenchRing,
-)
 from exucobot_bridge.shared_memory.spsc_ring import SpscRing
 
 __all__ = ["CAPACITY", "UserWrenchArrivals", "UserWrenchPlayout", "UserWrenchRing"]
 # UserWrenchArrivals moved to user_wrench_intake.py (the node side); importable here too
 
 CAPACITY = 256  # ~1 s of wrenches at 250 Hz
+RECORD_DTYPE = np.dtype([("stamp_ns", np.int64),  # wall clock: the send time
+                         ("wrench_base", np.float64, (6,)),  # force N, torque N·m
+                         ("spare", np.float64)])  # unused: 8 words, one 64-byte cache line
+"""One record of the ring, 8-byte words (the SpscRing's float64 and int64 views of them)."""
+RECORD_WORDS = RECORD_DTYPE.itemsize // 8
+STAMP_WORD = int(RECORD_DTYPE.fields["stamp_ns"][1]) // 8  # type: ignore[index]
+WRENCH_WORDS = slice(int(RECORD_DTYPE.fields["wrench_base"][1]) // 8,  # type: ignore[index]
+                     int(RECORD_DTYPE.fields["wrench_base"][1]) // 8 + 6)  # type: ignore[index]
+
+
+class StampedWrenchRing(SpscRing):
+    """SPSC ring of (wall-clock ns, wrench in the base frame)."""
+
+    def __init__(self, buffer: memoryview | bytearray, capacity: int, name: str) -> None:
+        super().__init__(buffer, capacity, RECORD_WORDS, name)
+
+    @classmethod
+    def nbytes(cls, capacity: int, record_words: int = RECORD_WORDS) -> int:
+        return SpscRing.nbytes(capacity, record_words)
+
+    def push(self, stamp_ns: int, wrench_base: np.ndarray) -> bool:
+        """Producer side: append; False (and counted) if the ring is full."""
+        slot = self.reserve()
+        if slot < 0:
+            return False
+        self.records[slot, WRENCH_WORDS] = wrench_base
+        self.record_ints[slot, STAMP_WORD] = stamp_ns
+        self.commit()
+        return True
 
 
 class UserWrenchRing(StampedWrenchRing):

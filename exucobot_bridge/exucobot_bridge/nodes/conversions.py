@@ -11,7 +11,6 @@ from std_msgs.msg import Header
 from exucobot_bridge.loop import loop_layout as L
 from exucobot_bridge.loop.loop_process import LoopSnapshot
 from exucobot_bridge.loop.status_report import LoopPeriodWindow
-from exucobot_bridge.loop.wrench_history import StampedWrench
 from exucobot_bridge.model.model_state import SystemStateArrays
 from exucobot_bridge.trajectory.reference_sample import ReferenceSample
 from exucobot_interfaces.msg import MbsState, StreamerStatus
@@ -88,49 +87,44 @@ def wrench_from_msg(msg: WrenchStamped) -> np.ndarray:
     return np.array([f.x, f.y, f.z, t.x, t.y, t.z])
 
 
-def pose_msg(snap: LoopSnapshot, frame_id: str) -> PoseStamped:
+def pose_msg(tick: np.void, frame_id: str) -> PoseStamped:
+    """`tick`: a loop tick by name (`loop_layout.tick_fields`, or a state record's fields)."""
     msg = PoseStamped()
-    _stamp(msg.header, snap, frame_id)
-    p, q = snap.fields["position_base_m"], snap.fields["orientation_base_xyzw"]
+    _stamp(msg.header, tick, frame_id)
+    p, q = tick["position_base_m"], tick["orientation_base_xyzw"]
     msg.pose.position.x, msg.pose.position.y, msg.pose.position.z = map(float, p)
     o = msg.pose.orientation
     o.x, o.y, o.z, o.w = map(float, q)
     return msg
 
 
-def joint_state_msg(snap: LoopSnapshot) -> JointState:
+def joint_state_msg(tick: np.void) -> JointState:
     msg = JointState()
-    _stamp(msg.header, snap)
+    _stamp(msg.header, tick)
     msg.name = list(PANDA_JOINTS)
-    msg.position = snap.fields["q_rad"].tolist()
-    msg.velocity = snap.fields["dq_rad_s"].tolist()
+    msg.position = tick["q_rad"].tolist()
+    msg.velocity = tick["dq_rad_s"].tolist()
     return msg
 
 
-def _stamp(header: Header, snap: LoopSnapshot, frame_id: str = "") -> None:
+def _stamp(header: Header, tick: np.void, frame_id: str = "") -> None:
     """Stamp with the control loop's wall clock at that tick."""
-    header.stamp = time_msg(int(snap.fields["wall_time_ns"]))
+    header.stamp = time_msg(int(tick["wall_time_ns"]))
     header.frame_id = frame_id
 
 
-def wrench_msg(snap: LoopSnapshot, frame_id: str) -> WrenchStamped:
-    f = snap.fields
-    return stamped_wrench_msg(StampedWrench(int(f["wall_time_ns"]), f["wrench_base"]), frame_id)
-
-
-def stamped_wrench_msg(wrench: StampedWrench, frame_id: str) -> WrenchStamped:
+def wrench_msg(tick: np.void, frame_id: str) -> WrenchStamped:
     msg = WrenchStamped()
-    msg.header.stamp = time_msg(wrench.stamp_ns)
-    msg.header.frame_id = frame_id
-    w = wrench.wrench_base
+    _stamp(msg.header, tick, frame_id)
+    w = tick["wrench_base"]
     msg.wrench.force, msg.wrench.torque = _v3(w[:3]), _v3(w[3:])
     return msg
 
 
-def twist_msg(snap: LoopSnapshot, frame_id: str) -> TwistStamped:
+def twist_msg(tick: np.void, frame_id: str) -> TwistStamped:
     msg = TwistStamped()
-    _stamp(msg.header, snap, frame_id)
-    t = snap.fields["twist_base"]
+    _stamp(msg.header, tick, frame_id)
+    t = tick["twist_base"]
     msg.twist.linear, msg.twist.angular = _v3(t[:3]), _v3(t[3:])
     return msg
 

@@ -14,6 +14,7 @@ from collections.abc import Callable
 from dataclasses import replace
 from typing import Any
 
+import numpy as np
 from geometry_msgs.msg import PoseStamped, TwistStamped, WrenchStamped
 from rclpy.node import Node
 from rclpy.qos import QoSProfile
@@ -23,15 +24,16 @@ from std_srvs.srv import Trigger
 
 from exucobot_bridge.effort.inertia_compensation import InertiaCompensationConfig
 from exucobot_bridge.errors import ConfigError
+from exucobot_bridge.loop import loop_layout as L
 from exucobot_bridge.loop.loop_config import BACKEND_LIMITS, LoopConfig, ScriptedPush
-from exucobot_bridge.loop.loop_process import LoopProcess
+from exucobot_bridge.loop.loop_process import LoopProcess, LoopSnapshot
 from exucobot_bridge.loop.reference_intake import ReferenceIntake
 from exucobot_bridge.loop.rejection_report import RejectionReport
 from exucobot_bridge.loop.status_report import LoopPeriodWindows
+from exucobot_bridge.loop.tick_history import TickBacklog
 from exucobot_bridge.loop.tracking_episode_report import EpisodeTotals, TrackingEpisodeReport
 from exucobot_bridge.loop.user_wrench_intake import UserWrenchIntake
 from exucobot_bridge.loop.user_wrench_playout import CAPACITY as USER_WRENCH_RING_CAPACITY
-from exucobot_bridge.loop.wrench_history import StampedWrench, WrenchGapFill
 from exucobot_bridge.nodes import conversions as conv
 from exucobot_bridge.nodes.node_main import run_node
 from exucobot_bridge.nodes.params import declare_config
@@ -47,6 +49,10 @@ USER_WRENCH_QOS = QoSProfile(depth=USER_WRENCH_RING_CAPACITY)
 """Reliable, as deep as the ring into the loop (~1 s at 250 Hz): every wrench of a push counts,
 also when this node falls behind for a while (a history of 10 lost wrenches of a replayed push
 on a starved machine)."""
+
+
+FILLED_WHAT = {"/franka/ee_pose": "poses", "/franka/joint_states": "joint states",
+               "/franka/external_wrench": "wrenches", "/franka/commanded_twist": "twists"}
 
 
 class FrankaBridge(Node):
@@ -104,7 +110,6 @@ class FrankaBridge(Node):
 
     def _connect(self, rates: dict[str, float]) -> None:
         """Publishers, subscriptions, the recover service and the output timers."""
-        self._last_version = -1
         self._last_errors = 0
         self._references = ReferenceIntake(self.frame_id)
         self._user_wrenches = UserWrenchIntake.from_config(self.config)
@@ -115,7 +120,13 @@ class FrankaBridge(Node):
         self._joint_pub = self.create_publisher(JointState, "/franka/joint_states", STATE_QOS)
         self._wrench_pub = self.create_publisher(WrenchStamped, "/franka/external_wrench",
                                                  WRENCH_QOS)
-        self._wrench_fill = WrenchGapFill(round(1e9 / rates["wrench_rate_hz"]))
+        # each state topic one tick per period at its rate, late timers and a starved node
+        # made up from the loop's tick history (loop/tick_history.py)
+        self._ticks = TickBacklog(L.TICK_WORDS, L.S_WALL_TIME_NS)
+        self._fills = {topic: self._ticks.fill(round(1e9 / rates[rate])) for topic, rate in (
+            ("/franka/ee_pose", "pose_rate_hz"), ("/franka/joint_states", "joint_state_rate_hz"),
+            ("/franka/external_wrench", "wrench_rate_hz"),
+            ("/franka/commanded_twist", "twist_rate_hz"))}
         self._twist_pub = self.create_publisher(TwistStamped, "/franka/commanded_twist",
                                                 STATE_QOS)
         self._status_pub = self.create_publisher(StreamerStatus, "/franka/status", STATE_QOS)
@@ -208,29 +219,34 @@ class FrankaBridge(Node):
                                     "the robot (restart franka_bridge)",
                                     throttle_duration_sec=1.0)
             return
-        snap = self.loop.snapshot()
-        if snap.version == self._last_version:
-            return
-        self._last_version = snap.version
-        self._pose_pub.publish(conv.pose_msg(snap, self.frame_id))
+        ticks, snap = self._new_ticks("/franka/ee_pose")
+        for tick in ticks:
+            self._pose_pub.publish(conv.pose_msg(tick, self.frame_id))
         errors = int(snap.fields["errors"])
         if errors != self._last_errors:
             self._last_errors = errors
             self.get_logger().error(f"robot error: {self.loop.text()['last_error']} — motion "
                                     "stopped; call /franka/recover")
 
+    def _new_ticks(self, topic: str) -> tuple[list[np.void], LoopSnapshot]:
+        """The ticks `topic` publishes now, by name (`PeriodFill`: the latest state, after any
+        the publisher missed), and the loop's latest state."""
+        self._ticks.add(self.loop.drain_tick_history())  # before the snapshot: none newer
+        snap = self.loop.snapshot()
+        return ([L.tick_fields(words) for words in
+                 self._fills[topic].take(snap.record[:L.TICK_WORDS])], snap)
+
     def _publish_joint_state(self) -> None:
-        self._joint_pub.publish(conv.joint_state_msg(self.loop.snapshot()))
+        for tick in self._new_ticks("/franka/joint_states")[0]:
+            self._joint_pub.publish(conv.joint_state_msg(tick))
 
     def _publish_wrench(self) -> None:
-        history = self.loop.drain_wrench_history()  # before the snapshot: none newer than it
-        snap = self.loop.snapshot()
-        latest = StampedWrench(int(snap.fields["wall_time_ns"]), snap.fields["wrench_base"])
-        for wrench in self._wrench_fill.take(history, latest):
-            self._wrench_pub.publish(conv.stamped_wrench_msg(wrench, self.frame_id))
+        for tick in self._new_ticks("/franka/external_wrench")[0]:
+            self._wrench_pub.publish(conv.wrench_msg(tick, self.frame_id))
 
     def _publish_twist(self) -> None:
-        self._twist_pub.publish(conv.twist_msg(self.loop.snapshot(), self.frame_id))
+        for tick in self._new_ticks("/franka/commanded_twist")[0]:
+            self._twist_pub.publish(conv.twist_msg(tick, self.frame_id))
 
     def _publish_status(self) -> None:
         snap, text = self.loop.snapshot(), self.loop.text()
@@ -258,10 +274,11 @@ class FrankaBridge(Node):
             arrivals = self._user_wrenches.arrivals
             if arrivals.received:
                 self.get_logger().info(arrivals.summary())
-            if self._wrench_fill.filled:
-                self.get_logger().info(
-                    f"external wrench: {self._wrench_fill.filled} wrenches published from the "
-                    "loop's history for times this node had no CPU")
+            for topic, fill in self._fills.items():
+                if fill.filled:
+                    self.get_logger().info(
+                        f"{topic}: {fill.filled} {FILLED_WHAT[topic]} published from the loop's "
+                        "history for times this node's timer was late or it had no CPU")
         finally:
             self._close_loop()
 

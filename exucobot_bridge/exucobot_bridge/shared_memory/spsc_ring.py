@@ -84,3 +84,12 @@ class SpscRing:
     def release(self) -> None:
         """Remove the oldest record, after it was read."""
         self._index[_TAIL] = int(self._index[_TAIL]) + 1
+
+    def take_all(self) -> np.ndarray:
+        """Remove every record, oldest first, returned as an (n, record_words) copy (one read
+        of `head`, then the records, then one store of `tail`)."""
+        tail = int(self._index[_TAIL])
+        head = int(self._index[_HEAD])
+        out = self.records[(tail + np.arange(head - tail)) % self.capacity]
+        self._index[_TAIL] = head
+        return out

@@ -1,6 +1,6 @@
 """The loop's shared-memory records, one NumPy structured dtype each (the state and command
-slots, the reference-sample and stamped-wrench rings): word indices derived from the dtype on
-the 1 kHz path, names elsewhere; both must agree on every field."""
+slots, the reference-sample, user-wrench and tick-history rings): word indices derived from the
+dtype on the 1 kHz path, names elsewhere; both must agree on every field."""
 
 from __future__ import annotations
 
@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 from exucobot_bridge.loop import loop_layout as L
-from exucobot_bridge.loop import wrench_history
+from exucobot_bridge.loop import user_wrench_playout
 from exucobot_bridge.loop.control_loop import ControlLoop
 from exucobot_bridge.loop.loop_config import LoopConfig
 from exucobot_bridge.loop.loop_layout import LoopChannels
@@ -19,8 +19,9 @@ from exucobot_bridge.trajectory import sample_ring
 @pytest.mark.parametrize(("dtype", "words"), [
     (L.STATE_DTYPE, L.STATE_WORDS), (L.COMMAND_DTYPE, L.COMMAND_WORDS),
     (sample_ring.RECORD_DTYPE, sample_ring.RECORD_WORDS),
-    (wrench_history.RECORD_DTYPE, wrench_history.RECORD_WORDS)],
-    ids=["state", "command", "reference sample", "stamped wrench"])
+    (user_wrench_playout.RECORD_DTYPE, user_wrench_playout.RECORD_WORDS),
+    (L.TICK_DTYPE, L.TICK_WORDS)],
+    ids=["state", "command", "reference sample", "user wrench", "tick"])
 def test_the_fields_tile_the_words_one_after_another(dtype: np.dtype, words: int) -> None:
     offset = 0
     for name in dtype.names or ():
@@ -57,6 +58,31 @@ def test_what_the_loop_writes_by_word_the_node_reads_by_name() -> None:
         assert (L.STATE_DTYPE.fields[name][1] // 8 in L.INT_WORDS) == (kind == "i"), name
 
 
+def test_a_tick_record_is_the_leading_words_of_the_state_record_by_the_same_names() -> None:
+    assert L.TICK_DTYPE.names == L.TICK_FIELDS == L.STATE_DTYPE.names[:len(L.TICK_FIELDS)]
+    for name in L.TICK_FIELDS:
+        assert L.TICK_DTYPE.fields[name] == L.STATE_DTYPE.fields[name], name
+
+
+def test_the_loop_keeps_every_tick_as_the_state_slot_showed_it() -> None:
+    config = LoopConfig(backend="mock", realtime=False)
+    channels = LoopChannels(memoryview(bytearray(L.regions().total)))
+    loop = ControlLoop(config, MockPanda(config.mock), channels)
+    words = np.zeros(L.STATE_WORDS)
+    channels.tick_history.drain()  # the state written at construction (tick 0)
+    shown = []
+    for _ in range(30):
+        loop.tick()
+        channels.state.read_into(words)
+        shown.append(words[:L.TICK_WORDS].copy())
+    kept = channels.tick_history.drain()
+    np.testing.assert_array_equal(kept, np.array(shown))  # bit for bit, ints included
+    assert [int(L.tick_fields(row)["tick"]) for row in kept] == list(range(1, 31))
+    assert len(channels.tick_history) == 0
+
+
 def test_a_record_of_another_size_is_refused_by_name() -> None:
     with pytest.raises(ValueError, match=r"a state record is 69 float64 words"):
         L.state_fields(np.zeros(L.STATE_WORDS - 1))
+    with pytest.raises(ValueError, match=r"a tick record is 36 float64 words"):
+        L.tick_fields(np.zeros(L.TICK_WORDS + 1))
