@@ -46,6 +46,12 @@ def _duration_ns(d: Any) -> int | None:
     return None if ns <= 0 or ns >= 9223372036854775807 else ns
 
 
+BATCH_PERIOD_S = 0.01
+"""Messages are taken in batches at most this often, s: a message that wakes the executor
+starts a pass that takes every message each subscription holds (with its info), and the pass
+then leaves DDS the rest of the period to queue the next ones (each reader keeps queue_depth).
+The single-threaded executor costs a few hundred microseconds of Python per pass: one pass per
+message took half a core at the bridge's 1 kHz pose (CHANGELOG)."""
 DRAIN_QUIET_S = 0.2
 """On a stop, messages are taken until none came for this long, s ..."""
 DRAIN_MAX_S = 5.0
@@ -112,6 +118,8 @@ class Recorder(Node):
         self._subscribed: set[str] = set()
         self._skipped: set[str] = set()
         self._raw_subscriptions: dict[str, Any] = {}
+        self._handlers: dict[str, Any] = {}
+        self._draining = False
         self._awaiting_channel: dict[str, SessionTopic] = {}
         """Session topics subscribed before a publisher showed up: no channel written yet."""
         self._thread = threading.Thread(target=self._write_loop, name="mcap-writer")
@@ -248,10 +256,11 @@ class Recorder(Node):
                                f"{'reliable' if reliable else 'best effort'}")
 
     def _on_message(self, topic: str) -> Any:
+        """The subscription callback of `topic`: its message, then a batch pass."""
         queue = self._queue
         received = self.received
 
-        def on_message(data: bytes, info: dict[str, int]) -> None:
+        def record(data: bytes, info: dict[str, int]) -> None:
             if not self._accepting:
                 return
             if topic in self._awaiting_channel:  # before the next look at the graph
@@ -261,7 +270,28 @@ class Recorder(Node):
             received[topic] += 1
             queue.append(("msg", topic, int(info.get("received_timestamp") or time.time_ns()),
                           int(info.get("source_timestamp") or 0), data))
+
+        def on_message(data: bytes, info: dict[str, int]) -> None:
+            started = time.monotonic()
+            record(data, info)
+            self._take_batch()
+            rest = BATCH_PERIOD_S - (time.monotonic() - started)
+            if rest > 0.0 and not self._draining:
+                time.sleep(rest)  # DDS queues meanwhile: the next pass takes them together
+
+        self._handlers[topic] = record
         return on_message
+
+    def _take_batch(self) -> None:
+        """Every message the subscriptions hold now, oldest first per topic (BATCH_PERIOD_S)."""
+        for topic, sub in list(self._raw_subscriptions.items()):
+            record = self._handlers[topic]
+            with sub.handle:
+                for _ in range(self.queue_depth):
+                    taken = sub.handle.take_message(sub.msg_type, sub.raw)
+                    if taken is None:
+                        break
+                    record(*taken)
 
     # ------------------------------------------------------------------------------ writing
     def _write_loop(self) -> None:
@@ -317,6 +347,7 @@ class Recorder(Node):
         kind = (self.get_parameter(EXECUTOR_PARAMETER).value
                 if self.has_parameter(EXECUTOR_PARAMETER) else MESSAGE_INFO_EXECUTORS[0])
         executor = make_executor(str(kind))  # the kind the node spun
+        self._draining = True
         try:
             executor.add_node(self)
             started = last = time.monotonic()
