@@ -214,12 +214,13 @@ def table_rows(kind: str, mine: list[dict[str, Any]], n_failed: int,
         return [*rows, [f"{kind}: every session failed", "failed", ""]]
     note = f" ({n_failed} of {n_failed + len(mine)} sessions failed)" if n_failed else ""
     cpu = " / ".join(f"{mean(mine, 'nodes', n, 'cpu_fraction_of_a_core') * 100:.0f} %"
-                     for n in ("bridge", "mbs_sim", "effort_replay"))
+                     for n in ("bridge", "mbs_sim", "effort_replay", "recorder"))
     per_msg = " / ".join(f"{mean(mine, 'nodes', n, 'cpu_us_per_message'):.0f} µs"
                          for n in ("bridge", "mbs_sim"))
     return [
         *rows,
-        [f"{kind}: CPU, fraction of a core — bridge / mbs_sim / effort_replay{note}", cpu, ""],
+        [f"{kind}: CPU, fraction of a core — bridge / mbs_sim / effort_replay / recorder{note}",
+         cpu, "recorder ≤ 20 %"],
         [f"{kind}: CPU per message handled — bridge / mbs_sim", per_msg, ""],
         [f"{kind}: in a session, pose / joint states the recorder received (1 kHz asked)",
          f"{mean(mine, 'delivered_per_s', 'ee_pose'):.0f} / "

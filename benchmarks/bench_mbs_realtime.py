@@ -5,7 +5,8 @@ wrench by this process (no control loop competing for the 2 cores), for `--durat
 The node reports, at shutdown, the simulated time over the CPU (and wall) time of its sample
 callbacks — Exudyn stepping plus effort filter, frame mapping, message building and publishing
 of ReferenceSample and MbsState. Also measured here without ROS: the raw Exudyn stepping rate of
-the same model in the same chunks. Writes benchmarks/results/mbs_realtime.json.
+the same model in the same chunks, back to back (wall) and paced like the node, one chunk per
+period with the thread asleep between (CPU). Writes benchmarks/results/mbs_realtime.json.
 """
 
 from __future__ import annotations
@@ -39,6 +40,23 @@ def raw_exudyn_factor(model: str, chunk_s: float, sim_s: float = 10.0) -> float:
     factor = sim_s / (time.perf_counter() - t0)
     m.close()
     return factor
+
+
+def paced_exudyn_factor(model: str, chunk_s: float, sim_s: float = 5.0) -> float:
+    """Raw Exudyn stepped as the node steps it: one chunk per period, the thread asleep between
+    chunks (the node's timer), simulated time over the stepping's CPU time (thread_time). A
+    thread that sleeps between chunks meets cold caches at each one: what the node's factor is
+    bounded by, whatever its own code costs."""
+    m = InteractiveModel.load(model)
+    t, cpu_ns = 0.0, 0
+    while t < sim_s:
+        t += chunk_s
+        c0 = time.thread_time_ns()
+        m.advance_to(t)
+        cpu_ns += time.thread_time_ns() - c0
+        time.sleep(chunk_s)
+    m.close()
+    return sim_s / (cpu_ns * 1e-9)
 
 
 def node_factor(model: str, rate_hz: float, duration_s: float) -> dict[str, float | str]:
@@ -81,10 +99,12 @@ def main() -> int:
         for rate in (30.0, 200.0):
             r = node_factor(model, rate, args.duration)
             r["raw_exudyn_factor_same_chunks"] = raw_exudyn_factor(model, 1.0 / rate)
+            r["raw_exudyn_factor_paced_cpu"] = paced_exudyn_factor(model, 1.0 / rate)
             results[f"{model}_{rate:.0f}hz"] = r
             print(f"{model} at {rate:.0f} Hz: node {r['realtime_factor_cpu']:.1f}x (CPU), "
                   f"{r['realtime_factor_wall']:.1f}x (wall); raw Exudyn "
-                  f"{r['raw_exudyn_factor_same_chunks']:.0f}x", flush=True)
+                  f"{r['raw_exudyn_factor_same_chunks']:.0f}x, paced like the node "
+                  f"{r['raw_exudyn_factor_paced_cpu']:.0f}x (CPU)", flush=True)
     write_result("mbs_realtime", {
         "description": __doc__.strip().splitlines()[0],
         "units": {"realtime_factor_*": "simulated s per s", "*_s": "s"},

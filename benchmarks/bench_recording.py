@@ -123,7 +123,7 @@ def measure(args: argparse.Namespace) -> int:
     table = [
         ["recorder at full load (every topic, bridge pose at 1 kHz requested): messages/s; "
          "lost", f"{r['messages_per_s']:.0f} /s; {r['lost_received_minus_written']}", "0 lost"],
-        ["bridge pose rate actually published (rclpy timer asked for 1 kHz)",
+        ["bridge pose rate recorded (1 kHz asked; timer topped up from the tick history)",
          f"{r['ee_pose_per_s']:.0f} Hz", ""],
         ["recorder CPU with the bridge at 1 kHz pose; file growth",
          f"{r['recorder_cpu_fraction_of_a_core_bridge_only'] * 100:.0f} % of a core; "

@@ -140,10 +140,13 @@ def main() -> int:
         machines.add(machine_of(d))
         date = d["date"][:10]
         for key, r in d["results"].items():
+            paced = r.get("raw_exudyn_factor_paced_cpu")
             rows.append(("mbs_realtime", f"mbs_sim real-time factor with ROS I/O, {key} "
-                         "(CPU / wall); raw Exudyn",
+                         "(CPU / wall); raw Exudyn back to back"
+                         + ("; raw Exudyn paced like the node (CPU)" if paced else ""),
                          f"{fmt(r['realtime_factor_cpu'])}× / {fmt(r['realtime_factor_wall'])}×;"
-                         f" {fmt(r['raw_exudyn_factor_same_chunks'], 0)}×", "≥ 50×", date))
+                         f" {fmt(r['raw_exudyn_factor_same_chunks'], 0)}×"
+                         + (f"; {fmt(paced, 0)}×" if paced else ""), "≥ 50×", date))
     for stem in sorted(p.stem for p in RESULTS.glob("haptic_loop*.json")):
         d = load(stem)
         assert d is not None
