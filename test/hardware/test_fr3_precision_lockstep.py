@@ -280,3 +280,17 @@ def test_pendulum_push_swings_the_reference_and_the_simulated_robot_meets_its_pe
     assert tube.max() < tube_bound, f"left the reference path by {tube.max() * 1e3:.2f} mm"
     speeds = np.linalg.norm(r.twist_base[:, :3], axis=1)
     assert speeds.max() <= VELOCITY_BOUND
+
+
+def test_the_joint_map_reads_franky_sims_commanded_joints_where_it_resolves_the_command(
+        lockstep_sim: FrankySim) -> None:
+    """The loop maps the joint limits at libfranka's q_d (RobotState.q_d_rad): pylibfranka
+    reads it from franky-sim's state, a configuration beside the measured one, not a default."""
+    with fr3_lockstep(sim=lockstep_sim) as run:
+        loop = LockstepLoop(run, CONFIG)
+        trace = play(loop, smooth_steps([np.array([0.0, 0.02, 0.0])], 0.3, 0.1), after_s=0.1)
+        state = loop.loop.state
+    assert_clean_motion(trace)
+    assert state.q_d_rad is not None
+    assert np.abs(state.q_d_rad - state.q_rad).max() < 0.02, state.q_d_rad - state.q_rad
+    assert np.abs(state.q_d_rad).max() > 0.1  # the ready pose, not zeros

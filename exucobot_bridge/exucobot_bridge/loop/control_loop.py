@@ -128,17 +128,20 @@ class ControlLoop:
         return streamer
 
     def _update_joint_map(self, streamer: Streamer) -> None:
-        """The joint limits mapped at the measured joints, for the command's velocity."""
+        """The joint limits mapped at the commanded joints (the configuration the robot resolves
+        the command at; the measured one lags it by the robot's joint control), for the
+        command's velocity."""
         assert self._joint_mapper is not None
-        joint_map = self._joint_mapper.update(self.state.q_rad,
+        joint_map = self._joint_mapper.update(self.state.commanded_q_rad,
                                               self._record[L.S_TWIST:L.S_TWIST + 3])
         streamer.set_joint_map(joint_map, self._caps)
 
     def _stop_acceleration(self, velocity_base_m_s: Sequence[float],
                            shares: Sequence[float]) -> float:
-        """A stop's braking budget at the measured joints of this tick (streamer callback)."""
+        """A stop's braking budget at the commanded joints of this tick (streamer callback)."""
         assert self._stop_budget is not None
-        return self._stop_budget.acceleration_m_s2(self.state.q_rad, velocity_base_m_s, shares)
+        return self._stop_budget.acceleration_m_s2(self.state.commanded_q_rad, velocity_base_m_s,
+                                                   shares)
 
     @property
     def published_wrench_base(self) -> np.ndarray:

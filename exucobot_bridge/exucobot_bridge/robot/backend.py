@@ -99,6 +99,9 @@ class RobotState:
         robot_mode: 'idle', 'move' or 'reflex'.
         error: the Franka error name that stopped the motion, or None.
         control_command_success_rate: fraction of recent commands that arrived in time, 0..1.
+        q_d_rad: (7,) commanded joint positions, rad (libfranka's q_d): the configuration at
+            which the robot resolves a Cartesian command into joint motion, which the measured
+            one lags while moving. The measured joints where a robot does not report it.
     """
 
     time_ns: int
@@ -110,6 +113,12 @@ class RobotState:
     robot_mode: str
     error: str | None
     control_command_success_rate: float
+    q_d_rad: np.ndarray | None = None
+
+    @property
+    def commanded_q_rad(self) -> np.ndarray:
+        """`q_d_rad`, or the measured joints where the robot does not report it."""
+        return self.q_rad if self.q_d_rad is None else self.q_d_rad
 
 
 @runtime_checkable

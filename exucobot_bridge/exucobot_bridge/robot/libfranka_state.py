@@ -75,4 +75,5 @@ def robot_state(state: Any, error: str | None = None) -> RobotState:
         robot_mode=mode,
         error=error,
         control_command_success_rate=float(state.control_command_success_rate),
+        q_d_rad=read_only_copy(state.q_d) if hasattr(state, "q_d") else None,
     )

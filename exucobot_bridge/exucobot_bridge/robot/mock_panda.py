@@ -542,6 +542,7 @@ class MockPanda:
             robot_mode=self._mode,
             error=self._error,
             control_command_success_rate=self._arrived_sum / SUCCESS_RATE_WINDOW,
+            q_d_rad=read_only_copy(self._q_c),
         )
 
     def _with_mode(self, state: RobotState) -> RobotState:

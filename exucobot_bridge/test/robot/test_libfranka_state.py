@@ -93,3 +93,11 @@ def test_error_names_come_from_the_flags_and_the_reflex_takes_the_last_motion_er
 def test_durations_of_both_bindings_become_integer_nanoseconds():
     assert time_ns(panda_libfranka.Duration(1234)) == 1_234_000_000
     assert time_ns(SimpleNamespace(to_sec=lambda: 0.0010000004)) == 1_000_000
+
+
+def test_the_commanded_joints_are_read_where_the_binding_has_them():
+    state = robot_state(raw_state(q_d=[0.2] * 7))
+    assert state.q_d_rad is not None and state.q_d_rad.tolist() == [0.2] * 7
+    assert state.commanded_q_rad.tolist() == [0.2] * 7 and state.q_rad.tolist() == [0.1] * 7
+    older = robot_state(raw_state())  # a binding without q_d: the measured joints stand in
+    assert older.q_d_rad is None and older.commanded_q_rad.tolist() == [0.1] * 7

@@ -94,6 +94,25 @@ def test_measured_position_lags_the_commanded_one_by_the_velocity_lag(lag_s: flo
     assert np.allclose(velocity, peak[:3], atol=1e-3)
 
 
+def test_the_commanded_joints_lead_the_measured_ones_while_moving_and_meet_them_at_rest(
+        ) -> None:
+    """`q_d_rad` is the configuration the mock resolves each command at (libfranka's q_d):
+    ahead of the measured joints by the velocity lag while moving, the same once at rest."""
+    mock = MockPanda(MockPandaConfig(**QUIET))
+    kin = PandaKinematics(mock.config.ee_offset_m)
+    start = mock.start()
+    assert start.q_d_rad is not None and np.array_equal(start.q_d_rad, start.q_rad)
+    moving = drive(mock, np.array([0.1, 0.0, 0.0, 0.0, 0.0, 0.0]), ramp_ticks=100,
+                   hold_ticks=200)[-1]
+    assert moving.q_d_rad is not None
+    kin.update(moving.q_d_rad)
+    lead = kin.ee_pose()[0] - moving.position_base_m
+    assert lead[0] == pytest.approx(0.1 * mock.config.velocity_lag_s, rel=0.1), lead
+    rest = mock.finish()
+    assert rest.q_d_rad is not None
+    assert np.allclose(rest.q_d_rad, rest.q_rad, atol=1e-6)
+
+
 def test_after_finish_the_robot_stands_where_the_commands_took_it() -> None:
     mock = MockPanda(MockPandaConfig(**QUIET))
     start = mock.start().position_base_m

@@ -55,12 +55,13 @@ def test_straight_up_at_top_speed_the_stop_stays_within_the_joints_as_the_arm_st
 
 
 def test_along_y_the_joint_limits_stop_the_top_speed_within_200_ms() -> None:
-    """Along y the Jacobian allows about three times the envelope's braking around the ready
-    pose: from 0.5 m/s the robot is at rest within 200 ms of the last sample's due time, hold
+    """Along y the Jacobian at the commanded joints allows about 2.9 times the envelope's
+    braking around the ready pose (3.9 m/s²; at the measured joints, which lag them, it was
+    4.05): from 0.5 m/s the robot is at rest within 200 ms of the last sample's due time, hold
     included (with the envelope's 1.35 m/s² it took 0.45 s). Along x the joint limits allow
     less than 2.4 m/s² there: 200 ms from 0.5 m/s cannot be met in every direction."""
     stop_ms, _, budget = _stop_ms(0.5, DIRECTIONS["y"])
-    assert budget > 3.0 * 0.9 * 1.5, budget
+    assert budget > 2.5 * 0.9 * 1.5, budget
     assert stop_ms <= 205.0, stop_ms
 
 
