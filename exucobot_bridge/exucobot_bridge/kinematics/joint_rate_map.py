@@ -17,6 +17,15 @@ and its time variation; the guard extrapolates R along dR/dt in between), and `m
 covers what that leaves out, the lag of the measured joints behind the commanded ones and the
 robot's null-space motion.
 
+Joint positions are bounded through the velocity rooms: towards each end of its range a joint
+may move only as fast as it can still stop before it, POSITION_BUFFER_RAD short of the limit,
+when it keeps that speed until the next map and then brakes at POSITION_BRAKE_SHARE of its
+acceleration room (`_stopping_speed`). So
+the rooms are asymmetric (`velocity_room_up_rad_s`, `velocity_room_down_rad_s`); the guard
+judges the joint velocity against them, and its viability rule brakes along the curve as the
+joint approaches the limit (the robot's `joint_position_limits_violation` judges the commanded
+configuration of the next tick).
+
 Joint jerk is bounded through the Cartesian jerk norm: the map's `jerk_m_s3` is the largest
 norm no joint can turn into more than margin · its jerk limit (the worst direction). The same
 worst-direction norms of velocity and acceleration (`velocity_m_s`, `acceleration_m_s2`) are
@@ -37,6 +46,23 @@ from exucobot_bridge.kinematics.panda_kinematics import PandaKinematics
 from exucobot_bridge.trajectory.limit_profiles import LimitProfile
 
 Row = tuple[float, float, float]
+POSITION_BUFFER_RAD = 0.02
+"""How far from each end of its range a joint is brought to rest, rad (Panda: 0.0175 rad of
+slack are inside the datasheet's range; the robot refuses the limit itself)."""
+POSITION_BRAKE_SHARE = 0.5
+"""Share of a joint's acceleration room it brakes with towards a position limit: the rest is
+left to the configuration term and to the jerk-limited build-up of the braking."""
+
+
+def _stopping_speed(distance_rad: float, brake_rad_s2: float, reaction_s: float) -> float:
+    """The speed from which a joint `distance_rad` from its limit still stops before it when
+    it keeps that speed for `reaction_s` (until the next map) and then brakes at
+    `brake_rad_s2`: v·τ + v²/(2a) = d. Near the limit it is d/τ, so the joint comes to rest
+    there without a last step in its speed."""
+    if distance_rad <= 0.0:
+        return 0.0
+    a, tau = brake_rad_s2, reaction_s
+    return a * tau * (math.sqrt(1.0 + 2.0 * distance_rad / (a * tau * tau)) - 1.0)
 
 
 @dataclass(frozen=True)
@@ -46,6 +72,9 @@ class JointRateMap:
     rows: the 7 rows R_i of the translation columns of the damped pseudo-inverse, rad/m.
     row_rates: dR_i/dt along the commanded joint velocity, rad/(m·s).
     velocity_room_rad_s, acceleration_room_rad_s2: margin × each joint's limit.
+    velocity_room_up_rad_s, velocity_room_down_rad_s: how fast each joint may move towards the
+    upper and the lower end of its range (the velocity room, less near the end: see the module
+    docstring), rad/s, ≥ 0.
     velocity_m_s, acceleration_m_s2, jerk_m_s3: the largest translation norms no joint turns
     into more than its room (acceleration: at the velocity the map was built for), capped by
     the Cartesian limits given.
@@ -61,6 +90,15 @@ class JointRateMap:
     jerk_m_s3: float
     axis_velocity_m_s: Row
     axis_acceleration_m_s2: Row
+    velocity_room_up_rad_s: tuple[float, ...] = ()
+    velocity_room_down_rad_s: tuple[float, ...] = ()
+
+    @property
+    def near_position_limits(self) -> bool:
+        """A joint's position limit narrows its velocity room in one direction."""
+        return any(min(up, down) < room for up, down, room in zip(
+            self.velocity_room_up_rad_s, self.velocity_room_down_rad_s,
+            self.velocity_room_rad_s, strict=False))
 
 
 class JointRateMapper:
@@ -71,7 +109,8 @@ class JointRateMapper:
     """
 
     def __init__(self, kinematics: PandaKinematics, profile: LimitProfile, margin: float,
-                 caps: tuple[float, float, float], damping: float = 1e-3) -> None:
+                 caps: tuple[float, float, float], damping: float = 1e-3,
+                 horizon_s: float = 0.01) -> None:
         if not 0.0 < margin <= 1.0:
             raise ConfigError(f"joint limit margin must be in (0, 1], got {margin!r}")
         self._kin = kinematics
@@ -85,6 +124,10 @@ class JointRateMapper:
         self._velocity_room_tuple = tuple(self._velocity_room.tolist())
         self._acceleration_room_tuple = tuple(self._acceleration_room.tolist())
         self._jerk_room_tuple = tuple(self._jerk_room.tolist())
+        self._q_min = tuple(float(x) + POSITION_BUFFER_RAD for x in joints.q_min_rad)
+        self._q_max = tuple(float(x) - POSITION_BUFFER_RAD for x in joints.q_max_rad)
+        self._horizon_s = horizon_s
+        """How long a map stands (the loop's joint_map_ticks), s: the joints travel meanwhile."""
 
     def update(self, q_rad: np.ndarray,
                velocity_base_m_s: Sequence[float] | np.ndarray) -> JointRateMap:
@@ -114,6 +157,14 @@ class JointRateMapper:
                 magnitude = max(abs(r[k]), 1e-12)
                 axis_v[k] = min(axis_v[k], room_v / magnitude)
                 axis_a[k] = min(axis_a[k], room / magnitude)
+        up, down = [], []
+        tau = self._horizon_s
+        for i, (room_v, room_a) in enumerate(zip(self._velocity_room_tuple,
+                                                 self._acceleration_room_tuple, strict=True)):
+            q = float(q_rad[i])
+            brake = POSITION_BRAKE_SHARE * room_a
+            up.append(min(room_v, _stopping_speed(self._q_max[i] - q, brake, tau)))
+            down.append(min(room_v, _stopping_speed(q - self._q_min[i], brake, tau)))
         return JointRateMap(
             rows=tuple((r[0], r[1], r[2]) for r in row_list),
             row_rates=tuple((d[0], d[1], d[2]) for d in rate_list),
@@ -124,4 +175,6 @@ class JointRateMapper:
             jerk_m_s3=worst_j,
             axis_velocity_m_s=(axis_v[0], axis_v[1], axis_v[2]),
             axis_acceleration_m_s2=(axis_a[0], axis_a[1], axis_a[2]),
+            velocity_room_up_rad_s=tuple(up),
+            velocity_room_down_rad_s=tuple(down),
         )

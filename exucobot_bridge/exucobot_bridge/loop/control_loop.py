@@ -106,8 +106,11 @@ class ControlLoop:
         self._caps = (envelope.translation_velocity_m_s, envelope.translation_acceleration_m_s2,
                       envelope.translation_jerk_m_s3)
         self._joint_mapper = (JointRateMapper(PandaKinematics(config.mock.ee_offset_m, limits),
-                                              limits, config.joint_limit_margin, self._caps)
+                                              limits, config.joint_limit_margin, self._caps,
+                                              horizon_s=config.joint_map_ticks
+                                              * CONTROL_PERIOD_NS * 1e-9)
                               if config.joint_limit_margin > 0.0 else None)
+        self._map_every = config.joint_map_ticks
         self.state: RobotState = backend.start()
         self._push_t0_ns: int | None = None  # robot time of the first reference sample
         self.streamer = self._new_streamer()
@@ -135,6 +138,11 @@ class ControlLoop:
         joint_map = self._joint_mapper.update(self.state.commanded_q_rad,
                                               self._record[L.S_TWIST:L.S_TWIST + 3])
         streamer.set_joint_map(joint_map, self._caps)
+        # near a position limit the configuration changes what the joints may do quickly:
+        # a map every few ticks there (a joint braked on its curve broke its acceleration
+        # limit with a map every 10)
+        self._map_every = (self.config.joint_map_ticks_near_limits
+                           if joint_map.near_position_limits else self.config.joint_map_ticks)
 
     def _stop_acceleration(self, velocity_base_m_s: Sequence[float],
                            shares: Sequence[float]) -> float:
@@ -284,7 +292,7 @@ class ControlLoop:
                     if self.config.streamer.drift_policy == "measured" else None)
         try:
             if (self._joint_mapper is not None
-                    and self._ticks % self.config.joint_map_ticks == 0):
+                    and self._ticks % self._map_every == 0):
                 self._update_joint_map(self.streamer)
             out = self.streamer.tick(now_ns, measured)
         except Exception as exc:  # a defect in the core must not leave the robot moving

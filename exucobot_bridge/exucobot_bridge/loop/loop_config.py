@@ -66,8 +66,9 @@ class LoopConfig:
     itself is short in robot time, but a starved machine or a slow simulator stretches it.
 
     joint_limit_margin: the streamer plays within this share of the robot's joint velocity,
-    acceleration and jerk limits, mapped through the Jacobian of the measured joints every
-    `joint_map_ticks` ticks (kinematics/joint_rate_map.py; the guard judges every command in
+    acceleration and jerk limits, mapped through the Jacobian of the commanded joints every
+    `joint_map_ticks` ticks, every `joint_map_ticks_near_limits` while a joint's position
+    limit narrows its velocity room (kinematics/joint_rate_map.py; the guard judges every command in
     joint space), and within the robot's Cartesian limits. The robot judges the joint motion a
     Cartesian command implies (`cartesian_motion_generator_joint_*` errors), and what that
     allows depends on the configuration and the direction: around the Panda's ready pose about
@@ -120,6 +121,7 @@ class LoopConfig:
     envelope_jerk_m_s3: float = math.inf
     joint_limit_margin: float = 0.9
     joint_map_ticks: int = 10
+    joint_map_ticks_near_limits: int = 2
     stop_joint_margin: float = 0.9
     inertia_compensation: InertiaCompensationConfig = field(
         default_factory=InertiaCompensationConfig)
@@ -154,8 +156,9 @@ class LoopConfig:
                     f"joint_limit_margin=0 plays within the envelope_* box alone, but "
                     f"{', '.join(unbounded)} is unbounded: set it (0.5 m/s, 1.5 m/s², "
                     "750 m/s³ keep the Panda's joints within their limits around the ready pose)")
-        if self.joint_map_ticks < 1:
-            raise ConfigError(f"joint_map_ticks={self.joint_map_ticks} must be >= 1")
+        for name in ("joint_map_ticks", "joint_map_ticks_near_limits"):
+            if not isinstance(getattr(self, name), int) or getattr(self, name) < 1:
+                raise ConfigError(f"{name}={getattr(self, name)!r} must be an integer >= 1")
         if not (math.isfinite(self.stop_joint_margin) and 0.0 <= self.stop_joint_margin <= 1.0):
             raise ConfigError(f"stop_joint_margin={self.stop_joint_margin!r} must be in [0, 1] "
                               "(a fraction of the joint acceleration limits; 0: the envelope)")

@@ -109,9 +109,11 @@ class LimitGuard:
             self._nominal_translation = (s * cap_v, s * cap_a,
                                          min(s * cap_j, joint_map.jerk_m_s3))
             J = self._nominal_translation[2]
-            self._joints = (tuple((*r, *d, vr, ar, 1.0 / (max(math.hypot(*r), 1e-9) * J))
-                                  for r, d, vr, ar in zip(
-                joint_map.rows, joint_map.row_rates, joint_map.velocity_room_rad_s,
+            up = joint_map.velocity_room_up_rad_s or joint_map.velocity_room_rad_s
+            down = joint_map.velocity_room_down_rad_s or joint_map.velocity_room_rad_s
+            self._joints = (tuple((*r, *d, vu, vd, ar, 1.0 / (max(math.hypot(*r), 1e-9) * J))
+                                  for r, d, vu, vd, ar in zip(
+                joint_map.rows, joint_map.row_rates, up, down,
                 joint_map.acceleration_room_rad_s2, strict=True)), 0)
         widened_a = self._translation[1]
         V, A, J = self._nominal_translation
@@ -230,9 +232,10 @@ class LimitGuard:
         return clamped
 
 
-JointRow = tuple[float, float, float, float, float, float, float, float, float]
-"""One joint in the guard's joint stage: R_i (3), dR_i/dt (3), velocity room, acceleration
-room, 1/(|R_i|·J) (the braking term's factor, see `_joint_excess`)."""
+JointRow = tuple[float, float, float, float, float, float, float, float, float, float]
+"""One joint in the guard's joint stage: R_i (3), dR_i/dt (3), velocity room towards the upper
+and towards the lower end of its range (≥ 0), acceleration room, 1/(|R_i|·J) (the braking
+term's factor, see `_joint_excess`)."""
 
 
 def _joint_stage(joints: tuple[JointRow, ...], age: float, px: float, py: float, pz: float,
@@ -288,14 +291,14 @@ def _joints_within(joints: tuple[JointRow, ...], age: float, px: float, py: floa
     """Every joint within its rooms (`_joint_excess` ≤ 0 for the joints; the Cartesian norms
     are the stage before's): the per-tick test, with nothing computed beyond the verdict."""
     vx, vy, vz = px + ax * dt, py + ay * dt, pz + az * dt
-    for r0, r1, r2, d0, d1, d2, room_v, room_a, k in joints:
+    for r0, r1, r2, d0, d1, d2, room_up, room_down, room_a, k in joints:
         r0, r1, r2 = r0 + d0 * age, r1 + d1 * age, r2 + d2 * age
         alpha = r0 * ax + r1 * ay + r2 * az + d0 * px + d1 * py + d2 * pz
         if alpha > room_a or alpha < -room_a:
             return False
         w = r0 * vx + r1 * vy + r2 * vz
         end = w + alpha * ((alpha if alpha > 0.0 else -alpha) * k + dt)
-        if w > room_v or w < -room_v or end > room_v or end < -room_v:
+        if w > room_up or w < -room_down or end > room_up or end < -room_down:
             return False
     return True
 
@@ -318,13 +321,13 @@ def _joint_excess(joints: tuple[JointRow, ...], age: float, px: float, py: float
     ux = uy = uz = 0.0
     worst = max(math.sqrt(ax * ax + ay * ay + az * az) / A,
                 _velocity_margin(px, py, pz, ax, ay, az, dt, J) / V) - 1.0
-    for r0, r1, r2, d0, d1, d2, room_v, room_a, k in joints:
+    for r0, r1, r2, d0, d1, d2, room_up, room_down, room_a, k in joints:
         r0, r1, r2 = r0 + d0 * age, r1 + d1 * age, r2 + d2 * age
         alpha = r0 * ax + r1 * ay + r2 * az + d0 * px + d1 * py + d2 * pz
         w = r0 * vx + r1 * vy + r2 * vz
         end = w + alpha * (abs(alpha) * k + dt)
         over_a = abs(alpha) / room_a - 1.0
-        over_v = max(abs(w), abs(end)) / room_v - 1.0
+        over_v = max(_over(w, room_up, room_down), _over(end, room_up, room_down))
         if over_a > 0.0 or over_v > 0.0:
             sign_of = alpha if over_a >= over_v else (end if abs(end) > abs(w) else w)
             f = k * J if sign_of > 0.0 else -k * J  # 1/|R_i|, signed
@@ -333,6 +336,13 @@ def _joint_excess(joints: tuple[JointRow, ...], age: float, px: float, py: float
             uz -= r2 * f
         worst = max(worst, over_a, over_v)
     return worst, (ux, uy, uz)
+
+
+def _over(w: float, room_up: float, room_down: float) -> float:
+    """Relative excess of joint velocity `w` over its room in its direction (≤ 0 within): the
+    room's share of the joint's velocity room scale when a room is 0 (at a position limit)."""
+    room = room_up if w > 0.0 else room_down
+    return (abs(w) - room) / max(room, 1e-3)
 
 
 def _velocity_margin(

@@ -120,7 +120,8 @@ def test_the_rows_rate_is_the_derivative_along_the_commanded_joint_motion() -> N
 @pytest.mark.parametrize(("overrides", "message"), [
     ({"joint_limit_margin": 1.5}, r"joint_limit_margin=1.5 must be in \[0, 1\]"),
     ({"joint_limit_margin": math.nan}, r"joint_limit_margin=nan must be in \[0, 1\]"),
-    ({"joint_map_ticks": 0}, r"joint_map_ticks=0 must be >= 1"),
+    ({"joint_map_ticks": 0}, r"joint_map_ticks=0 must be an integer >= 1"),
+    ({"joint_map_ticks_near_limits": 0.5}, r"joint_map_ticks_near_limits=0.5 must be an integer"),
     ({"envelope_velocity_m_s": -1.0}, r"envelope_velocity_m_s=-1.0 must be a positive number"),
     ({"envelope_jerk_m_s3": math.nan}, r"envelope_jerk_m_s3=nan must be a positive number"),
     ({"joint_limit_margin": 0.0},
@@ -140,3 +141,43 @@ def test_the_fixed_box_is_still_there_for_who_asks_for_it() -> None:
     assert (envelope.translation_velocity_m_s, envelope.translation_acceleration_m_s2,
             envelope.translation_jerk_m_s3) == (0.5, 1.5, 750.0)
     assert envelope_profile(LoopConfig()) == PANDA  # by default no caps: the joint map binds
+
+
+def test_towards_a_position_limit_a_joint_may_move_only_as_fast_as_it_still_stops_before_it(
+        ) -> None:
+    """Joint 2 at its lower limit's doorstep: its room towards the limit is the stopping
+    speed (v·τ + v²/(2a) = distance to the buffer, τ the map's 10 ms, a half its acceleration
+    room), the room away from it stays the velocity room; 0 inside the buffer."""
+    from exucobot_bridge.kinematics.joint_rate_map import POSITION_BRAKE_SHARE, POSITION_BUFFER_RAD
+    joints = PANDA.joints
+    room_v, room_a = MARGIN * joints.dq_max_rad_s[1], MARGIN * joints.ddq_max_rad_s2[1]
+    for distance in (0.001, 0.01, 0.1):
+        q = np.array(READY_Q_RAD, dtype=float)
+        q[1] = joints.q_min_rad[1] + POSITION_BUFFER_RAD + distance
+        m = mapper().update(q, (0.0, 0.0, 0.0))
+        v = m.velocity_room_down_rad_s[1]
+        a, tau = POSITION_BRAKE_SHARE * room_a, 0.01
+        assert v * tau + v * v / (2 * a) == pytest.approx(distance, rel=1e-9)
+        assert m.velocity_room_up_rad_s[1] == room_v and m.near_position_limits
+    q[1] = joints.q_min_rad[1] + 0.5 * POSITION_BUFFER_RAD
+    assert mapper().update(q, (0.0, 0.0, 0.0)).velocity_room_down_rad_s[1] == 0.0
+    at_ready = mapper().update(READY_Q_RAD, (0.0, 0.0, 0.0))
+    assert not at_ready.near_position_limits
+    assert at_ready.velocity_room_up_rad_s == at_ready.velocity_room_rad_s
+
+
+def test_the_guard_holds_a_joint_within_its_room_towards_a_position_limit() -> None:
+    """A wish that drives joint 2 towards its limit is clamped to the joint's stopping speed,
+    while the same wish at the ready pose is not."""
+    q = np.array(READY_Q_RAD, dtype=float)
+    q[1] = PANDA.joints.q_min_rad[1] + 0.03
+    m = mapper().update(q, (0.0, 0.0, 0.0))
+    row = np.asarray(m.rows[1])
+    wish = -row * 1.0 / (row @ row)  # joint 2 at -1 rad/s, towards q_min: beyond its room
+    guard = LimitGuard(PANDA)
+    guard.set_joint_map(m, CAPS)
+    for _ in range(300):
+        guard.limit(*wish)
+        assert row @ np.asarray(guard.command[:3]) >= -m.velocity_room_down_rad_s[1] - 1e-9
+    assert m.velocity_room_down_rad_s[1] < 0.5  # the wish asks for twice that and more
+    assert row @ np.asarray(guard.command[:3]) < -0.9 * m.velocity_room_down_rad_s[1]
