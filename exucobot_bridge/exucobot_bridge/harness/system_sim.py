@@ -228,7 +228,7 @@ def run(scenario: Scenario, keep_messages: bool = False,
                "status": round(1e9 / sc.status_rate_hz)}
     next_sim_tick_ns = 0  # on the simulation PC's clock, since the start
     next_pub = {"pose": 0, "wrench": 0, "status": 0}
-    ticks = TickBacklog(L.TICK_WORDS, L.S_WALL_TIME_NS)
+    ticks = TickBacklog(L.TICK_WORDS, L.S_ROBOT_TIME_NS)
     wrench_fill = ticks.fill(periods["wrench"])
     stalls = [(round(s.start_s * 1e9), round((s.start_s + s.duration_s) * 1e9))
               for s in sc.sim_stalls]

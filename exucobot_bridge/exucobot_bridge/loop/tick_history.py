@@ -14,6 +14,9 @@ stamps, joints, pose, wrench, twist) into a `TickHistoryRing`. At each publicati
 drains the ring into a `TickBacklog`, and the publisher's `PeriodFill` picks from it one tick
 per period for any stretch since the last tick it sent, oldest first, before the latest state.
 In steady state on time it picks none: the stream is the latest state at each timer call.
+Which ticks are a period apart is judged on the robot's clock (each tick 1 ms, exactly): the
+wall-clock stamps of a loop that caught up after a late tick can be a few microseconds apart,
+and a 1 kHz topic must carry both ticks all the same.
 
 `TickHistoryRing` holds HISTORY_CAPACITY ticks (2 s at 1 kHz); a node starved for longer loses
 the newest part of the gap (the ring refuses new records when full, counted in
@@ -30,7 +33,7 @@ from exucobot_bridge.shared_memory.spsc_ring import SpscRing
 HISTORY_CAPACITY = 2048
 LOOP_TICK_NS = 1_000_000
 """The robot's control period, ns: ticks closer than half of it to a period's boundary count as
-on it (the loop's own period jitters by tens of microseconds)."""
+on it."""
 
 
 class TickHistoryRing(SpscRing):
@@ -64,22 +67,26 @@ class TickBacklog:
     """The drained ticks the node's publishers may still send, oldest first: what is older
     than every publisher's last sent tick is dropped at each `add`."""
 
-    def __init__(self, record_words: int, stamp_word: int,
+    def __init__(self, record_words: int, time_word: int,
                  capacity: int = HISTORY_CAPACITY) -> None:
-        self.stamp_word = stamp_word
+        """time_word: the int64 word of a record that orders the ticks, ns (the robot's clock)."""
+        self.time_word = time_word
         self.capacity = capacity
         self.rows = np.zeros((0, record_words))
         self.fills: list[PeriodFill] = []
 
-    def stamps_ns(self) -> np.ndarray:
-        return self.rows.view(np.int64)[:, self.stamp_word]
+    def times_ns(self) -> np.ndarray:
+        return self.rows.view(np.int64)[:, self.time_word]
 
     def add(self, rows: np.ndarray) -> None:
         sent = [f.last_sent_ns for f in self.fills]
         keep = self.rows
+        if len(rows) and len(keep) and rows.view(np.int64)[0, self.time_word] \
+                < keep.view(np.int64)[-1, self.time_word]:
+            keep = keep[:0]  # the robot's clock began again: the old ticks are another stream
         if sent and None not in sent:
             oldest_needed = min(s for s in sent if s is not None)
-            keep = keep[np.searchsorted(self.stamps_ns(), oldest_needed, side="right"):]
+            keep = keep[np.searchsorted(self.times_ns(), oldest_needed, side="right"):]
         if len(rows):
             keep = np.concatenate((keep, rows))
         self.rows = keep[-self.capacity:]
@@ -110,11 +117,13 @@ class PeriodFill:
         """What to publish now, oldest first: rows of the backlog, then `latest` (the loop's
         latest state's tick words, read after the backlog's last `add`). Nothing older than or
         as old as the last tick sent goes out again."""
-        latest_ns = int(latest.view(np.int64)[self.backlog.stamp_word])
+        latest_ns = int(latest.view(np.int64)[self.backlog.time_word])
         out: list[np.ndarray] = []
         last = self.last_sent_ns
+        if last is not None and latest_ns < last:  # the robot's clock began again (a new
+            last = None                            # connection): a new stream of ticks
         if last is not None:
-            stamps = self.backlog.stamps_ns()
+            stamps = self.backlog.times_ns()
             first = int(np.searchsorted(stamps, last + self.period_ns - self.tolerance_ns))
             end = int(np.searchsorted(stamps, latest_ns - self.period_ns + self.tolerance_ns,
                                       side="right"))

@@ -122,7 +122,7 @@ class FrankaBridge(Node):
                                                  WRENCH_QOS)
         # each state topic one tick per period at its rate, late timers and a starved node
         # made up from the loop's tick history (loop/tick_history.py)
-        self._ticks = TickBacklog(L.TICK_WORDS, L.S_WALL_TIME_NS)
+        self._ticks = TickBacklog(L.TICK_WORDS, L.S_ROBOT_TIME_NS)
         self._fills = {topic: self._ticks.fill(round(1e9 / rates[rate])) for topic, rate in (
             ("/franka/ee_pose", "pose_rate_hz"), ("/franka/joint_states", "joint_state_rate_hz"),
             ("/franka/external_wrench", "wrench_rate_hz"),

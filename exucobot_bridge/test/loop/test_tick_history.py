@@ -14,10 +14,12 @@ MS = 1_000_000
 PERIOD = 4 * MS  # 250 Hz
 
 
-def tick(t_ns: int) -> np.ndarray:
-    """A tick record stamped `t_ns`; its wrench's fx is the time in ms (to tell ticks apart)."""
+def tick(t_ns: int, wall_ns: int | None = None) -> np.ndarray:
+    """A tick record at robot time `t_ns`, stamped `wall_ns` (default the same); its wrench's
+    fx is the robot time in ms (to tell ticks apart)."""
     words = np.zeros(L.TICK_WORDS)
-    words.view(np.int64)[L.S_WALL_TIME_NS] = t_ns
+    words.view(np.int64)[L.S_ROBOT_TIME_NS] = t_ns
+    words.view(np.int64)[L.S_WALL_TIME_NS] = t_ns if wall_ns is None else wall_ns
     words[L.S_WRENCH] = t_ns / MS
     return words
 
@@ -28,9 +30,10 @@ def new_ring(capacity: int = 2048) -> TickHistoryRing:
 
 
 def loop_ticks(ring: TickHistoryRing, start_ms: int, end_ms: int, jitter_ns: int = 0) -> None:
-    """The loop's pushes, one per ms; odd ticks `jitter_ns` late."""
+    """The loop's pushes, one per robot ms; odd ticks stamped `jitter_ns` late on the wall
+    clock (a loop catching up after a late tick: two stamps a few microseconds apart)."""
     for t in range(start_ms, end_ms):
-        assert ring.push(tick(t * MS + (jitter_ns if t % 2 else 0)))
+        assert ring.push(tick(t * MS, t * MS + (jitter_ns if t % 2 else 0)))
 
 
 def publish(fill: PeriodFill, ring: TickHistoryRing) -> list[int]:
@@ -39,16 +42,16 @@ def publish(fill: PeriodFill, ring: TickHistoryRing) -> list[int]:
     drained = ring.drain()
     fill.backlog.add(drained)
     latest = drained[-1] if len(drained) else fill.backlog.rows[-1]
-    return [int(words.view(np.int64)[L.S_WALL_TIME_NS]) // MS
+    return [int(words.view(np.int64)[L.S_ROBOT_TIME_NS]) // MS
             for words in fill.take(latest.copy())]
 
 
 def stamps_ms(words: list[np.ndarray]) -> list[float]:
-    return [int(w.view(np.int64)[L.S_WALL_TIME_NS]) / MS for w in words]
+    return [int(w.view(np.int64)[L.S_ROBOT_TIME_NS]) / MS for w in words]
 
 
 def backlog() -> TickBacklog:
-    return TickBacklog(L.TICK_WORDS, L.S_WALL_TIME_NS)
+    return TickBacklog(L.TICK_WORDS, L.S_ROBOT_TIME_NS)
 
 
 def test_on_time_publications_send_only_the_latest_tick() -> None:
@@ -75,12 +78,13 @@ def test_a_starved_node_fills_its_gap_with_one_tick_per_period_oldest_first() ->
 
 def test_a_1khz_topic_behind_a_slow_timer_still_sends_every_tick_once() -> None:
     """An rclpy timer asked for 1 kHz fires at a few hundred Hz: what it missed goes out with
-    the next call, each tick once, in order, even when the loop's period jitters."""
+    the next call, each tick once, in order, also when the loop caught up after late ticks
+    (wall stamps 0.95 ms late on every other tick: 50 µs before the next one)."""
     ring, fill = new_ring(), backlog().fill(1 * MS)
     sent: list[int] = []
     t = 0
     for step in (1, 3, 1, 2, 5, 1, 1, 4, 2, 1) * 20:  # timer calls 1-5 ms apart
-        loop_ticks(ring, t, t + step, jitter_ns=150_000)
+        loop_ticks(ring, t, t + step, jitter_ns=950_000)
         t += step
         sent += publish(fill, ring)
     assert sent == list(range(t))
@@ -102,12 +106,13 @@ def test_every_topic_at_its_own_rate_from_one_backlog() -> None:
     assert set(np.diff(sent["joints"])) == {20, 22}  # 42 ms: the latest and one between
 
 
-def test_nothing_is_sent_twice_or_backwards() -> None:
+def test_nothing_is_sent_twice() -> None:
     fill = backlog().fill(PERIOD)
     assert stamps_ms(fill.take(tick(10 * MS))) == [10]
     assert fill.take(tick(10 * MS)) == []  # the same state again
-    fill.backlog.add(np.array([tick(8 * MS)]))
-    assert fill.take(tick(9 * MS)) == []
+    fill.backlog.add(np.array([tick(10 * MS), tick(11 * MS)]))
+    assert stamps_ms(fill.take(tick(11 * MS))) == [11]  # the latest, newer: the timer's call
+    assert fill.take(tick(11 * MS)) == []
 
 
 def test_a_full_ring_refuses_and_counts_and_keeps_the_oldest() -> None:
@@ -122,3 +127,15 @@ def test_a_full_ring_refuses_and_counts_and_keeps_the_oldest() -> None:
 def test_a_non_positive_period_is_refused_by_name() -> None:
     with pytest.raises(ConfigError, match="publication period must be > 0 ns"):
         backlog().fill(0)
+
+
+def test_a_robot_clock_that_begins_again_starts_a_new_stream_of_ticks() -> None:
+    """A new connection counts the robot's time from its start again: the ticks after it go
+    out, the fill does not wait for the old clock to be passed."""
+    ring, fill = new_ring(), backlog().fill(1 * MS)
+    loop_ticks(ring, 1000, 1010)
+    assert publish(fill, ring) == [1009]
+    loop_ticks(ring, 0, 5)
+    assert publish(fill, ring) == [4]
+    loop_ticks(ring, 5, 8)
+    assert publish(fill, ring) == [5, 6, 7]
