@@ -110,28 +110,29 @@ class PeriodFill:
         self.period_ns = period_ns
         self.tolerance_ns = min(LOOP_TICK_NS, period_ns) // 2
         self.last_sent_ns: int | None = None
+        """The robot time of the last tick sent, ns (the backlog's time word)."""
         self.filled = 0
         """Ticks sent from the backlog (the publication was late), in total."""
 
     def take(self, latest: np.ndarray) -> list[np.ndarray]:
         """What to publish now, oldest first: rows of the backlog, then `latest` (the loop's
-        latest state's tick words, read after the backlog's last `add`). Nothing older than or
-        as old as the last tick sent goes out again."""
+        latest state's tick words, read after the backlog's last `add`). Nothing as old as or
+        older than the last tick sent goes out again, unless the robot's clock began again."""
         latest_ns = int(latest.view(np.int64)[self.backlog.time_word])
         out: list[np.ndarray] = []
         last = self.last_sent_ns
         if last is not None and latest_ns < last:  # the robot's clock began again (a new
             last = None                            # connection): a new stream of ticks
         if last is not None:
-            stamps = self.backlog.times_ns()
-            first = int(np.searchsorted(stamps, last + self.period_ns - self.tolerance_ns))
-            end = int(np.searchsorted(stamps, latest_ns - self.period_ns + self.tolerance_ns,
+            times = self.backlog.times_ns()
+            first = int(np.searchsorted(times, last + self.period_ns - self.tolerance_ns))
+            end = int(np.searchsorted(times, latest_ns - self.period_ns + self.tolerance_ns,
                                       side="right"))
             for i in range(first, end):
-                stamp = int(stamps[i])
-                if stamp > last and stamp >= last + self.period_ns - self.tolerance_ns:
+                time_ns = int(times[i])
+                if time_ns > last and time_ns >= last + self.period_ns - self.tolerance_ns:
                     out.append(self.backlog.rows[i])
-                    last = stamp
+                    last = time_ns
         self.filled += len(out)
         if last is None or latest_ns > last:
             out.append(latest)
