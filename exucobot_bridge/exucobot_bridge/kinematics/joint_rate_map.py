@@ -1,5 +1,6 @@
-"""The robot's joint limits as limits on the end effector's translation, at the measured
-configuration: what the limit guard judges every command against (issue 13 item 1).
+"""The robot's joint limits as limits on the end effector's translation, at the commanded
+configuration (libfranka's q_d, where the robot resolves a Cartesian command): what the limit
+guard judges every command against (issue 13 item 1).
 
 A command that keeps the orientation moves the joints by dq = R v, R the translation columns
 of the Jacobian's damped pseudo-inverse (7x3, rad per m; as the mock Panda resolves commands).
@@ -12,10 +13,9 @@ with a the Cartesian acceleration of the command and c_i what the moving configu
 at the commanded velocity v. Over the set of commands, joint velocity and acceleration are
 linear in v and a: the feasible commands are convex polytopes, which the guard intersects with
 the Cartesian norm balls (trajectory/limit_guard.py). A map holds R, dR/dt and the rooms
-margin · limit per joint; it is rebuilt every few ticks from the measured joints (a Jacobian
+margin · limit per joint; it is rebuilt every few ticks from the commanded joints (a Jacobian
 and its time variation; the guard extrapolates R along dR/dt in between), and `margin` (< 1)
-covers what that leaves out, the lag of the measured joints behind the commanded ones and the
-robot's null-space motion.
+covers what that leaves out, such as the robot's null-space motion.
 
 Joint positions are bounded through the velocity rooms: towards each end of its range a joint
 may move only as fast as it can still stop before it, POSITION_BUFFER_RAD short of the limit,
@@ -102,7 +102,7 @@ class JointRateMap:
 
 
 class JointRateMapper:
-    """Builds `JointRateMap`s from measured joints for one robot.
+    """Builds `JointRateMap`s from the commanded joints for one robot.
 
     caps_m_s, caps_m_s2, caps_m_s3: Cartesian translation caps (the robot's own limits, or a
     user's narrower envelope); margin in (0, 1]: the share of each joint limit to play within.

@@ -35,7 +35,8 @@ from exucobot_bridge.trajectory.limit_profiles import LimitProfile
 
 
 class JointLimitedStop:
-    """The stop's norm acceleration budget at the measured configuration (m/s²).
+    """The stop's norm acceleration budget at the configuration it is given (the loop gives the
+    commanded joints), m/s².
 
     `acceleration_m_s2(...)` costs one Jacobian and its time variation (as one joint map
     update): it is meant to run once, when a stop begins, not every tick.

@@ -20,7 +20,7 @@ the velocity condition fails, bisects towards the braking acceleration (|a_{k-1}
 J·dt, which always satisfies it). Limits are scaled by
 `limit_scale` (< 1) to keep a margin for rounding and for the robot's own filtering.
 
-With a joint map (kinematics/joint_rate_map.py, rebuilt from the measured joints every few
+With a joint map (kinematics/joint_rate_map.py, rebuilt from the commanded joints every few
 ticks) the translation is judged in joint space too: joint i's velocity R_i·v_k and
 acceleration R_i·a_k + c_i are linear in the command, so the feasible accelerations form a
 convex polytope intersected with the balls above. The guard keeps the candidate when it is

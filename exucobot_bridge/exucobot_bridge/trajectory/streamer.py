@@ -96,7 +96,7 @@ def _state_of(sample: ReferenceSample) -> list[float]:
 
 StopAcceleration = Callable[[Sequence[float], Sequence[float]], float]
 """(velocity_base_m_s, per-axis shares) → the norm acceleration budget a stop may brake with
-from there, m/s² (kinematics/stop_budget.py, bound to the measured joints); ≤ 0: none."""
+from there, m/s² (kinematics/stop_budget.py, bound to the commanded joints); ≤ 0: none."""
 
 
 class Streamer:
@@ -244,7 +244,7 @@ class Streamer:
 
     def set_joint_map(self, joint_map: JointRateMap,
                       caps: tuple[float, float, float]) -> None:
-        """Play within the joint limits of `joint_map` (the measured configuration) and the
+        """Play within the joint limits of `joint_map` (the commanded configuration) and the
         Cartesian translation `caps` (m/s, m/s², m/s³) from the next tick on, instead of the
         profile's fixed box: the guard judges every command in joint space, blends and stop
         ramps plan within the map's worst-direction norms, the pursuit of an over-limit

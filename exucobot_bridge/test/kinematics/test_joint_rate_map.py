@@ -1,5 +1,6 @@
-"""The joint limits mapped at the measured configuration (kinematics/joint_rate_map.py) and the
-guard's joint stage (trajectory/limit_guard.py) that judges every command against them."""
+"""The joint limits mapped at a configuration (the loop's: the commanded one;
+kinematics/joint_rate_map.py) and the guard's joint stage (trajectory/limit_guard.py) that
+judges every command against them."""
 
 from __future__ import annotations
 
