@@ -90,15 +90,15 @@ class JointRateMap:
     jerk_m_s3: float
     axis_velocity_m_s: Row
     axis_acceleration_m_s2: Row
-    velocity_room_up_rad_s: tuple[float, ...] = ()
-    velocity_room_down_rad_s: tuple[float, ...] = ()
+    velocity_room_up_rad_s: tuple[float, ...]
+    velocity_room_down_rad_s: tuple[float, ...]
 
     @property
     def near_position_limits(self) -> bool:
         """A joint's position limit narrows its velocity room in one direction."""
         return any(min(up, down) < room for up, down, room in zip(
             self.velocity_room_up_rad_s, self.velocity_room_down_rad_s,
-            self.velocity_room_rad_s, strict=False))
+            self.velocity_room_rad_s, strict=True))
 
 
 class JointRateMapper:

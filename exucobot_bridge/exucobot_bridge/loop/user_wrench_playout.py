@@ -31,14 +31,14 @@ WRENCH_WORDS = slice(int(RECORD_DTYPE.fields["wrench_base"][1]) // 8,  # type: i
                      int(RECORD_DTYPE.fields["wrench_base"][1]) // 8 + 6)  # type: ignore[index]
 
 
-class StampedWrenchRing(SpscRing):
-    """SPSC ring of (wall-clock ns, wrench in the base frame)."""
+class UserWrenchRing(SpscRing):
+    """SPSC ring of (send time, wrench in the base frame); one view per process."""
 
-    def __init__(self, buffer: memoryview | bytearray, capacity: int, name: str) -> None:
-        super().__init__(buffer, capacity, RECORD_WORDS, name)
+    def __init__(self, buffer: memoryview | bytearray, capacity: int = CAPACITY) -> None:
+        super().__init__(buffer, capacity, RECORD_WORDS, "UserWrenchRing")
 
     @classmethod
-    def nbytes(cls, capacity: int, record_words: int = RECORD_WORDS) -> int:
+    def nbytes(cls, capacity: int = CAPACITY, record_words: int = RECORD_WORDS) -> int:
         return SpscRing.nbytes(capacity, record_words)
 
     def push(self, stamp_ns: int, wrench_base: np.ndarray) -> bool:
@@ -50,17 +50,6 @@ class StampedWrenchRing(SpscRing):
         self.record_ints[slot, STAMP_WORD] = stamp_ns
         self.commit()
         return True
-
-
-class UserWrenchRing(StampedWrenchRing):
-    """SPSC ring of (send time, wrench in the base frame); one view per process."""
-
-    def __init__(self, buffer: memoryview | bytearray, capacity: int = CAPACITY) -> None:
-        super().__init__(buffer, capacity, "UserWrenchRing")
-
-    @classmethod
-    def nbytes(cls, capacity: int = CAPACITY, record_words: int = RECORD_WORDS) -> int:
-        return SpscRing.nbytes(capacity, record_words)
 
 
 class UserWrenchPlayout:

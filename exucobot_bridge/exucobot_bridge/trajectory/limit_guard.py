@@ -109,11 +109,10 @@ class LimitGuard:
             self._nominal_translation = (s * cap_v, s * cap_a,
                                          min(s * cap_j, joint_map.jerk_m_s3))
             J = self._nominal_translation[2]
-            up = joint_map.velocity_room_up_rad_s or joint_map.velocity_room_rad_s
-            down = joint_map.velocity_room_down_rad_s or joint_map.velocity_room_rad_s
             self._joints = (tuple((*r, *d, vu, vd, ar, 1.0 / (max(math.hypot(*r), 1e-9) * J))
                                   for r, d, vu, vd, ar in zip(
-                joint_map.rows, joint_map.row_rates, up, down,
+                joint_map.rows, joint_map.row_rates, joint_map.velocity_room_up_rad_s,
+                joint_map.velocity_room_down_rad_s,
                 joint_map.acceleration_room_rad_s2, strict=True)), 0)
         widened_a = self._translation[1]
         V, A, J = self._nominal_translation
