@@ -53,6 +53,13 @@ POSITION_BRAKE_SHARE = 0.5
 """Share of a joint's acceleration room it brakes with towards a position limit: the rest is
 left to the configuration term and to the jerk-limited build-up of the braking."""
 
+ELBOW_STRETCH_MARGIN_RAD = 0.25
+"""How far joint 4 is kept from the stretched elbow (`PandaKinematics.elbow_stretched_q4_rad`),
+rad, on the side it is on: there the arm's reach ends, and with the orientation kept the joint
+rates of a translation grow without bound (the Jacobian's smallest singular value is about
+0.14 m/rad times the distance). It costs about 4 mm of the wrist's reach (the reach is flat at
+the stretch: it falls with the square of the distance)."""
+
 
 def _stopping_speed(distance_rad: float, brake_rad_s2: float, reaction_s: float) -> float:
     """The speed from which a joint `distance_rad` from its limit still stops before it when
@@ -126,6 +133,7 @@ class JointRateMapper:
         self._jerk_room_tuple = tuple(self._jerk_room.tolist())
         self._q_min = tuple(float(x) + POSITION_BUFFER_RAD for x in joints.q_min_rad)
         self._q_max = tuple(float(x) - POSITION_BUFFER_RAD for x in joints.q_max_rad)
+        self._stretched_q4 = kinematics.elbow_stretched_q4_rad
         self._horizon_s = horizon_s
         """How long a map stands (the loop's joint_map_ticks), s: the joints travel meanwhile."""
 
@@ -159,12 +167,13 @@ class JointRateMapper:
                 axis_a[k] = min(axis_a[k], room / magnitude)
         up, down = [], []
         tau = self._horizon_s
+        q_min, q_max = self._position_range(float(q_rad[3]))
         for i, (room_v, room_a) in enumerate(zip(self._velocity_room_tuple,
                                                  self._acceleration_room_tuple, strict=True)):
             q = float(q_rad[i])
             brake = POSITION_BRAKE_SHARE * room_a
-            up.append(min(room_v, _stopping_speed(self._q_max[i] - q, brake, tau)))
-            down.append(min(room_v, _stopping_speed(q - self._q_min[i], brake, tau)))
+            up.append(min(room_v, _stopping_speed(q_max[i] - q, brake, tau)))
+            down.append(min(room_v, _stopping_speed(q - q_min[i], brake, tau)))
         return JointRateMap(
             rows=tuple((r[0], r[1], r[2]) for r in row_list),
             row_rates=tuple((d[0], d[1], d[2]) for d in rate_list),
@@ -178,3 +187,15 @@ class JointRateMapper:
             velocity_room_up_rad_s=tuple(up),
             velocity_room_down_rad_s=tuple(down),
         )
+
+    def _position_range(self, q4_rad: float) -> tuple[tuple[float, ...], tuple[float, ...]]:
+        """The joint ranges the rooms keep to (buffered ends), joint 4's narrowed on its side
+        of the stretched elbow by ELBOW_STRETCH_MARGIN_RAD."""
+        stretched = self._stretched_q4
+        if q4_rad <= stretched:
+            q_max = list(self._q_max)
+            q_max[3] = min(q_max[3], stretched - ELBOW_STRETCH_MARGIN_RAD)
+            return self._q_min, tuple(q_max)
+        q_min = list(self._q_min)
+        q_min[3] = max(q_min[3], stretched + ELBOW_STRETCH_MARGIN_RAD)
+        return tuple(q_min), self._q_max

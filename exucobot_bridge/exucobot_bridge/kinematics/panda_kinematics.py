@@ -94,6 +94,18 @@ class JointCheck:
         return self.velocity_ok and self.position_ok and not self.near_singularity and self.reach_ok
 
 
+def _elbow_stretched_q4_rad(model: pin.Model) -> float:
+    """Joint 4's angle that puts the wrist (joint 5's origin) farthest from joint 2's origin,
+    from the model's joint placements: the elbow's lever to the wrist points away from the
+    shoulder. Joint 3 turns about an axis through joint 2's origin, so the distance depends on
+    joint 4 alone."""
+    placements = model.jointPlacements
+    shoulder = (placements[3] * placements[4]).actInv(np.zeros(3))  # in joint 4's frame
+    wrist = placements[5].translation
+    angle = math.atan2(-shoulder[1], -shoulder[0]) - math.atan2(wrist[1], wrist[0])
+    return (angle + math.pi) % math.tau - math.pi
+
+
 class PandaKinematics:
     """Pinocchio model of the 7-joint Panda arm with a configurable end-effector offset.
 
@@ -150,6 +162,11 @@ class PandaKinematics:
         self._q_half = 0.5 * (self.q_max_rad - self.q_min_rad)
         self._q = np.full(N_JOINTS, np.nan)
         self._jacobian = np.zeros((6, N_JOINTS))
+        self.elbow_stretched_q4_rad = _elbow_stretched_q4_rad(model)
+        """Joint 4's angle at which the upper arm and the forearm are in line (the joint-2
+        origin, the elbow and the wrist on one line; about -0.467 rad on the Panda): the
+        stretch singularity, where the arm's reach ends and the Jacobian loses rank whatever the
+        other joints do."""
         self.update(READY_Q_RAD)
 
     # --- recomputation -------------------------------------------------------------------------

@@ -182,3 +182,36 @@ def test_the_guard_holds_a_joint_within_its_room_towards_a_position_limit() -> N
         assert row @ np.asarray(guard.command[:3]) >= -m.velocity_room_down_rad_s[1] - 1e-9
     assert m.velocity_room_down_rad_s[1] < 0.5  # the wish asks for twice that and more
     assert row @ np.asarray(guard.command[:3]) < -0.9 * m.velocity_room_down_rad_s[1]
+
+
+def test_the_stretched_elbow_is_where_the_reach_ends_and_joint_4_is_kept_from_it() -> None:
+    """The angle from the model's joint placements is where the wrist is farthest from joint
+    2 and the Jacobian (all 6 rows: commands keep the orientation) loses rank; joint 4's room
+    towards it is the stopping speed to ELBOW_STRETCH_MARGIN_RAD short of it, from whichever
+    side it is on."""
+    from exucobot_bridge.kinematics.joint_rate_map import ELBOW_STRETCH_MARGIN_RAD
+    kin = PandaKinematics(0.06, PANDA)
+    stretched = kin.elbow_stretched_q4_rad
+    assert stretched == pytest.approx(-(math.atan(0.0825 / 0.316) + math.atan(0.0825 / 0.384)),
+                                      abs=1e-12)  # the Panda's link offsets (its DH table)
+    smallest = []
+    for q4 in (stretched - 0.1, stretched, stretched + 0.1):
+        q = np.array(READY_Q_RAD, dtype=float)
+        q[3] = q4
+        kin.update(q)
+        smallest.append(np.linalg.svd(kin.jacobian(), compute_uv=False)[-1])
+    assert smallest[1] < 1e-3 < 0.01 < min(smallest[0], smallest[2])
+    room_v = MARGIN * PANDA.joints.dq_max_rad_s[3]
+    for side in (-1.0, 1.0):
+        q = np.array(READY_Q_RAD, dtype=float)
+        q[3] = stretched + side * (ELBOW_STRETCH_MARGIN_RAD + 0.05)
+        m = mapper().update(q, (0.0, 0.0, 0.0))
+        towards, away = ((m.velocity_room_up_rad_s[3], m.velocity_room_down_rad_s[3])
+                         if side < 0 else
+                         (m.velocity_room_down_rad_s[3], m.velocity_room_up_rad_s[3]))
+        assert 0.0 < towards < 0.5 * room_v and m.near_position_limits
+        if side < 0:  # (beyond the stretch, joint 4's upper end is 0.08 rad further on)
+            assert away == room_v
+        q[3] = stretched + side * 0.5 * ELBOW_STRETCH_MARGIN_RAD  # inside the margin: no way on
+        m = mapper().update(q, (0.0, 0.0, 0.0))
+        assert (m.velocity_room_up_rad_s[3] if side < 0 else m.velocity_room_down_rad_s[3]) == 0.0

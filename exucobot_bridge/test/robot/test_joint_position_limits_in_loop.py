@@ -8,6 +8,11 @@ joint map's velocity rooms now shrink towards each end of a range (the stopping 
 kinematics/joint_rate_map.py), and the map is rebuilt every `joint_map_ticks_near_limits` ticks
 there: the joint comes to rest POSITION_BUFFER_RAD short of its limit, and the end effector
 follows the reference as far as the other joints allow.
+
+Sent straight up or along +x instead, the arm stretches: near the stretched elbow the joint
+rates of a translation grow without bound, and the robot stopped with a joint acceleration
+error of joint 4 after about 320 mm up or 400 mm along x. Joint 4 is now kept
+ELBOW_STRETCH_MARGIN_RAD from the stretch like a position limit, and comes to rest there.
 """
 
 from __future__ import annotations
@@ -15,8 +20,10 @@ from __future__ import annotations
 import math
 
 import numpy as np
+import pytest
 
-from exucobot_bridge.kinematics.joint_rate_map import POSITION_BUFFER_RAD
+from exucobot_bridge.kinematics.joint_rate_map import ELBOW_STRETCH_MARGIN_RAD, POSITION_BUFFER_RAD
+from exucobot_bridge.kinematics.panda_kinematics import PandaKinematics
 from exucobot_bridge.loop import loop_layout as L
 from exucobot_bridge.loop.control_loop import ControlLoop
 from exucobot_bridge.loop.loop_config import LoopConfig
@@ -28,16 +35,19 @@ from exucobot_bridge.trajectory.streamer_config import StreamerConfig
 SPEED_M_S, RAMP_S, DURATION_S = 0.2, 0.5, 2.5
 
 
-def test_drawn_back_the_arm_stops_joint_2_short_of_its_limit_without_a_robot_error() -> None:
+def drive(direction: np.ndarray, duration_s: float, joint: int,
+          end_rad: float) -> tuple[float, np.ndarray]:
+    """Send the reference along `direction` for `duration_s`, 1 s more of ticks after it;
+    assert no robot error on every tick. Returns the closest `joint` came to
+    `end_rad` (signed: > 0 short of it) and how far the end effector moved (m, base)."""
     config = LoopConfig(backend="mock", realtime=False, streamer=StreamerConfig(target_fill=4),
                         mock=MockPandaConfig(force_noise_std_n=0.0, torque_noise_std_nm=0.0))
     channels = LoopChannels(memoryview(bytearray(L.regions().total)))
     loop = ControlLoop(config, MockPanda(config.mock), channels)
     p0 = loop.state.position_base_m.copy()
-    q_min = np.asarray(config.mock.limits.joints.q_min_rad)
-    direction = np.array([-1.0, 0.0, 0.0])
+    side = 1.0 if end_rad > loop.state.q_rad[joint] else -1.0
     closest, sequence = math.inf, 0
-    ticks = round(DURATION_S * 1000)
+    ticks = round(duration_s * 1000)
     for tick in range(ticks + 1000):
         if tick % 5 == 0 and tick < ticks:  # a 200 Hz reference: a cosine ramp, then cruise
             t = (tick + 5) * 1e-3
@@ -51,8 +61,24 @@ def test_drawn_back_the_arm_stops_joint_2_short_of_its_limit_without_a_robot_err
                 sequence, t, 0.005, 0, p0 + direction * s, direction * v, np.zeros(3)))
         loop.tick()
         assert loop.state.error is None, channels.read_text()["last_error"]
-        closest = min(closest, float(loop.state.q_rad[1] - q_min[1]))
+        closest = min(closest, side * float(end_rad - loop.state.q_rad[joint]))
+    return closest, loop.state.position_base_m - p0
+
+
+def test_drawn_back_the_arm_stops_joint_2_short_of_its_limit_without_a_robot_error() -> None:
+    q_min = LoopConfig().mock.limits.joints.q_min_rad
+    closest, moved = drive(np.array([-1.0, 0.0, 0.0]), DURATION_S, 1, q_min[1])
     assert closest > 0.5 * POSITION_BUFFER_RAD  # held back by the room, not by the robot
     assert abs(closest - POSITION_BUFFER_RAD) < 0.005, closest  # at the buffer: it got there
-    moved = loop.state.position_base_m - p0
     assert moved[0] < -0.3, moved  # the end effector followed as far as the joints allowed
+
+
+@pytest.mark.parametrize(("direction", "axis"), [((0.0, 0.0, 1.0), 2), ((1.0, 0.0, 0.0), 0)],
+                         ids=["up", "+x"])
+def test_stretched_out_the_arm_stops_short_of_the_stretched_elbow_without_a_robot_error(
+        direction: tuple[float, float, float], axis: int) -> None:
+    stretched = PandaKinematics().elbow_stretched_q4_rad
+    closest, moved = drive(np.array(direction), 3.0, 3, stretched)
+    assert closest > ELBOW_STRETCH_MARGIN_RAD - 0.005  # held back by the room
+    assert closest < ELBOW_STRETCH_MARGIN_RAD + 0.01, closest  # and it got there
+    assert moved[axis] > 0.32, moved  # as far as the stretch allows: farther than before
