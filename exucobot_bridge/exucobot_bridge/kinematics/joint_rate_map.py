@@ -15,7 +15,22 @@ linear in v and a: the feasible commands are convex polytopes, which the guard i
 the Cartesian norm balls (trajectory/limit_guard.py). A map holds R, dR/dt and the rooms
 margin · limit per joint; it is rebuilt every few ticks from the commanded joints (a Jacobian
 and its time variation; the guard extrapolates R along dR/dt in between), and `margin` (< 1)
-covers what that leaves out, such as the robot's null-space motion.
+covers what that leaves out.
+
+The robot resolves a command with motion of its own besides R v: the mock pulls the
+redundant joint towards its home configuration through the null space, and a real robot's
+inverse kinematics does what it does. The map measures it: from the commanded joints of the
+last two ticks, the joint velocity the last command gave, less R v, projected on the null
+space of the Jacobian (`offset_velocity_rad_s`; a part that moves the end effector is the
+robot not yet following, as with franky-sim, whose commanded joints are its measured ones),
+and its change since the last map (`offset_rate_rad_s2`). The guard adds both to each
+joint's velocity and acceleration, and dR/dt is taken along the joints' actual motion. Far
+from home the mock's pull is a tenth of a joint's velocity limit, as much as the margin:
+without it the guard understated joint accelerations by about 10 % (the 10-link chain
+pushed with 5 N along y ended in joint 4's acceleration error).
+
+Joint 4 is kept ELBOW_STRETCH_MARGIN_RAD from the stretched elbow like a position limit
+(below).
 
 Joint positions are bounded through the velocity rooms: towards each end of its range a joint
 may move only as fast as it can still stop before it, POSITION_BUFFER_RAD short of the limit,
@@ -82,6 +97,10 @@ class JointRateMap:
     velocity_room_up_rad_s, velocity_room_down_rad_s: how fast each joint may move towards the
     upper and the lower end of its range (the velocity room, less near the end: see the module
     docstring), rad/s, ≥ 0.
+    offset_velocity_rad_s, offset_rate_rad_s2: what the robot's own resolution of the command
+    adds to R v (its null-space motion, its own damping), measured from the commanded joints
+    of the last two ticks, and how fast that changes between maps (0 until two maps were
+    measured).
     velocity_m_s, acceleration_m_s2, jerk_m_s3: the largest translation norms no joint turns
     into more than its room (acceleration: at the velocity the map was built for), capped by
     the Cartesian limits given.
@@ -99,6 +118,8 @@ class JointRateMap:
     axis_acceleration_m_s2: Row
     velocity_room_up_rad_s: tuple[float, ...]
     velocity_room_down_rad_s: tuple[float, ...]
+    offset_velocity_rad_s: tuple[float, ...]
+    offset_rate_rad_s2: tuple[float, ...]
 
     @property
     def near_position_limits(self) -> bool:
@@ -136,16 +157,26 @@ class JointRateMapper:
         self._stretched_q4 = kinematics.elbow_stretched_q4_rad
         self._horizon_s = horizon_s
         """How long a map stands (the loop's joint_map_ticks), s: the joints travel meanwhile."""
+        self._last_offset: tuple[int, list[float]] | None = None  # (time_ns, rad/s)
+        self._zeros = (0.0,) * len(self._velocity_room_tuple)
 
-    def update(self, q_rad: np.ndarray,
-               velocity_base_m_s: Sequence[float] | np.ndarray) -> JointRateMap:
+    def update(self, q_rad: np.ndarray, velocity_base_m_s: Sequence[float] | np.ndarray,
+               joint_velocity_rad_s: np.ndarray | None = None,
+               time_ns: int | None = None) -> JointRateMap:
         """The map at joints `q_rad` for a command moving at `velocity_base_m_s` (m/s): R
         changes along the joint velocity that command maps to, and the acceleration bounds
-        leave room for its configuration term."""
+        leave room for its configuration term.
+
+        joint_velocity_rad_s: the commanded joints' velocity that command gave (their
+        difference over the last tick), if known; what it has beyond R v is the map's offset,
+        and its change since the last map at `time_ns` (robot time) the offset's rate. None:
+        no offset, and the next one has no rate."""
         v = np.asarray(velocity_base_m_s, dtype=float)
         # R changes along the joint velocity the robot commands (R v), not the measured one,
         # which lags it: while braking, the lag overstated the term, which opposes the brake
-        rows, rates = self._kin.translation_rows_and_rates(q_rad, v, self._damping)
+        # (and along the robot's own share of it, where its joint velocity is known)
+        rows, rates = self._kin.translation_rows_and_rates(q_rad, v, self._damping,
+                                                           joint_velocity_rad_s)
         # the rest on 7x3 Python floats: numpy's per-call overhead was most of the update
         row_list, rate_list = rows.tolist(), rates.tolist()
         vx, vy, vz = float(v[0]), float(v[1]), float(v[2])
@@ -165,6 +196,8 @@ class JointRateMapper:
                 magnitude = max(abs(r[k]), 1e-12)
                 axis_v[k] = min(axis_v[k], room_v / magnitude)
                 axis_a[k] = min(axis_a[k], room / magnitude)
+        offset, offset_rate = self._offset(row_list, (vx, vy, vz), joint_velocity_rad_s,
+                                           time_ns)
         up, down = [], []
         tau = self._horizon_s
         q_min, q_max = self._position_range(float(q_rad[3]))
@@ -186,7 +219,33 @@ class JointRateMapper:
             axis_acceleration_m_s2=(axis_a[0], axis_a[1], axis_a[2]),
             velocity_room_up_rad_s=tuple(up),
             velocity_room_down_rad_s=tuple(down),
+            offset_velocity_rad_s=offset,
+            offset_rate_rad_s2=offset_rate,
         )
+
+    def _offset(self, rows: list[list[float]], v: tuple[float, float, float],
+                joint_velocity_rad_s: np.ndarray | None,
+                time_ns: int | None) -> tuple[tuple[float, ...], tuple[float, ...]]:
+        """(joint velocity − R v, its rate since the last map's): the part of the robot's
+        joint motion the rows do not predict. Its rate counts only over at most 50 ms."""
+        if joint_velocity_rad_s is None or time_ns is None:
+            self._last_offset = None
+            return self._zeros, self._zeros
+        vx, vy, vz = v
+        beyond = np.asarray([float(w) - (r[0] * vx + r[1] * vy + r[2] * vz)
+                             for w, r in zip(joint_velocity_rad_s.tolist(), rows, strict=True)])
+        # only what moves no end effector (its null space): a part that does is the robot
+        # not (yet) following the command, as with a simulator that reports its measured
+        # joints as the commanded ones, and the next commands are judged without it
+        jacobian = self._kin.jacobian()
+        task = jacobian @ beyond
+        offset = (beyond - self._kin.damped_pinv(self._damping) @ task).tolist()
+        last, self._last_offset = self._last_offset, (time_ns, offset)
+        if last is None or not 0 < time_ns - last[0] <= 50_000_000:
+            return tuple(offset), self._zeros
+        scale = 1e9 / (time_ns - last[0])
+        return tuple(offset), tuple((n - m) * scale for n, m in zip(offset, last[1],
+                                                                   strict=True))
 
     def _position_range(self, q4_rad: float) -> tuple[tuple[float, ...], tuple[float, ...]]:
         """The joint ranges the rooms keep to (buffered ends), joint 4's narrowed on its side

@@ -219,10 +219,12 @@ class PandaKinematics:
         return np.linalg.solve(gram, jac).T
 
     def translation_rows_and_rates(self, q_rad: np.ndarray, velocity_base_m_s: np.ndarray,
-                                   damping: float) -> tuple[np.ndarray, np.ndarray]:
+                                   damping: float, joint_velocity_rad_s: np.ndarray | None = None
+                                   ) -> tuple[np.ndarray, np.ndarray]:
         """(R, dR/dt): the translation columns (7, 3) of the damped pseudo-inverse
         J⁺ = Jᵀ (J Jᵀ + damping² I)⁻¹ at `q_rad`, rad/m, and their time derivative while the
-        joints move at R v for the translation velocity `velocity_base_m_s` (3,), rad/(m·s):
+        joints move at `joint_velocity_rad_s` (7,), by default R v for the translation
+        velocity `velocity_base_m_s` (3,), rad/(m·s):
         dJ⁺/dt = J̇ᵀ G⁻¹ − J⁺ (J̇ Jᵀ + J J̇ᵀ) G⁻¹ with J̇ from Pinocchio's Jacobian time
         variation. Updates the wrapper to `q_rad` like `update` (its frame placements too)."""
         self.update(q_rad)
@@ -232,7 +234,8 @@ class PandaKinematics:
         gram.flat[::7] += damping * damping
         gram_inv = np.linalg.inv(gram)
         pinv = jac.T @ gram_inv  # (7, 6)
-        dq = pinv[:, :3] @ np.asarray(velocity_base_m_s, dtype=float)
+        dq = (pinv[:, :3] @ np.asarray(velocity_base_m_s, dtype=float)
+              if joint_velocity_rad_s is None else np.asarray(joint_velocity_rad_s, dtype=float))
         pin.computeJointJacobiansTimeVariation(model, data, self._q, dq)
         jac_dot = pin.getFrameJacobianTimeVariation(model, data, self._ee_id,
                                                     pin.LOCAL_WORLD_ALIGNED)

@@ -111,6 +111,9 @@ class ControlLoop:
                                               * CONTROL_PERIOD_NS * 1e-9)
                               if config.joint_limit_margin > 0.0 else None)
         self._map_every = config.joint_map_ticks
+        self._previous_q_d: tuple[int, np.ndarray] | None = None
+        """(robot time, commanded joints) of the last tick: the joint map measures the robot's
+        own share of the joint motion from them."""
         self.state: RobotState = backend.start()
         self._push_t0_ns: int | None = None  # robot time of the first reference sample
         self.streamer = self._new_streamer()
@@ -135,8 +138,14 @@ class ControlLoop:
         the command at; the measured one lags it by the robot's joint control), for the
         command's velocity."""
         assert self._joint_mapper is not None
-        joint_map = self._joint_mapper.update(self.state.commanded_q_rad,
-                                              self._record[L.S_TWIST:L.S_TWIST + 3])
+        q_rad, time_ns = self.state.commanded_q_rad, self.state.time_ns
+        joint_velocity = None
+        if self._previous_q_d is not None:  # what the last command did to the joints
+            previous_ns, previous_q = self._previous_q_d
+            if 0 < time_ns - previous_ns <= 2 * CONTROL_PERIOD_NS:
+                joint_velocity = (q_rad - previous_q) * (1e9 / (time_ns - previous_ns))
+        joint_map = self._joint_mapper.update(q_rad, self._record[L.S_TWIST:L.S_TWIST + 3],
+                                              joint_velocity, time_ns)
         streamer.set_joint_map(joint_map, self._caps)
         # near a position limit the configuration changes what the joints may do quickly:
         # a map every few ticks there (a joint braked on its curve broke its acceleration
@@ -291,9 +300,11 @@ class ControlLoop:
         measured = (self.state.position_base_m
                     if self.config.streamer.drift_policy == "measured" else None)
         try:
-            if (self._joint_mapper is not None
-                    and self._ticks % self._map_every == 0):
-                self._update_joint_map(self.streamer)
+            if self._joint_mapper is not None:
+                if self._ticks % self._map_every == 0:
+                    self._update_joint_map(self.streamer)
+                q_d = self.state.q_d_rad  # (measured joints lag and are noisy: not those)
+                self._previous_q_d = None if q_d is None else (now_ns, q_d)
             out = self.streamer.tick(now_ns, measured)
         except Exception as exc:  # a defect in the core must not leave the robot moving
             self._on_internal_fault(exc)

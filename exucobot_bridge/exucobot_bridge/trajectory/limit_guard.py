@@ -21,8 +21,9 @@ J·dt, which always satisfies it). Limits are scaled by
 `limit_scale` (< 1) to keep a margin for rounding and for the robot's own filtering.
 
 With a joint map (kinematics/joint_rate_map.py, rebuilt from the commanded joints every few
-ticks) the translation is judged in joint space too: joint i's velocity R_i·v_k and
-acceleration R_i·a_k + c_i are linear in the command, so the feasible accelerations form a
+ticks) the translation is judged in joint space too: joint i's velocity R_i·v_k + n_i and
+acceleration R_i·a_k + c_i + ṅ_i (n_i: the robot's own null-space motion the map measured) are
+linear in the command, so the feasible accelerations form a
 convex polytope intersected with the balls above. The guard keeps the candidate when it is
 inside; otherwise it moves it along the segment from the braking acceleration to the
 candidate as far as the linear constraints allow (exactly, per joint) and bisects only if the
@@ -30,7 +31,11 @@ braking end of the velocity (R_i·(v_k + a_k·|a_k|/(2J))) still leaves a joint'
 braking acceleration stays feasible in joint space (it scales the previous acceleration down,
 and the velocity it brakes through lies on the previous tick's braking segment), so the
 viability argument carries over to each joint; the Cartesian jerk is then the map's
-worst-direction bound, which no joint can turn into more than its own jerk room. Cartesian
+worst-direction bound, which no joint can turn into more than its own jerk room. (The
+robot's own motion is not the guard's to brake: where it, or the configuration term, leaves
+no command inside every room, the guard sends the least bad one: a velocity room gives way
+first, an acceleration room (which the robot would refuse beyond its limit) only where every
+candidate breaks one: `_joint_stage`.) Cartesian
 limits become the robot's own (times `limit_scale`) or a narrower cap.
 
 Every tick where the command differs from the wish is counted as a clamp.
@@ -109,9 +114,11 @@ class LimitGuard:
             self._nominal_translation = (s * cap_v, s * cap_a,
                                          min(s * cap_j, joint_map.jerk_m_s3))
             J = self._nominal_translation[2]
-            self._joints = (tuple((*r, *d, vu, vd, ar, 1.0 / (max(math.hypot(*r), 1e-9) * J))
-                                  for r, d, vu, vd, ar in zip(
-                joint_map.rows, joint_map.row_rates, joint_map.velocity_room_up_rad_s,
+            self._joints = (tuple((*r, *d, n, nd, vu, vd, ar,
+                                   1.0 / (max(math.hypot(*r), 1e-9) * J))
+                                  for r, d, n, nd, vu, vd, ar in zip(
+                joint_map.rows, joint_map.row_rates, joint_map.offset_velocity_rad_s,
+                joint_map.offset_rate_rad_s2, joint_map.velocity_room_up_rad_s,
                 joint_map.velocity_room_down_rad_s,
                 joint_map.acceleration_room_rad_s2, strict=True)), 0)
         widened_a = self._translation[1]
@@ -231,10 +238,12 @@ class LimitGuard:
         return clamped
 
 
-JointRow = tuple[float, float, float, float, float, float, float, float, float, float]
-"""One joint in the guard's joint stage: R_i (3), dR_i/dt (3), velocity room towards the upper
-and towards the lower end of its range (≥ 0), acceleration room, 1/(|R_i|·J) (the braking
-term's factor, see `_joint_excess`)."""
+JointRow = tuple[float, float, float, float, float, float, float, float, float, float, float,
+                 float]
+"""One joint in the guard's joint stage: R_i (3), dR_i/dt (3), the robot's offset n_i to R_i v
+and its rate (the map's offset_*), velocity room towards the upper and towards the lower end
+of its range (≥ 0), acceleration room, 1/(|R_i|·J) (the braking term's factor, see
+`_joint_excess`)."""
 
 
 def _joint_stage(joints: tuple[JointRow, ...], age: float, px: float, py: float, pz: float,
@@ -247,12 +256,17 @@ def _joint_stage(joints: tuple[JointRow, ...], age: float, px: float, py: float,
     acceleration q = (qx, qy, qz): q itself, q reduced by J·dt (what keeps the Cartesian
     norms viable), q moved by J·dt in the direction that turns the offending joints back (the
     configuration term keeps pushing a joint at a = 0, which only an opposite acceleration
-    holds) and the bisector of the two; best = the smallest excess over any room."""
+    holds) and the bisector of the two; best = the smallest excess over an acceleration limit
+    (joint or Cartesian: the robot refuses it), then the smallest excess over any room. When
+    no candidate keeps every room, a joint's velocity room towards a position limit (its
+    stopping speed at half its acceleration room, POSITION_BUFFER_RAD short of the limit) is
+    what gives way first: a joint braking at its full room still stops within the buffer."""
     V, A, J = limits
     if _joints_within(joints, age, px, py, pz, ax, ay, az, dt):
         return None
     r = J * dt
-    best, (ux, uy, uz) = _joint_excess(joints, age, px, py, pz, qx, qy, qz, dt, V, A, J)
+    best, best_hard, (ux, uy, uz) = _joint_excess(joints, age, px, py, pz, qx, qy, qz, dt, V,
+                                                  A, J)
     bx, by, bz = qx, qy, qz
     qn = math.sqrt(qx * qx + qy * qy + qz * qz)
     sx, sy, sz = (-qx / qn, -qy / qn, -qz / qn) if qn > 0.0 else (0.0, 0.0, 0.0)
@@ -267,17 +281,17 @@ def _joint_stage(joints: tuple[JointRow, ...], age: float, px: float, py: float,
         if dx == dy == dz == 0.0:
             continue
         cx, cy, cz = qx + dx * r, qy + dy * r, qz + dz * r
-        e, _ = _joint_excess(joints, age, px, py, pz, cx, cy, cz, dt, V, A, J)
-        if e < best:
-            best, bx, by, bz = e, cx, cy, cz
+        e, hard, _ = _joint_excess(joints, age, px, py, pz, cx, cy, cz, dt, V, A, J)
+        if (hard, e) < (best_hard, best):
+            best, best_hard, bx, by, bz = e, hard, cx, cy, cz
     if best > 0.0:
         return bx, by, bz
     ex, ey, ez = ax - bx, ay - by, az - bz
     lo, hi = 0.0, 1.0
     for _ in range(_BISECTION_STEPS // 2):
         mid = 0.5 * (lo + hi)
-        e, _ = _joint_excess(joints, age, px, py, pz, bx + mid * ex, by + mid * ey, bz + mid * ez,
-                             dt, V, A, J)
+        e, _, _ = _joint_excess(joints, age, px, py, pz, bx + mid * ex, by + mid * ey,
+                                bz + mid * ez, dt, V, A, J)
         if e <= 0.0:
             lo = mid
         else:
@@ -290,12 +304,13 @@ def _joints_within(joints: tuple[JointRow, ...], age: float, px: float, py: floa
     """Every joint within its rooms (`_joint_excess` ≤ 0 for the joints; the Cartesian norms
     are the stage before's): the per-tick test, with nothing computed beyond the verdict."""
     vx, vy, vz = px + ax * dt, py + ay * dt, pz + az * dt
-    for r0, r1, r2, d0, d1, d2, room_up, room_down, room_a, k in joints:
+    ahead = age + dt
+    for r0, r1, r2, d0, d1, d2, n, nd, room_up, room_down, room_a, k in joints:
         r0, r1, r2 = r0 + d0 * age, r1 + d1 * age, r2 + d2 * age
-        alpha = r0 * ax + r1 * ay + r2 * az + d0 * px + d1 * py + d2 * pz
+        alpha = r0 * ax + r1 * ay + r2 * az + d0 * px + d1 * py + d2 * pz + nd
         if alpha > room_a or alpha < -room_a:
             return False
-        w = r0 * vx + r1 * vy + r2 * vz
+        w = r0 * vx + r1 * vy + r2 * vz + n + nd * ahead
         end = w + alpha * ((alpha if alpha > 0.0 else -alpha) * k + dt)
         if w > room_up or w < -room_down or end > room_up or end < -room_down:
             return False
@@ -304,13 +319,16 @@ def _joints_within(joints: tuple[JointRow, ...], age: float, px: float, py: floa
 
 def _joint_excess(joints: tuple[JointRow, ...], age: float, px: float, py: float, pz: float,
                   ax: float, ay: float, az: float, dt: float, V: float, A: float,
-                  J: float) -> tuple[float, tuple[float, float, float]]:
+                  J: float) -> tuple[float, float, tuple[float, float, float]]:
     """(the largest relative excess over any room, ≤ 0 when acceleration a after command
-    v_prev is viable; the Cartesian direction that turns the offending joints back, Σ of
+    v_prev is viable; the largest over an acceleration room, joint or Cartesian, 0 when none
+    is exceeded; the Cartesian direction that turns the offending joints back, Σ of
     -sign·R_i/|R_i|).
 
-    Joint i accelerates by α = R_i·a + dR_i/dt·v_prev and moves at w = R_i·(v_prev + a·dt);
-    the moving configuration keeps adding dR_i/dt·v even at a = 0, so viability is judged in
+    Joint i accelerates by α = R_i·a + dR_i/dt·v_prev + ṅ_i and moves at
+    w = R_i·(v_prev + a·dt) + n_i (n_i: what the robot's own resolution adds, extrapolated
+    along its rate ṅ_i to the next command); the moving configuration keeps adding
+    dR_i/dt·v even at a = 0, so viability is judged in
     joint space: |α| within the acceleration room, and w as well as w + α·(|α|/(2 J_i) + dt)
     within the velocity room, J_i = |R_i|·J/2 -- half the rate at which the guard can turn
     the joint's acceleration around, leaving the rest to other joints and to the configuration
@@ -318,12 +336,13 @@ def _joint_excess(joints: tuple[JointRow, ...], age: float, px: float, py: float
     count too: |a| within A and the velocity margin (`_velocity_margin`) within V."""
     vx, vy, vz = px + ax * dt, py + ay * dt, pz + az * dt
     ux = uy = uz = 0.0
-    worst = max(math.sqrt(ax * ax + ay * ay + az * az) / A,
-                _velocity_margin(px, py, pz, ax, ay, az, dt, J) / V) - 1.0
-    for r0, r1, r2, d0, d1, d2, room_up, room_down, room_a, k in joints:
+    hard = math.sqrt(ax * ax + ay * ay + az * az) / A - 1.0
+    worst = max(hard, _velocity_margin(px, py, pz, ax, ay, az, dt, J) / V - 1.0)
+    ahead = age + dt
+    for r0, r1, r2, d0, d1, d2, n, nd, room_up, room_down, room_a, k in joints:
         r0, r1, r2 = r0 + d0 * age, r1 + d1 * age, r2 + d2 * age
-        alpha = r0 * ax + r1 * ay + r2 * az + d0 * px + d1 * py + d2 * pz
-        w = r0 * vx + r1 * vy + r2 * vz
+        alpha = r0 * ax + r1 * ay + r2 * az + d0 * px + d1 * py + d2 * pz + nd
+        w = r0 * vx + r1 * vy + r2 * vz + n + nd * ahead
         end = w + alpha * (abs(alpha) * k + dt)
         over_a = abs(alpha) / room_a - 1.0
         over_v = max(_over(w, room_up, room_down), _over(end, room_up, room_down))
@@ -334,7 +353,8 @@ def _joint_excess(joints: tuple[JointRow, ...], age: float, px: float, py: float
             uy -= r1 * f
             uz -= r2 * f
         worst = max(worst, over_a, over_v)
-    return worst, (ux, uy, uz)
+        hard = max(hard, over_a)
+    return worst, max(hard, 0.0), (ux, uy, uz)
 
 
 def _over(w: float, room_up: float, room_down: float) -> float:

@@ -198,6 +198,33 @@ def test_a_model_livelier_than_the_envelope_is_followed_within_the_joint_limits(
     assert offset.max() <= lag_s * speed.max() + 1e-4, (offset.max(), speed.max())
 
 
+LIGHT_PENDULUM = {"tip_mass_kg": 1.0, "damping_nms_rad": 0.2}
+"""A pendulum a push swings beyond what the robot can follow: 10 N for 0.3 s swing its tip
+about ±0.4 m, partly out of the arm's reach."""
+
+
+@pytest.mark.parametrize(("model", "params", "force_n", "axis"), [
+    ("chain", {}, 5.0, 1), ("pendulum", LIGHT_PENDULUM, 10.0, 0),
+    ("pendulum", LIGHT_PENDULUM, 10.0, 1)],
+    ids=["chain-5N-y", "light-pendulum-10N-x", "light-pendulum-10N-y"])
+def test_a_model_the_robot_cannot_follow_is_followed_within_its_limits_never_a_robot_error(
+        model: str, params: dict[str, float], force_n: float, axis: int) -> None:
+    """Issue 13's matrix of livelier models: the references leave the arm's reach or ask
+    more than its joints allow, and the loop follows as far as they do, with no robot error
+    (the mock judges every joint as the robot does), every command within the Cartesian
+    envelope. The 10-link chain along y at 5 N ended in joint 4's acceleration error (1.03×)
+    before the joint map measured the robot's own null-space motion and took R's rate along
+    the joints' actual motion; the guard had understated joint accelerations by about 10 %
+    there."""
+    force = [0.0, 0.0, 0.0]
+    force[axis] = force_n
+    r = run(Scenario(duration_s=4.0, model=model, model_params=params,
+                     push=ScriptedPush((force[0], force[1], force[2]), 0.5, 0.3)))
+    assert_inside_the_envelope(r, Scenario().loop)
+    assert r.counters["clamps"] > 0  # the limits did bind
+    assert r.counters["dropped"] == 0
+
+
 def test_the_same_scenario_is_bit_identical_and_another_seed_is_not() -> None:
     lossy = replace(THESIS_NETWORK, loss_probability=0.05)
     scenario = Scenario(duration_s=2.0, seed=7, push=ScriptedPush((5.0, 0.0, 0.0), 0.3, 0.3),

@@ -215,3 +215,79 @@ def test_the_stretched_elbow_is_where_the_reach_ends_and_joint_4_is_kept_from_it
         q[3] = stretched + side * 0.5 * ELBOW_STRETCH_MARGIN_RAD  # inside the margin: no way on
         m = mapper().update(q, (0.0, 0.0, 0.0))
         assert (m.velocity_room_up_rad_s[3] if side < 0 else m.velocity_room_down_rad_s[3]) == 0.0
+
+
+def test_the_robots_own_null_space_motion_is_measured_and_a_lagging_end_effector_is_not() -> None:
+    """What the commanded joints do beyond R v is the map's offset, but only its part that
+    moves no end effector (the robot's null-space motion, as the mock's pull towards its home
+    configuration); a part along the task (the robot not yet following, as franky-sim, whose
+    commanded joints are its measured ones) is left out. The offset's change between two maps
+    is its rate; a map without a joint velocity has neither, nor has the next."""
+    kin = PandaKinematics(0.06, PANDA)
+    q = np.array(READY_Q_RAD, dtype=float) + 0.1
+    kin.update(q)
+    jac, pinv = kin.jacobian(), kin.damped_pinv(1e-3)
+    rng = np.random.default_rng(5)
+    y = rng.normal(size=7)
+    null = y - pinv @ (jac @ y)  # moves no end effector
+    lag = pinv @ np.array([0.02, -0.01, 0.03, 0.0, 0.0, 0.0])  # moves it
+    v = np.array([0.1, -0.05, 0.02])
+    m0 = JointRateMapper(kin, PANDA, MARGIN, CAPS)
+    rows = np.asarray(m0.update(q, v).rows)
+    assert m0.update(q, v).offset_velocity_rad_s == (0.0,) * 7
+    first = m0.update(q, v, rows @ v + 0.1 * null + lag, time_ns=10_000_000)
+    np.testing.assert_allclose(first.offset_velocity_rad_s, 0.1 * null, atol=1e-5)  # damping
+    assert first.offset_rate_rad_s2 == (0.0,) * 7  # nothing to take a rate from yet
+    second = m0.update(q, v, rows @ v + 0.3 * null, time_ns=20_000_000)
+    np.testing.assert_allclose(second.offset_rate_rad_s2, 0.2 * null / 0.01, atol=1e-3)
+    assert m0.update(q, v).offset_rate_rad_s2 == (0.0,) * 7
+    after_gap = m0.update(q, v, rows @ v + 0.3 * null, time_ns=30_000_000)
+    assert after_gap.offset_rate_rad_s2 == (0.0,) * 7  # the map before had none
+
+
+def test_the_guard_counts_the_robots_offset_into_a_joints_velocity() -> None:
+    """A joint the robot's own motion already drives at 0.95 of its room leaves a wish that
+    adds to it only what is left, and one that takes from it its whole room."""
+    from dataclasses import replace
+    q = np.array(READY_Q_RAD, dtype=float)
+    plain = mapper().update(q, (0.0, 0.0, 0.0))
+    row = np.asarray(plain.rows[0])
+    room = plain.velocity_room_up_rad_s[0]
+    offset = [0.0] * 7
+    offset[0] = 0.95 * room
+    pushed = replace(plain, offset_velocity_rad_s=tuple(offset))
+    wish = row * (0.3 * room) / (row @ row)  # joint 1 at 0.3 of its room, same direction
+    for joint_map, limited in ((plain, False), (pushed, True)):
+        guard = LimitGuard(PANDA)
+        guard.set_joint_map(joint_map, CAPS)
+        for _ in range(400):
+            guard.limit(*wish)
+        w = row @ np.asarray(guard.command[:3])
+        if limited:
+            assert w + offset[0] <= room + 1e-9 and w > 0.03 * room
+        else:
+            assert w == pytest.approx(0.3 * room, rel=1e-6)
+    guard = LimitGuard(PANDA)
+    guard.set_joint_map(pushed, CAPS)
+    for _ in range(400):
+        guard.limit(*-wish)  # against it: nothing in the way
+    assert row @ np.asarray(guard.command[:3]) == pytest.approx(-0.3 * room, rel=1e-6)
+
+
+def test_when_no_command_keeps_every_room_an_acceleration_limit_is_the_last_to_give_way() -> None:
+    """Joint A runs at 0.5 rad/s towards a position limit its room allows 0.1 for, while the
+    configuration term drives joint B at 0.95 of its acceleration room: braking A would take
+    B beyond its acceleration limit, which the robot refuses, while a velocity room towards a
+    position limit is a stopping speed with a buffer behind it. The guard's least bad command
+    keeps B's acceleration (the previous one, 0) rather than the one with the smallest excess
+    over any room (A braking, B at 1.7 of its room)."""
+    from exucobot_bridge.trajectory.limit_guard import _joint_stage
+    V, A, J = 1.7, 13.0, 750.0
+    a_row = (1.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.1, 10.0, 100.0, 1.0 / J)
+    b_row = (1.0, 0.0, 0.0, -1.9, 0.0, 0.0, 0.0, 0.0, 10.0, 10.0, 1.0, 1.0 / J)
+    wish = (-50.0, 0.0, 0.0)  # brake A as hard as the Cartesian limit allows
+    chosen = _joint_stage((a_row, b_row), 0.0, 0.5, 0.0, 0.0, 0.0, 0.0, 0.0, *wish, 1e-3,
+                          (V, A, J))
+    assert chosen is not None
+    alpha_b = chosen[0] - 0.95
+    assert abs(alpha_b) <= 1.0, chosen  # within B's acceleration room
