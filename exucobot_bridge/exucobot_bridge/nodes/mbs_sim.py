@@ -137,7 +137,9 @@ class MbsSim(Node):
         started_ns, started_cpu_ns = time.perf_counter_ns(), time.thread_time_ns()
         sim_before_s = self.model.sim_time_s
         running = self.session.phase is Phase.RUNNING
-        tick = self.session.tick(time.time_ns(), self._ref_pub.get_subscription_count())
+        subscribers = (self._ref_pub.get_subscription_count()
+                       if self.session.needs_subscriber_count else 0)
+        tick = self.session.tick(time.time_ns(), subscribers)
         for event in tick.events:
             self._log(event)
         for sample in tick.samples:

@@ -188,6 +188,12 @@ class SimSession:
         """True while a start pose is wanted (the node subscribes the 1 kHz pose only then)."""
         return self.mapping is None
 
+    @property
+    def needs_subscriber_count(self) -> bool:
+        """True while `tick` uses its `subscribers` (before a start: `wait_for_subscribers`);
+        the node asks the middleware for the count only then."""
+        return self.mapping is None and self.config.wait_for_subscribers > 0
+
     def _rate_limited(self, key: str, now_ns: int) -> bool:
         last = self._logged_ns.get(key)
         if last is not None and now_ns - last < LOG_REPEAT_NS:
