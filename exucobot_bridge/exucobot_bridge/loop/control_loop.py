@@ -440,6 +440,12 @@ class ControlLoop:
             return
         try:
             self.state = self.backend.finish()  # type: ignore[union-attr]
+        except RobotError as robot_exc:  # the stop itself broke a limit: the robot's reflex
+            self._error_since_ns = self.state.time_ns  # ended it, and the loop still ends
+            if robot_exc.state is not None:
+                self.state = robot_exc.state
+            self.ch.write_text(last_error=f"internal_fault: {type(exc).__name__}: {exc}; "
+                                          f"the stop then ended in {robot_exc}")
         finally:
             self._finished = True
             self._write_state(None)
