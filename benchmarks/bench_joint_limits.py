@@ -104,6 +104,15 @@ def guard_cost() -> dict[str, dict[str, float]]:
         mapper.update(q, (0.2, -0.1, 0.1))
         times.append((time.perf_counter_ns() - start) * 1e-3)
     out["map_update"] = _percentiles(times)
+    # as the loop calls it: with the commanded joints' velocity, whose null-space part and
+    # its rate the map measures
+    joint_velocity = np.full(7, 0.1)
+    times = []
+    for i, q in enumerate(qs):
+        start = time.perf_counter_ns()
+        mapper.update(q, (0.2, -0.1, 0.1), joint_velocity, i * 10_000_000)
+        times.append((time.perf_counter_ns() - start) * 1e-3)
+    out["map_update_measuring_offset"] = _percentiles(times)
     return out
 
 
@@ -159,11 +168,13 @@ def main() -> int:
                       f"{t['p50_us']:.1f} / {t['p99_us']:.1f} µs", ""])
     for key, label in (("guard_without_map", "LimitGuard.limit without a joint map"),
                        ("guard_with_map", "LimitGuard.limit with a joint map"),
-                       ("map_update", "JointRateMapper.update (Jacobian and its time variation)")):
+                       ("map_update", "JointRateMapper.update (Jacobian and its time variation)"),
+                       ("map_update_measuring_offset", "JointRateMapper.update as the loop "
+                        "calls it (with the robot's null-space offset)")):
         table.append([f"{label}: p50 / p99",
                       f"{cost[key]['p50_us']:.1f} / {cost[key]['p99_us']:.1f} µs",
-                      f"every {LoopConfig().joint_map_ticks} ticks" if key == "map_update"
-                      else "every tick"])
+                      f"every {LoopConfig().joint_map_ticks} ticks"
+                      if key.startswith("map_update") else "every tick"])
     write_result("joint_limits", {
         "machine": machine_info(),
         "configuration": {"model": "mass_spring_damper", "model_params": STIFF_SPRING,
