@@ -82,3 +82,17 @@ def test_stretched_out_the_arm_stops_short_of_the_stretched_elbow_without_a_robo
     assert closest > ELBOW_STRETCH_MARGIN_RAD - 0.005  # held back by the room
     assert closest < ELBOW_STRETCH_MARGIN_RAD + 0.01, closest  # and it got there
     assert moved[axis] > 0.32, moved  # as far as the stretch allows: farther than before
+
+
+def test_drawn_back_over_the_base_two_joints_at_their_ends_and_still_no_robot_error() -> None:
+    """Drawn back for 3.6 s (0.62 m, over the base) joint 2 and then joint 6 reach their lower
+    ends, and with orientation kept the arm has no way left along the reference. The robot
+    stopped there with joint 4's acceleration error (1.13×) while the guard neither knew the
+    robot's own null-space motion nor kept acceleration rooms before velocity rooms when no
+    command kept both (kinematics/joint_rate_map.py, trajectory/limit_guard.py); now the arm
+    comes to rest with joint 6 short of its limit."""
+    q_min = LoopConfig().mock.limits.joints.q_min_rad
+    closest, moved = drive(np.array([-1.0, 0.0, 0.0]), 3.6, 5, q_min[5])
+    assert closest > 0.0  # joint 6 short of its limit (and no robot error on the way)
+    assert moved[0] < -0.6, moved
+
