@@ -29,6 +29,9 @@ RAMP_UP_S = 0.6
 CRUISE_S = 0.05
 SAMPLE_PERIOD_S = 0.005
 TARGET_FILL = 4
+AFTER_TICKS = 1000
+"""Ticks run after the last sample is due: the slowest stop (0.5 m/s straight up, 645 ms) is
+then watched at rest for 355 ms more (`coasted`)."""
 _D = 1.0 / math.sqrt(3)
 DIRECTIONS_BASE: dict[str, tuple[float, float, float]] = {
     "x": (1.0, 0.0, 0.0), "y": (0.0, 1.0, 0.0), "z": (0.0, 0.0, -1.0),
@@ -68,7 +71,7 @@ def stall_stop(speed_m_s: float, direction_base: tuple[float, float, float],
     ticks_per_sample = round(SAMPLE_PERIOD_S * 1000)
     samples = round((RAMP_UP_S + CRUISE_S) / SAMPLE_PERIOD_S)
     speeds = []
-    for tick in range(samples * ticks_per_sample + 1500):
+    for tick in range(samples * ticks_per_sample + AFTER_TICKS):
         if tick % ticks_per_sample == 0 and tick // ticks_per_sample < samples:
             t = (tick + ticks_per_sample) * 1e-3
             if t < RAMP_UP_S:  # a cosine ramp up to the speed: a = v·π/(2 T) at most
