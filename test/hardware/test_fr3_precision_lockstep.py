@@ -51,8 +51,8 @@ SAMPLE_PERIOD_S = SAMPLE_PERIOD_TICKS * CONTROL_PERIOD_NS * 1e-9
 FRANKY_SIM_TRAVEL_LOSS = 0.02
 FRANKY_SIM_SAG_M = 1e-4
 # the guard keeps every command within limit_scale of the Cartesian limits (and within the
-# joint limits mapped at the measured joints, which franky-sim does not judge: the mock does),
-# with float slack
+# joint limits mapped at the commanded joints, which franky-sim reports as its measured ones
+# and does not judge: the mock does), with float slack
 SCALE = STREAMER.limit_scale * (1.0 + 1e-6)
 VELOCITY_BOUND = ENVELOPE.translation_velocity_m_s * SCALE
 ACCELERATION_BOUND = ENVELOPE.translation_acceleration_m_s2 * SCALE

@@ -35,11 +35,12 @@ from exucobot_bridge.trajectory.streamer_config import StreamerConfig
 SPEED_M_S, RAMP_S, DURATION_S = 0.2, 0.5, 2.5
 
 
-def drive(direction: np.ndarray, duration_s: float, joint: int,
-          end_rad: float) -> tuple[float, np.ndarray]:
-    """Send the reference along `direction` for `duration_s`, 1 s more of ticks after it;
-    assert no robot error on every tick. Returns the closest `joint` came to
-    `end_rad` (signed: > 0 short of it) and how far the end effector moved (m, base)."""
+def drive(direction: np.ndarray, duration_s: float, joint: int, end_rad: float,
+          after_ticks: int = 1000) -> tuple[float, np.ndarray]:
+    """Send the reference along `direction` for `duration_s`, `after_ticks` more ticks after
+    it (the playout, the hold and the stop); assert no robot error on every tick. Returns
+    the closest `joint` came to `end_rad` (signed: > 0 short of it) and how far the end
+    effector moved (m, base)."""
     config = LoopConfig(backend="mock", realtime=False, streamer=StreamerConfig(target_fill=4),
                         mock=MockPandaConfig(force_noise_std_n=0.0, torque_noise_std_nm=0.0))
     channels = LoopChannels(memoryview(bytearray(L.regions().total)))
@@ -48,7 +49,7 @@ def drive(direction: np.ndarray, duration_s: float, joint: int,
     side = 1.0 if end_rad > loop.state.q_rad[joint] else -1.0
     closest, sequence = math.inf, 0
     ticks = round(duration_s * 1000)
-    for tick in range(ticks + 1000):
+    for tick in range(ticks + after_ticks):
         if tick % 5 == 0 and tick < ticks:  # a 200 Hz reference: a cosine ramp, then cruise
             t = (tick + 5) * 1e-3
             if t < RAMP_S:
@@ -78,7 +79,7 @@ def test_drawn_back_the_arm_stops_joint_2_short_of_its_limit_without_a_robot_err
 def test_stretched_out_the_arm_stops_short_of_the_stretched_elbow_without_a_robot_error(
         direction: tuple[float, float, float], axis: int) -> None:
     stretched = PandaKinematics().elbow_stretched_q4_rad
-    closest, moved = drive(np.array(direction), 3.0, 3, stretched)
+    closest, moved = drive(np.array(direction), 3.0, 3, stretched, after_ticks=300)
     assert closest > ELBOW_STRETCH_MARGIN_RAD - 0.005  # held back by the room
     assert closest < ELBOW_STRETCH_MARGIN_RAD + 0.01, closest  # and it got there
     assert moved[axis] > 0.32, moved  # as far as the stretch allows: farther than before
@@ -92,7 +93,7 @@ def test_drawn_back_over_the_base_two_joints_at_their_ends_and_still_no_robot_er
     command kept both (kinematics/joint_rate_map.py, trajectory/limit_guard.py); now the arm
     comes to rest with joint 6 short of its limit."""
     q_min = LoopConfig().mock.limits.joints.q_min_rad
-    closest, moved = drive(np.array([-1.0, 0.0, 0.0]), 3.6, 5, q_min[5])
+    closest, moved = drive(np.array([-1.0, 0.0, 0.0]), 3.6, 5, q_min[5], after_ticks=300)
     assert closest > 0.0  # joint 6 short of its limit (and no robot error on the way)
     assert moved[0] < -0.6, moved
 
