@@ -147,6 +147,7 @@ class Streamer:
         omega = math.tau * c.pursuit_bandwidth_hz  # critically damped: kp = ω², kd = 2ω
         self._pursuit_gains = (omega * omega, 2.0 * omega)
         self._last_late_ns = -_LATE_WINDOW_NS  # 'pursue': the last late tick
+        self._pursuit_speed_m_s = math.inf  # 'pursue': the joint map's worst-direction speed
         self._off_since_ns: int | None = None  # 'rejoin', 'pursue': this episode's first clamp
         self._off_max_m = 0.0
         self._rejoining = False  # 'rejoin': the blend back onto the reference is playing
@@ -255,6 +256,7 @@ class Streamer:
         v = max(joint_map.velocity_m_s, _MIN_PLAN_LIMIT)
         a = max(joint_map.acceleration_m_s2, _MIN_PLAN_LIMIT)
         self._planner.set_limits(v, a, joint_map.jerk_m_s3)
+        self._pursuit_speed_m_s = joint_map.velocity_m_s
         self._blender.set_limits(v, a, joint_map.jerk_m_s3)
         if self._tracker is not None:
             self._tracker.set_axis_limits(
@@ -402,14 +404,22 @@ class Streamer:
         kd·e_v), e_p = p_ref − (p + v·tick), e_v = v_ref − (v + a_ref·dt), both 0 on the
         reference. The guard keeps it within the limits. Played instead of the clamped
         reference velocity, the command gives up the amplitude the limits cannot render rather
-        than chasing it at full acceleration into an overshoot at every reversal."""
+        than chasing it at full acceleration into an overshoot at every reversal. Its speed is
+        at most the joint map's worst-direction speed (`JointRateMap.velocity_m_s`)."""
         r, p, v = self._ref, self._cmd_position, self._wished_velocity()
         kp, kd = self._pursuit_gains
         tick = self.config.tick_s
-        return tuple(  # type: ignore[return-value]
-            v[i] + dt_s * (r[6 + i] + kp * (r[i] - p[i] - v[i] * tick)
-                           + kd * (r[3 + i] - v[i] - r[6 + i] * dt_s))
-            for i in range(3))
+        w = [v[i] + dt_s * (r[6 + i] + kp * (r[i] - p[i] - v[i] * tick)
+                            + kd * (r[3 + i] - v[i] - r[6 + i] * dt_s)) for i in range(3)]
+        # no faster than the joints allow in any direction: chasing a reference out of reach
+        # at the speed one direction allows drove the arm into configurations where no command
+        # kept every joint (several at a position limit, the configuration term growing with
+        # the square of the speed)
+        cap = self._pursuit_speed_m_s
+        n = math.sqrt(w[0] * w[0] + w[1] * w[1] + w[2] * w[2])
+        if n > cap:
+            w = [x * cap / n for x in w]
+        return w[0], w[1], w[2]
 
     def _rejoin_after_clamps(self, clamped: bool, now_ns: int) -> None:
         """'rejoin', 'pursue': while the guard clamps, the command is off the reference (how

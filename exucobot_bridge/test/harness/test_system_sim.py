@@ -205,8 +205,8 @@ about ±0.4 m, partly out of the arm's reach."""
 
 @pytest.mark.parametrize(("model", "params", "force_n", "axis"), [
     ("chain", {}, 5.0, 1), ("pendulum", LIGHT_PENDULUM, 10.0, 0),
-    ("pendulum", LIGHT_PENDULUM, 10.0, 1)],
-    ids=["chain-5N-y", "light-pendulum-10N-x", "light-pendulum-10N-y"])
+    ("pendulum", LIGHT_PENDULUM, 10.0, 1), ("pendulum", LIGHT_PENDULUM, 20.0, 1)],
+    ids=["chain-5N-y", "light-pendulum-10N-x", "light-pendulum-10N-y", "light-pendulum-20N-y"])
 def test_a_model_the_robot_cannot_follow_is_followed_within_its_limits_never_a_robot_error(
         model: str, params: dict[str, float], force_n: float, axis: int) -> None:
     """Issue 13's matrix of livelier models: the references leave the arm's reach or ask
@@ -215,7 +215,9 @@ def test_a_model_the_robot_cannot_follow_is_followed_within_its_limits_never_a_r
     envelope. The 10-link chain along y at 5 N ended in joint 4's acceleration error (1.03×)
     before the joint map measured the robot's own null-space motion and took R's rate along
     the joints' actual motion; the guard had understated joint accelerations by about 10 %
-    there."""
+    there. The light pendulum at 20 N along y folded the arm onto joint 4's lower end, where no
+    command kept every joint, until the pursuit of a reference out of reach went no faster
+    than the joints allow in any direction."""
     force = [0.0, 0.0, 0.0]
     force[axis] = force_n
     r = run(Scenario(duration_s=4.0, model=model, model_params=params,
