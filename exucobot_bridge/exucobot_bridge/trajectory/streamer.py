@@ -140,6 +140,7 @@ class Streamer:
             c.max_duration_s,
             start,  # type: ignore[arg-type]
             c.start_tolerance_m,
+            limit_factor=c.admission_factor,
         )
         self._guard = LimitGuard(profile, c.tick_s, c.limit_scale)
         self._pursue = c.over_limit_policy == "pursue"

@@ -73,6 +73,10 @@ class StreamerConfig:
         how long the command was off. benchmarks/bench_joint_limits.py compares them.
     pursuit_bandwidth_hz: the pursuit's natural frequency, (0, 50] Hz: low, the command gives
         up the amplitude the limits cannot render; high, it chases it (and overshoots).
+    admission_factor: samples are admitted with velocity and acceleration up to this many
+        times the robot's Cartesian limits, and positions that move up to this many times its
+        velocity limit since the last sample; they are followed within the limits
+        (over_limit_policy), never dropped. Beyond it a sample is refused as malformed, [1, 100].
     workspace_*: admissible sample positions, a box and a sphere (Panda reach ~0.855 m from
         the shoulder at z = 0.333 m). start_tolerance_m: first sample's distance to start.
     """
@@ -81,6 +85,7 @@ class StreamerConfig:
     capacity: int = 16
     over_limit_policy: str = "pursue"
     pursuit_bandwidth_hz: float = 0.25
+    admission_factor: float = 3.0
     tracking_fraction: float = 0.9
     hold_timeout_s: float = 0.05
     resume_policy: str = "catch_up"
@@ -119,6 +124,8 @@ class StreamerConfig:
                self.over_limit_policy, "one of " + ", ".join(map(repr, OVER_LIMIT_POLICIES)))
         _check(0.0 < self.pursuit_bandwidth_hz <= 50.0, "pursuit_bandwidth_hz",
                self.pursuit_bandwidth_hz, "(0, 50] Hz")
+        _check(1.0 <= self.admission_factor <= 100.0, "admission_factor",
+               self.admission_factor, "[1, 100]")
         _check(0.0 < self.tracking_fraction <= 1.0, "tracking_fraction", self.tracking_fraction,
                "(0, 1]")
         _check(0.0 <= self.hold_timeout_s <= 5.0, "hold_timeout_s", self.hold_timeout_s, "[0, 5] s")

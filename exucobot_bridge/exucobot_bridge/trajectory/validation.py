@@ -2,9 +2,11 @@
 
 A sample is rejected if any number is NaN/inf, its duration is ≤ 0 or above the bound, its
 position lies outside the workspace (a box in the base frame and a sphere around the shoulder),
-its velocity/acceleration exceed the robot's limits, or it jumps further from the previous
-accepted sample than the robot could travel at its velocity limit in the elapsed simulation
-time (plus a small slack).
+its velocity/acceleration exceed `limit_factor` times the robot's limits, or it jumps further
+from the previous accepted sample than `limit_factor` times the robot's velocity limit covers
+in the elapsed simulation time (plus a small slack). The streamer admits livelier samples than
+the robot can follow (StreamerConfig.admission_factor) and follows them within its limits;
+only what no model the robot renders would ask for is refused.
 """
 
 from __future__ import annotations
@@ -24,8 +26,8 @@ class RejectReason(enum.Enum):
     DURATION_NOT_POSITIVE = "duration <= 0"
     DURATION_TOO_LONG = "duration above max_duration_s"
     OUTSIDE_WORKSPACE = "position outside the workspace"
-    EXCEEDS_LIMITS = "velocity or acceleration above the robot's limits"
-    INFEASIBLE_JUMP = "position jump the robot cannot follow"
+    EXCEEDS_LIMITS = "velocity or acceleration above admission_factor times the robot's limits"
+    INFEASIBLE_JUMP = "position jump beyond admission_factor times the robot's velocity limit"
 
 
 @dataclass(frozen=True)
@@ -56,6 +58,7 @@ class SampleValidator:
     start_position_base_m: where the robot is; the first sample may be at most
     `start_tolerance_m` plus the distance reachable in its duration away from it.
     jump_slack_m: tolerance added to the reachable distance (rounding, sampling).
+    limit_factor: ≥ 1, how many times the profile's velocity and acceleration are admitted.
     """
 
     def __init__(
@@ -66,8 +69,10 @@ class SampleValidator:
         start_position_base_m: Vector3,
         start_tolerance_m: float = 0.05,
         jump_slack_m: float = 0.002,
+        limit_factor: float = 1.0,
     ) -> None:
-        self._profile = profile
+        self._max_velocity_m_s = limit_factor * profile.translation_velocity_m_s
+        self._max_acceleration_m_s2 = limit_factor * profile.translation_acceleration_m_s2
         self._workspace = workspace
         self._max_duration_s = max_duration_s
         self._start = start_position_base_m
@@ -98,10 +103,9 @@ class SampleValidator:
             return RejectReason.DURATION_TOO_LONG
         if not self._workspace.contains(s.position_base_m):
             return RejectReason.OUTSIDE_WORKSPACE
-        p = self._profile
         if (
-            _norm(s.velocity_base_m_s) > p.translation_velocity_m_s
-            or _norm(s.acceleration_base_m_s2) > p.translation_acceleration_m_s2
+            _norm(s.velocity_base_m_s) > self._max_velocity_m_s
+            or _norm(s.acceleration_base_m_s2) > self._max_acceleration_m_s2
         ):
             return RejectReason.EXCEEDS_LIMITS
         last = self._last
@@ -112,7 +116,7 @@ class SampleValidator:
             elapsed_s = max(s.sim_time_s - last.sim_time_s, s.duration_s)
         q = s.position_base_m
         jump = _norm((q[0] - origin[0], q[1] - origin[1], q[2] - origin[2]))
-        if jump > p.translation_velocity_m_s * elapsed_s + slack:
+        if jump > self._max_velocity_m_s * elapsed_s + slack:
             return RejectReason.INFEASIBLE_JUMP
         if last is None or s.sequence > last.sequence:
             self._last = s

@@ -33,6 +33,7 @@ MS = 1_000_000
         ("skew_bound", 0.5, r"skew_bound = 0.5 is invalid; valid: \[0, 0.1\]"),
         ("hold_timeout_s", -1.0, r"hold_timeout_s = -1.0"),
         ("workspace_radius_m", 0.0, r"workspace_radius_m = 0.0"),
+        ("admission_factor", 0.5, r"admission_factor = 0.5 is invalid; valid: \[1, 100\]"),
     ],
 )
 def test_an_invalid_config_value_names_the_field_and_the_valid_range(field, value, message):

@@ -51,3 +51,20 @@ def test_rebase_judges_the_next_sample_against_a_new_start():
     v = _validator()
     v.rebase((0.3, 0.0, 0.4))
     assert v.check(_s(1, p=(0.3, 0.0, 0.4))) is None
+
+
+def test_with_an_admission_factor_livelier_samples_are_admitted_up_to_that_factor():
+    """The streamer admits 3× the robot's limits by default (StreamerConfig.admission_factor):
+    2 m/s, 20 m/s² and a jump at 3 m/s are followed within the limits, not dropped; 6 m/s,
+    40 m/s² and a jump at 6 m/s are refused as malformed, with their reason."""
+    def validator() -> SampleValidator:
+        return SampleValidator(PANDA, WORKSPACE, 0.25, START, limit_factor=3.0)
+
+    for sample in (_s(v=(2.0, 0.0, 0.0)), _s(a=(0.0, 0.0, 20.0))):
+        assert validator().check(sample) is None
+    assert validator().check(_s(v=(6.0, 0.0, 0.0))) is RejectReason.EXCEEDS_LIMITS
+    assert validator().check(_s(a=(0.0, 0.0, 40.0))) is RejectReason.EXCEEDS_LIMITS
+    v = validator()
+    assert v.check(_s(1)) is None
+    assert v.check(_s(2, p=(0.43, 0.0, 0.4))) is None  # 3 m/s
+    assert v.check(_s(3, p=(0.49, 0.0, 0.4))) is RejectReason.INFEASIBLE_JUMP  # 6 m/s
