@@ -85,7 +85,7 @@ class StreamerConfig:
     capacity: int = 16
     over_limit_policy: str = "pursue"
     pursuit_bandwidth_hz: float = 0.25
-    admission_factor: float = 3.0
+    admission_factor: float = 10.0
     tracking_fraction: float = 0.9
     hold_timeout_s: float = 0.05
     resume_policy: str = "catch_up"

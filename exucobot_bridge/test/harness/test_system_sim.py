@@ -225,11 +225,11 @@ def test_a_model_the_robot_cannot_follow_is_followed_within_its_limits_never_a_r
     assert_inside_the_envelope(r, Scenario().loop)
     assert r.counters["clamps"] > 0  # the limits did bind
     assert r.counters["dropped"] == 0
-    # livelier than the robot's limits is followed, not refused (admission_factor 3); the
-    # chain's whipping tip asks more than 3× at times, and the 20 N swing leaves the workspace
+    # livelier than the robot's limits is followed, not refused (admission_factor 10); the
+    # chain's whipping tip asks more than 10× at times, and the 20 N swing leaves the workspace
     refused = r.streamer_stats.rejected_by_reason if r.streamer_stats is not None else {}
     assert set(refused) <= {"EXCEEDS_LIMITS", "OUTSIDE_WORKSPACE"}, refused
-    assert refused.get("EXCEEDS_LIMITS", 0) <= (25 if model == "chain" else 0), refused
+    assert refused.get("EXCEEDS_LIMITS", 0) <= (1 if model == "chain" else 0), refused
 
 
 def test_the_same_scenario_is_bit_identical_and_another_seed_is_not() -> None:

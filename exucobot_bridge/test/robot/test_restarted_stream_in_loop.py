@@ -77,12 +77,13 @@ def test_a_restarted_stream_is_followed_from_where_the_robot_is(first_run_ms):
 
 
 def test_without_the_resync_the_new_stream_is_lost_to_the_old_ones_sequence():
-    """What the issue saw: the restarted stream's samples counted late, then rejected as
-    position jumps (its sim time starts again too), and the robot does not move."""
+    """What the issue saw: the restarted stream's samples counted late (its sequence starts
+    again) or rejected as position jumps (its sim time starts again too; with
+    admission_factor 10 none here), and the robot does not move."""
     loop, channels = _loop()
     _feed(loop, channels, loop.state.position_base_m.copy(), 3000)
     _feed(loop, channels, loop.state.position_base_m.copy(), 500, publish=False)
     ys = _feed(loop, channels, loop.state.position_base_m.copy(), 1000)
     stats = loop.streamer.stats
-    assert stats.late + stats.rejected == 200 and stats.late > 0 and stats.rejected > 0, stats
+    assert stats.late + stats.rejected == 200 and stats.late > 0, stats
     assert max(ys) - min(ys) < 1e-6

@@ -54,9 +54,9 @@ def test_rebase_judges_the_next_sample_against_a_new_start():
 
 
 def test_with_an_admission_factor_livelier_samples_are_admitted_up_to_that_factor():
-    """The streamer admits 3× the robot's limits by default (StreamerConfig.admission_factor):
-    2 m/s, 20 m/s² and a jump at 3 m/s are followed within the limits, not dropped; 6 m/s,
-    40 m/s² and a jump at 6 m/s are refused as malformed, with their reason."""
+    """With a factor of 3 (StreamerConfig.admission_factor, 10 by default): 2 m/s, 20 m/s² and
+    a jump at 3 m/s are admitted (the streamer follows them within the limits, not dropped);
+    6 m/s, 40 m/s² and a jump at 6 m/s are refused as malformed, with their reason."""
     def validator() -> SampleValidator:
         return SampleValidator(PANDA, WORKSPACE, 0.25, START, limit_factor=3.0)
 
