@@ -204,20 +204,20 @@ about ±0.4 m, partly out of the arm's reach."""
 
 
 @pytest.mark.parametrize(("model", "params", "force_n", "axis"), [
-    ("chain", {}, 5.0, 1), ("pendulum", LIGHT_PENDULUM, 10.0, 0),
-    ("pendulum", LIGHT_PENDULUM, 10.0, 1), ("pendulum", LIGHT_PENDULUM, 20.0, 1)],
-    ids=["chain-5N-y", "light-pendulum-10N-x", "light-pendulum-10N-y", "light-pendulum-20N-y"])
+    ("pendulum", LIGHT_PENDULUM, 10.0, 0), ("pendulum", LIGHT_PENDULUM, 10.0, 1),
+    ("pendulum", LIGHT_PENDULUM, 20.0, 1)],
+    ids=["light-pendulum-10N-x", "light-pendulum-10N-y", "light-pendulum-20N-y"])
 def test_a_model_the_robot_cannot_follow_is_followed_within_its_limits_never_a_robot_error(
         model: str, params: dict[str, float], force_n: float, axis: int) -> None:
-    """Issue 13's matrix of livelier models: the references leave the arm's reach or ask
-    more than its joints allow, and the loop follows as far as they do, with no robot error
-    (the mock judges every joint as the robot does), every command within the Cartesian
-    envelope. The 10-link chain along y at 5 N ended in joint 4's acceleration error (1.03×)
-    before the joint map measured the robot's own null-space motion and took R's rate along
-    the joints' actual motion; the guard had understated joint accelerations by about 10 %
-    there. The light pendulum at 20 N along y folded the arm onto joint 4's lower end, where no
-    command kept every joint, until the pursuit of a reference out of reach went no faster
-    than the joints allow in any direction."""
+    """Issue 13's matrix of livelier models (all of it: benchmarks/bench_livelier_models.py;
+    the 10-link chain is left to it, its model costs seconds per run): the references leave
+    the arm's reach or ask more than its joints allow, and the loop follows as far as they do,
+    with no robot error (the mock judges every joint as the robot does), every command within
+    the Cartesian envelope. The light pendulum at 20 N along y ended in joint 2's acceleration
+    error (1.02×) before the joint map measured the robot's own null-space motion (the guard
+    had understated joint accelerations by about 10 % far from home), then folded the arm onto
+    joint 4's lower end, where no command kept every joint, until the pursuit of a reference
+    out of reach went no faster than the joints allow in any direction."""
     force = [0.0, 0.0, 0.0]
     force[axis] = force_n
     r = run(Scenario(duration_s=4.0, model=model, model_params=params,
@@ -226,10 +226,9 @@ def test_a_model_the_robot_cannot_follow_is_followed_within_its_limits_never_a_r
     assert r.counters["clamps"] > 0  # the limits did bind
     assert r.counters["dropped"] == 0
     # livelier than the robot's limits is followed, not refused (admission_factor 10); the
-    # chain's whipping tip asks more than 10× at times, and the 20 N swing leaves the workspace
+    # 20 N swing leaves the workspace
     refused = r.streamer_stats.rejected_by_reason if r.streamer_stats is not None else {}
-    assert set(refused) <= {"EXCEEDS_LIMITS", "OUTSIDE_WORKSPACE"}, refused
-    assert refused.get("EXCEEDS_LIMITS", 0) <= (1 if model == "chain" else 0), refused
+    assert set(refused) <= {"OUTSIDE_WORKSPACE"}, refused
 
 
 def test_the_same_scenario_is_bit_identical_and_another_seed_is_not() -> None:
