@@ -43,6 +43,12 @@ from exucobot_bridge.trajectory.delay_policy import (
     RuckigPlanner,
     drift_correction,
 )
+from exucobot_bridge.trajectory.follower import (
+    AxisLimits,
+    TimeOptimalFollower,
+    WindowedReferenceRange,
+    distance_m,
+)
 from exucobot_bridge.trajectory.jitter_buffer import InsertResult, JitterBuffer
 from exucobot_bridge.trajectory.limit_guard import LimitGuard
 from exucobot_bridge.trajectory.limit_profiles import LimitProfile
@@ -85,6 +91,18 @@ plays it, ns. The robot held the command through the missed time and judges the 
 change over one tick: the pursuit, integrating over the missed time, fell behind the velocity
 the reference needs and its rejoin blends then started from far off (a loop late at most ticks
 commanded 2.3 times the swing's peak speed)."""
+
+FOLLOWER_SHARE = 0.9
+"""Share of the joint map's per-axis bounds the follower plans within: the rest is left to
+what the map's per-axis view leaves out (several axes at once, the configuration term at
+another velocity), so that the guard rarely has to clamp what the follower planned."""
+
+_OFF_M = 1e-3
+"""'follow': the command is off the reference (an episode starts) beyond this distance, m."""
+_BACK_ON_M = 1e-4
+_REJOINED_M_S = 1e-3
+"""'follow': back on it (the episode over) within _BACK_ON_M (m) and this much of its
+velocity, m/s."""
 
 _MIN_PLAN_LIMIT = 1e-3
 """Smallest velocity (m/s) or acceleration (m/s²) limit handed to a Ruckig planner."""
@@ -143,8 +161,18 @@ class Streamer:
             limit_factor=c.admission_factor,
         )
         self._guard = LimitGuard(profile, c.tick_s, c.limit_scale)
+        self._follow = c.over_limit_policy == "follow"
         self._pursue = c.over_limit_policy == "pursue"
         self._rejoin = c.over_limit_policy == "rejoin" or self._pursue
+        s = c.limit_scale
+        self._follower = TimeOptimalFollower(c.tick_s, AxisLimits(
+            (profile.translation_velocity_m_s * s,) * 3,
+            (profile.translation_acceleration_m_s2 * s,) * 3,
+            (profile.translation_jerk_m_s3 * s,) * 3))
+        self._range = WindowedReferenceRange(start, c.range_window_s, c.tick_s)
+        self._follow_position = list(start)  # the follower's: the commands' integral less the
+        # drift correction's (drift_policy 'measured'), so that the two do not undo each other
+        self._resync_follower = True  # the follower plans on from the command next tick
         omega = math.tau * c.pursuit_bandwidth_hz  # critically damped: kp = ω², kd = 2ω
         self._pursuit_gains = (omega * omega, 2.0 * omega)
         self._last_late_ns = -_LATE_WINDOW_NS  # 'pursue': the last late tick
@@ -258,6 +286,12 @@ class Streamer:
         a = max(joint_map.acceleration_m_s2, _MIN_PLAN_LIMIT)
         self._planner.set_limits(v, a, joint_map.jerk_m_s3)
         self._pursuit_speed_m_s = joint_map.velocity_m_s
+        # a box inside the worst-direction norm ball: whatever the axes do together, the
+        # follower's plan stays within the norms no joint turns into more than its room
+        box = FOLLOWER_SHARE / math.sqrt(3.0)
+        v_box, a_box = joint_map.velocity_m_s * box, joint_map.acceleration_m_s2 * box
+        j_box = joint_map.jerk_m_s3 * box
+        self._follower.set_limits(AxisLimits((v_box,) * 3, (a_box,) * 3, (j_box,) * 3))
         self._blender.set_limits(v, a, joint_map.jerk_m_s3)
         if self._tracker is not None:
             self._tracker.set_axis_limits(
@@ -275,6 +309,7 @@ class Streamer:
         dt_s = self._elapsed_s(now_ns)
         missed = dt_s > 1.5 * self.config.tick_s  # the loop was late: the robot held the command
         if missed:
+            self._resync_follower = True  # the robot held the command: plan on from there
             self._last_late_ns = now_ns
             self._integrate_held_command(dt_s - self.config.tick_s)
         self._advance[self._state](dt_s, missed)
@@ -284,6 +319,10 @@ class Streamer:
         if self._guard_widened and state is not RAMPING_DOWN:
             self._guard_widened = not self._guard.narrow_translation_acceleration()
         vx, vy, vz = self._wish_into(self._ref, state)
+        following = self._follow and (state is PLAYING or state is HOLDING)
+        if following:
+            vx, vy, vz = self._follower_wish()
+        self._resync_follower = not following
         if (self._pursue and state is PLAYING and self._off_since_ns is not None
                 and not self._rejoining and now_ns - self._last_late_ns >= _LATE_WINDOW_NS):
             vx, vy, vz = self._pursuit_wish(dt_s)
@@ -297,6 +336,13 @@ class Streamer:
         clamped = self._limit_and_integrate(vx, vy, vz)
         if clamped and tracker is not None and state is PLAYING and not tracker.active:
             tracker.start(now_ns)
+        self._integrate_follow_position()
+        if clamped:
+            self._resync_follower = True
+        if following:
+            self._follow_episode(now_ns)
+        elif self._follow and self._off_since_ns is not None:
+            self._end_follow_episode(now_ns)  # a hold timed out or a stop: no longer following
         if self._rejoin and state is PLAYING:
             self._rejoin_after_clamps(clamped, now_ns)
         elif tracker is not None and tracker.last_episode is not self._noted_episode:
@@ -318,6 +364,57 @@ class Streamer:
         p[0] += cmd[0] * held_s
         p[1] += cmd[1] * held_s
         p[2] += cmd[2] * held_s
+        v, f = self._wished_velocity(), self._follow_position
+        f[0] += v[0] * held_s
+        f[1] += v[1] * held_s
+        f[2] += v[2] * held_s
+
+    def _integrate_follow_position(self) -> None:
+        v, f, tick_s = self._wished_velocity(), self._follow_position, self.config.tick_s
+        f[0] += v[0] * tick_s
+        f[1] += v[1] * tick_s
+        f[2] += v[2] * tick_s
+
+    def _follower_wish(self) -> tuple[float, float, float]:
+        """'follow': the velocity that takes the command to the follower's next position
+        (trajectory/follower.py) towards this tick's reference, within the reference's range.
+        The follower plans on from its own state while the guard passes its commands; from
+        the command (its position less the drift correction's integral, the wished velocity,
+        the guard's acceleration) when the guard clamped or it was not following."""
+        ref = self._ref
+        self._range.include(ref)
+        follower, f = self._follower, self._follow_position
+        if self._resync_follower:
+            a = self._guard.acceleration
+            follower.reset([*f, *self._wished_velocity(), a[0], a[1], a[2]])
+        nxt = follower.step(ref, self._range)
+        inv = 1.0 / self.config.tick_s
+        return (nxt[0] - f[0]) * inv, (nxt[1] - f[1]) * inv, (nxt[2] - f[2]) * inv
+
+    def _follow_episode(self, now_ns: int) -> None:
+        """'follow': the command is off the reference while the commanded position is more
+        than `_OFF_M` from it; the episode ends once it is back within `_REJOINED_M` with the
+        reference's velocity (within `_REJOINED_M_S`). Its offset is the commanded
+        position's distance from the reference, the blend-free reference the recording
+        holds."""
+        off = distance_m(self._follow_position, self._ref)
+        if self._off_since_ns is None:
+            if off <= _OFF_M:
+                return
+            self._off_since_ns, self._off_max_m = now_ns, off
+            self._episodes += 1
+            return
+        self._off_max_m = max(self._off_max_m, off)
+        v, r = self._wished_velocity(), self._ref
+        if off <= _BACK_ON_M and distance_m(v, r[3:6]) <= _REJOINED_M_S:
+            self._end_follow_episode(now_ns)
+
+    def _end_follow_episode(self, now_ns: int) -> None:
+        start = self._off_since_ns
+        assert start is not None
+        self._off_since_ns = None
+        self._last_episode = TrackingEpisode(start, (now_ns - start) * 1e-9, self._off_max_m)
+        self._note_episode(self._last_episode)
 
     def _advance_idle(self, dt_s: float, missed: bool) -> None:
         """WAITING_FOR_FILL and STOPPED: nothing advances (the fill check follows)."""
@@ -538,6 +635,7 @@ class Streamer:
 
     def _start_playout(self) -> None:
         buffer = self._buffer
+        self._range.reset(self._follow_position)
         self._end_sequence = None
         self._state = PLAYING
         self._skew.reset(float(self._target_fill), playout_start=True)
@@ -600,7 +698,11 @@ class Streamer:
         return w[0:9]
 
     def _plan_blend(self, wish: list[float]) -> None:
-        """Blend from state `wish` onto the reference at the present segment time."""
+        """Blend from state `wish` onto the reference at the present segment time ('follow':
+        none, the follower takes the command onto the reference within the limits)."""
+        if self._follow:
+            self._blend = None
+            return
         ref = [0.0] * 12
         self._reference_into(ref)
         offset = [wish[i] - ref[i] for i in range(9)]
@@ -709,6 +811,16 @@ class Streamer:
     @property
     def state(self) -> StreamerState:
         return self._state
+
+    @property
+    def last_output(self) -> TickOutput:
+        """What the last `tick` returned (the same instance, overwritten every tick)."""
+        return self._out
+
+    @property
+    def follower_limits(self) -> AxisLimits:
+        """The per-axis limits the follower plans within at present (m/s, m/s², m/s³)."""
+        return self._follower.limits
 
     @property
     def stats(self) -> StreamerStats:

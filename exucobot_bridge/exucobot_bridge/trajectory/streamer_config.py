@@ -29,7 +29,7 @@ def _check(ok: bool, name: str, value: object, valid: str) -> None:
         raise ConfigError(f"StreamerConfig.{name} = {value!r} is invalid; valid: {valid}")
 
 
-OVER_LIMIT_POLICIES = ("pursue", "rejoin", "track", "clamp")
+OVER_LIMIT_POLICIES = ("pursue", "follow", "rejoin", "track", "clamp")
 """StreamerConfig.over_limit_policy choices, the default first."""
 
 
@@ -69,8 +69,13 @@ class StreamerConfig:
         'track' (trajectory/reference_tracking.py: re-plan every tick with Ruckig from the
         command to the moving reference, within `tracking_fraction` of the limits per axis,
         until back on it) or 'clamp' (play the clamped wish; the offset it leaves stays until
-        a blend or the drift correction takes it). Each episode is counted with how far and
-        how long the command was off. benchmarks/bench_joint_limits.py compares them.
+        a blend or the drift correction takes it), or 'follow' (trajectory/follower.py:
+        every tick, while playing or holding, the time-optimal plan onto the reference within
+        a box inside the joint map's worst-direction norms, its brake never beyond the range
+        the reference covered over `range_window_s`; no blends). Each episode is counted
+        with how far and how long the command was off. benchmarks/bench_joint_limits.py and
+        benchmarks/bench_follower.py compare them.
+    range_window_s: 'follow': how long the reference's range is remembered, [0.01, 60] s.
     pursuit_bandwidth_hz: the pursuit's natural frequency, (0, 50] Hz: low, the command gives
         up the amplitude the limits cannot render; high, it chases it (and overshoots).
     admission_factor: samples are admitted with velocity and acceleration up to this many
@@ -84,6 +89,7 @@ class StreamerConfig:
     target_fill: int = 3
     capacity: int = 16
     over_limit_policy: str = "pursue"
+    range_window_s: float = 1.0
     pursuit_bandwidth_hz: float = 0.25
     admission_factor: float = 10.0
     tracking_fraction: float = 0.9
@@ -122,6 +128,8 @@ class StreamerConfig:
         _check(1 <= self.capacity <= 4096, "capacity", self.capacity, "integer in [1, 4096]")
         _check(self.over_limit_policy in OVER_LIMIT_POLICIES, "over_limit_policy",
                self.over_limit_policy, "one of " + ", ".join(map(repr, OVER_LIMIT_POLICIES)))
+        _check(0.01 <= self.range_window_s <= 60.0, "range_window_s", self.range_window_s,
+               "[0.01, 60] s")
         _check(0.0 < self.pursuit_bandwidth_hz <= 50.0, "pursuit_bandwidth_hz",
                self.pursuit_bandwidth_hz, "(0, 50] Hz")
         _check(1.0 <= self.admission_factor <= 100.0, "admission_factor",
