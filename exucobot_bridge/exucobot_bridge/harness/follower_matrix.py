@@ -169,7 +169,7 @@ def follow(model: GeneratedModel, over_limit_policy: str = "follow") -> FollowRu
                                                            0, p[k], v[k], a[k]))
         loop.tick()
         out = loop.streamer.last_output
-        ref[tick] = out.position_base_m
+        ref[tick] = out.path_position_base_m  # the samples' path, no blend
         cmd[tick] = out.commanded_position_base_m
         meas[tick] = loop.state.position_base_m
         if limits is None and tick > 20:

@@ -210,6 +210,7 @@ class Streamer:
         self._out = TickOutput()
         self._ref = [0.0] * 12  # reference p, v, a, j of this tick
         self._ref[0:3] = start
+        self._path = list(start)  # the samples' path at the playout time, no blend
         self._cmd_position = list(start)
         self._state = WAITING_FOR_FILL
         self._advance = {  # each state's handler: how a tick advances it
@@ -397,7 +398,7 @@ class Streamer:
         reference's velocity (within `_REJOINED_M_S`). Its offset is the commanded
         position's distance from the reference, the blend-free reference the recording
         holds."""
-        off = distance_m(self._follow_position, self._ref)
+        off = distance_m(self._follow_position, self._path)
         if self._off_since_ns is None:
             if off <= _OFF_M:
                 return
@@ -458,8 +459,10 @@ class Streamer:
         if state is WAITING_FOR_FILL or state is STOPPED:
             ref[0:3] = self._cmd_position
             ref[3:12] = [0.0] * 9
+            self._path[:] = self._cmd_position
             return 0.0, 0.0, 0.0
         self._reference_into(ref)
+        self._path[:] = ref[0:3]
         if self._blend is not None:
             self._add_blend(ref)
         return ref[3], ref[4], ref[5]
@@ -534,7 +537,9 @@ class Streamer:
             self._rejoining = False
         elif not running:
             return
-        self._off_max_m = max(self._off_max_m, math.dist(self._cmd_position, self._ref[0:3]))
+        # how far from the samples' path, not from the path plus a blend onto it: the blend
+        # is where the command goes, not where the model was
+        self._off_max_m = max(self._off_max_m, math.dist(self._cmd_position, self._path))
         if clamped:
             return
         if not self._rejoining:
@@ -594,6 +599,7 @@ class Streamer:
         out.acceleration_base_m_s2[:] = ref[6:9]
         out.jerk_base_m_s3[:] = ref[9:12]
         out.commanded_position_base_m[:] = self._cmd_position
+        out.path_position_base_m[:] = self._path
         out.state = state
         out.clamped = clamped
         out.now_ns = now_ns
@@ -853,5 +859,8 @@ class Streamer:
             last_stop_planned_jerk_m_s3=self._last_stop_planned[1],
             finished_tracking_episodes=self._finished_episodes,
             time_off_reference_s=self._time_off_s,
-            farthest_off_reference_m=self._farthest_m,
+            # a running episode counts too: a model that keeps the command off the path is
+            # still told how far
+            farthest_off_reference_m=max(self._farthest_m, self._off_max_m
+                                         if self._off_since_ns is not None else 0.0),
         )

@@ -281,8 +281,10 @@ class TickOutput:
 
     twist_base: (6,) command [vx, vy, vz (m/s), wx, wy, wz (rad/s)], feasible by the robot's
         backward-Euler judgement. The reference (for logging): position_base_m (3,),
-        velocity_base_m_s, acceleration_base_m_s2, jerk_base_m_s3; commanded_position_base_m is
-        the integral of the commands. clamped: the guard changed the command this tick.
+        velocity_base_m_s, acceleration_base_m_s2, jerk_base_m_s3 (a catch-up blend
+        included); path_position_base_m (3,) the samples' path alone at the playout time (no
+        blend: where the model was); commanded_position_base_m is the integral of the
+        commands. clamped: the guard changed the command this tick.
     """
 
     twist_base: np.ndarray = field(default_factory=lambda: np.zeros(6))
@@ -294,6 +296,7 @@ class TickOutput:
     state: StreamerState = StreamerState.WAITING_FOR_FILL
     clamped: bool = False
     now_ns: int = 0
+    path_position_base_m: np.ndarray = field(default_factory=lambda: np.zeros(3))
 
     def copy(self) -> TickOutput:
         """An independent copy (the streamer's instance changes on the next tick)."""
@@ -307,4 +310,5 @@ class TickOutput:
             self.state,
             self.clamped,
             self.now_ns,
+            self.path_position_base_m.copy(),
         )

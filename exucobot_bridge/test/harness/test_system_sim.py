@@ -164,10 +164,9 @@ def test_a_model_livelier_than_the_envelope_is_followed_within_the_joint_limits(
     clamp at all; within the fixed 1.5 m/s² box it was clamped and left the reference by
     ~20 mm). Along z the guard clamps at the peaks and the pursuit (over_limit_policy
     'pursue') keeps the robot within the mock's own lag of the reference all the same. Along
-    x the command leaves the reference where the joints cannot follow, by 6.0 mm at most (the
-    joints mapped at the commanded configuration, with the robot's own null-space motion
-    measured; without that measurement 8.6 mm, the guard then understating what the joints
-    did; the chase of 'rejoin' 20 mm: bench_joint_limits), and rejoins it."""
+    x the command leaves the model's path where the joints cannot follow, by 21.2 mm at most
+    (the farthest episode, measured from the samples' path; from the path plus the blend back
+    onto it, as it was measured before, 6.0 mm), and rejoins it."""
     force = [0.0, 0.0, 0.0]
     force[axis] = 4.0
     loop = Scenario().loop
@@ -189,7 +188,7 @@ def test_a_model_livelier_than_the_envelope_is_followed_within_the_joint_limits(
         off_all = np.linalg.norm(r.reference_base_m - r.measured_base_m, axis=1)
         assert off_all.max() <= lag_s * speed_all.max() + 1e-4, (off_all.max(), speed_all.max())
     else:
-        assert stats.farthest_off_reference_m < 0.0065, stats
+        assert stats.farthest_off_reference_m < 0.0215, stats
     # back on the reference: in the last second the robot is off by no more than the mock's
     # velocity lag times the speed (and a tenth of a millimetre)
     last = r.t_s > r.t_s[-1] - 1.0

@@ -4,8 +4,7 @@ measured end effector never goes beyond the range the reference covered by more 
 any axis; no robot error, no sample refused; once the model is renderable again the command
 is back within 1 mm of the reference. How close it stays to the reference, against the
 offline optimum, is benchmarks/bench_follower.py's: the claim "x 1.3 + 3 mm of the optimum"
-does not hold for it, and on this open-loop matrix 'pursue' stays within the range too
-(CHANGELOG)."""
+does not hold for it yet (CHANGELOG)."""
 
 from __future__ import annotations
 
@@ -49,3 +48,10 @@ def test_the_follower_never_takes_the_robot_beyond_the_range_the_model_covered(i
         gap = np.linalg.norm(run.commanded_m[-1] - run.reference_m[-1])
         assert gap < 1e-3, (model, gap)
 
+
+
+def test_pursue_leaves_the_range_on_the_same_matrix():
+    """The check above fails for the catch-up design's pursuit (the default) on the matrix:
+    case 8 goes about 20 mm beyond where the model went (bench_follower.py: 3 of 14 cases
+    beyond 3 mm, up to 30 mm) -- the invariant is the follower's, not the matrix's."""
+    assert max(beyond_range_m(follow(MODELS[8], "pursue"))) > 3e-3
