@@ -3,7 +3,8 @@
 
 Each skew runs `harness.system_sim.run` (mbs_sim's core on the skewed simulation-PC clock, the
 real control loop and mock Panda at 1 kHz, the pendulum at rest: no push) for `--duration`
-simulated seconds, keeping one row per simulated second (`tick_every=1000`). Every loop tick
+simulated seconds, keeping one row per simulated second (`tick_every=1000`) and none of the
+samples sent (`keep_samples=False`: the memory measured is the system's). Every loop tick
 the buffer fill is read from the loop's state record (`loop_layout.S_FILL`); every simulated
 second the underrun and skip counters; every simulated minute this process's resident memory
 (/proc/self/statm). Reports, after settling (3 s after the model started, as the skew test in
@@ -173,7 +174,8 @@ def soak(skew: float, duration_s: float) -> dict[str, object]:
     update_result(key, {"status": "running", "reason": f"0 of {n_s} s simulated",
                         "configuration": configuration}, duration_s)
     try:
-        result = run(scenario, tick_every=1000, on_tick=on_tick, on_second=on_second)
+        result = run(scenario, tick_every=1000, on_tick=on_tick, on_second=on_second,
+                     keep_samples=False)
     except Stopped as why:
         reached = int(state["second"])  # type: ignore[call-overload]
         return {"status": "incomplete", "configuration": configuration,

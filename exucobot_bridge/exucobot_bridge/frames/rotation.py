@@ -12,6 +12,8 @@ from exucobot_bridge.errors import ConfigError
 ROTATION_TOLERANCE = 1e-6
 """Largest accepted deviation of R^T R from the identity and of det(R) from +1."""
 
+_ORIGIN = np.zeros(3)
+
 
 def as_rotation_matrix(value: ArrayLike, name: str) -> NDArray[np.float64]:
     """Return ``value`` as a float 3x3 proper rotation matrix (orthonormal, det = +1).
@@ -42,7 +44,10 @@ def as_rotation_matrix(value: ArrayLike, name: str) -> NDArray[np.float64]:
 def quaternion_xyzw(rotation: ArrayLike) -> NDArray[np.float64]:
     """Unit quaternion (4,) x, y, z, w with w >= 0 of a 3x3 rotation matrix (Pinocchio's
     `pin.Quaternion`; the sign is chosen so that one rotation has one quaternion)."""
-    q = pin.Quaternion(np.asarray(rotation, dtype=float))
+    # Eigen's quaternion of the matrix through `pin.SE3ToXYZQUAT`, not `pin.Quaternion(R)`:
+    # eigenpy's rotation-matrix constructor leaks 80 B a call (libfranka_state, every tick)
+    placement = pin.SE3(np.asarray(rotation, dtype=float), _ORIGIN)
+    q = pin.Quaternion(pin.SE3ToXYZQUAT(placement)[3:])  # from coefficients x, y, z, w
     q.normalize()
     coeffs = np.array(q.coeffs(), dtype=float)  # x, y, z, w
     return -coeffs if coeffs[3] < 0.0 else coeffs

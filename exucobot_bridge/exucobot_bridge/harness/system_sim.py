@@ -63,7 +63,8 @@ class SystemRun:
     N and N·m. applied_force_base_n (n, 3): the force the model applies at the UIP, N.
     fill (n,): buffer fill, samples. streamer_state (n,): StreamerState names' index.
     sample_sent_s (m,), sample_position_base_m (m, 3), sample_sim_time_s (m,): every reference
-    sample mbs_sim sent (robot time), its UIP position and simulation time.
+    sample mbs_sim sent (robot time), its UIP position and simulation time (empty when run
+    without `keep_samples`).
     counters: the loop's counters at the end (underruns, late, duplicates, dropped, rejected,
     clamps, skipped, errors, ring_dropped). last_error: the robot's last error ('' if none).
     events: (robot time s, level, text) of what mbs_sim logged. links: each link's counts.
@@ -158,7 +159,7 @@ def _user_wrenches(scenario: Scenario) -> tuple[NDArray[np.int64], Array]:
 def run(scenario: Scenario, keep_messages: bool = False,
         on_second: Callable[[int], None] | None = None, tick_every: int = 1,
         on_tick: Callable[[int, Array], None] | None = None,
-        rig: RobotRig | CallbackLockstep | None = None) -> SystemRun:
+        rig: RobotRig | CallbackLockstep | None = None, keep_samples: bool = True) -> SystemRun:
     """Run `scenario`; see the module docstring. A robot fault ends nothing: it is counted and
     named in the result (`fault`), and the run goes on as the system would.
 
@@ -172,7 +173,10 @@ def run(scenario: Scenario, keep_messages: bool = False,
     tick — a tick it did not is counted in `counters['missed_ticks']`. A callback-driven
     backend (panda) comes in a `CallbackLockstep` (harness/callback_lockstep.py): the loop then
     runs as on the robot, `ControlLoop.run` served one robot tick per harness tick, and the
-    run ends with the loop's stop ramp and motion_finished (not part of the series)."""
+    run ends with the loop's stop ramp and motion_finished (not part of the series).
+    keep_samples: keep the series of the samples sent (`sample_*`, growing with the run); a
+    soak that measures its process's memory leaves them empty, so its memory is the system's,
+    not this record's."""
     if not isinstance(tick_every, int) or tick_every < 1:
         raise ConfigError(f"tick_every={tick_every!r} must be a whole number >= 1")
     started = time.perf_counter()
@@ -270,9 +274,10 @@ def run(scenario: Scenario, keep_messages: bool = False,
                 log(now_s, event)
             for sample in tick.samples:
                 links["reference"].send(now_ns, sample)
-                sent_s.append(now_s)
-                sent_pos.append(sample.position_base_m)
-                sent_sim.append(sample.sim_time_s)
+                if keep_samples:
+                    sent_s.append(now_s)
+                    sent_pos.append(sample.position_base_m)
+                    sent_sim.append(sample.sim_time_s)
                 if keep_messages:
                     samples.append(sample)
             if tick.samples and user_start_ns is None and len(user_due_ns):

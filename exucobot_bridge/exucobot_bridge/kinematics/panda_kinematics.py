@@ -198,6 +198,14 @@ class PandaKinematics:
         placement = self._data.oMf[self._ee_id]
         return placement.translation.copy(), placement.rotation.copy()
 
+    def ee_position_and_quaternion(self) -> tuple[np.ndarray, np.ndarray]:
+        """EE pose in the base frame: (position_base_m (3,), quaternion x, y, z, w (4,)), the
+        quaternion Eigen's of the rotation matrix (unit, sign as Eigen picks it); both views of
+        one fresh array. Through `pin.SE3ToXYZQUAT`: eigenpy's `pin.Quaternion(rotation)`
+        constructor leaks the quaternion it builds (80 B a call)."""
+        xyzquat = pin.SE3ToXYZQUAT(self._data.oMf[self._ee_id])
+        return xyzquat[:3], xyzquat[3:]
+
     def flange_position_base_m(self) -> np.ndarray:
         """(3,) flange (panda_link8) origin in the base frame, m."""
         return cast("np.ndarray", self._data.oMf[self._flange_id].translation.copy())

@@ -41,7 +41,6 @@ from collections.abc import Callable
 from dataclasses import dataclass, replace
 
 import numpy as np
-import pinocchio as pin
 
 from exucobot_bridge.errors import ConfigError
 from exucobot_bridge.kinematics.panda_kinematics import READY_Q_RAD, PandaKinematics
@@ -520,7 +519,7 @@ class MockPanda:
 
     def _measure(self, ee_accel_base: np.ndarray) -> RobotState:
         """State from the kinematics at the measured q (`update` already done)."""
-        position, rotation = self._kin.ee_pose()
+        position, quat = self._kin.ee_position_and_quaternion()  # quat: x, y, z, w
         if self._user_profile is not None:
             user = np.asarray(self._user_profile(self._time_ns / 1e9), dtype=float)
             if user.shape != (6,) or not np.all(np.isfinite(user)):
@@ -530,7 +529,6 @@ class MockPanda:
         wrench = self._offsets.offset(self._q) - user
         wrench += self._rng.standard_normal(6) * self._noise_std
         wrench[:3] += self.config.mass_kg * ee_accel_base
-        quat = np.array(pin.Quaternion(rotation).coeffs())  # x, y, z, w
         return RobotState(
             time_ns=self._time_ns,
             q_rad=read_only_copy(self._q),

@@ -4,6 +4,7 @@ against Rodrigues' formula; one quaternion per rotation (w >= 0); bad input name
 from __future__ import annotations
 
 import numpy as np
+import pinocchio as pin
 import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
@@ -38,3 +39,19 @@ def test_the_quaternion_of_a_rotation_turns_back_into_it(axis, angle) -> None:
 def test_a_quaternion_that_is_not_unit_is_refused_by_name(bad, why) -> None:
     with pytest.raises(ConfigError, match=rf"orientation \(x, y, z, w\) {why}"):
         rotation_from_quaternion_xyzw(bad, "orientation")
+
+
+@settings(max_examples=80, deadline=None)
+@given(axis=st.lists(st.floats(-1.0, 1.0), min_size=3, max_size=3).filter(
+    lambda a: np.linalg.norm(a) > 1e-3), angle=st.floats(-3.14159, 3.14159),
+    noise=st.lists(st.floats(-1e-7, 1e-7), min_size=9, max_size=9))
+def test_the_quaternion_is_eigens_of_the_matrix_normalised(axis, angle, noise) -> None:
+    # a robot's pose matrix is orthonormal to about 1e-7 only: the same quaternion as Eigen's
+    # constructor from the matrix, bit for bit
+    rotation = rodrigues(np.asarray(axis) / np.linalg.norm(axis), angle) \
+        + np.reshape(noise, (3, 3))
+    eigen = pin.Quaternion(rotation)
+    eigen.normalize()
+    expected = np.array(eigen.coeffs())
+    np.testing.assert_array_equal(quaternion_xyzw(rotation),
+                                  -expected if expected[3] < 0.0 else expected)

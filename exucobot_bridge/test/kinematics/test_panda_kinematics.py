@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import numpy as np
+import pinocchio as pin
 import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
@@ -214,3 +215,14 @@ def test_update_rejects_a_configuration_of_the_wrong_shape(kin) -> None:
 def test_ee_offset_outside_half_a_metre_is_rejected() -> None:
     with pytest.raises(KinematicsError, match="ee_offset_m"):
         PandaKinematics(ee_offset_m=0.8)
+
+
+@settings(max_examples=50, deadline=None)
+@given(st.lists(st.floats(0.0, 1.0), min_size=7, max_size=7))
+def test_ee_position_and_quaternion_are_the_pose_eigen_gives(kin, u) -> None:
+    q = PANDA_QMIN + np.asarray(u) * (PANDA_QMAX - PANDA_QMIN)
+    kin.update(q)
+    position, quaternion = kin.ee_position_and_quaternion()
+    expected_position, rotation = kin.ee_pose()
+    np.testing.assert_array_equal(position, expected_position)
+    np.testing.assert_array_equal(quaternion, pin.Quaternion(rotation).coeffs())  # x, y, z, w
