@@ -31,7 +31,7 @@ from rclpy.node import Node
 from rclpy.qos import QoSProfile, ReliabilityPolicy
 from rclpy.serialization import deserialize_message
 
-from exucobot_bridge.analysis.tracking import percentiles
+from exucobot_bridge.analysis.timing_errors import TimingErrors
 from exucobot_bridge.errors import ConfigError
 from exucobot_bridge.nodes.node_main import run_node
 from exucobot_bridge.nodes.recorder import message_class
@@ -130,7 +130,7 @@ class EffortReplay(Node):
         self.wrenches = [by_id[id(m)] for m in self.schedule.messages]
         self.config = config
         self.pub = self.create_publisher(WrenchStamped, output, USER_WRENCH_OUTPUT_QOS)
-        self.errors_s: list[float] = []
+        self.errors = TimingErrors()  # bounded: a looping replay runs for hours
         self.sent = 0
         self._started = threading.Event()
         self._stop = threading.Event()
@@ -196,7 +196,7 @@ class EffortReplay(Node):
                 due_ns = start_wall_ns + round(due_s * 1e9)
                 wrench.header.stamp.sec, wrench.header.stamp.nanosec = divmod(due_ns, 10**9)
                 self.pub.publish(wrench)
-                self.errors_s.append(time.monotonic() - target)
+                self.errors.add(time.monotonic() - target)
                 self.sent += 1
             passes += 1
             if not self.config.loop:
@@ -206,9 +206,11 @@ class EffortReplay(Node):
                 return
 
     def timing_summary(self) -> str:
-        if not self.errors_s:
+        errors = self.errors
+        if not errors.count:
             return "replayed 0 messages"
-        p50, p99, worst = percentiles(np.array(self.errors_s) * 1e3)
+        p50, p99 = errors.percentile_s(50.0) * 1e3, errors.percentile_s(99.0) * 1e3
+        worst = errors.largest_s * 1e3
         return (f"replayed {self.sent} messages; timing error p50 {p50:.2f} ms, p99 {p99:.2f} ms,"
                 f" max {worst:.2f} ms")
 
@@ -226,7 +228,7 @@ class EffortReplay(Node):
     def close(self) -> None:
         self._stop.set()
         self._thread.join(2.0)
-        if self.errors_s and not self._thread.is_alive():
+        if self.errors.count and not self._thread.is_alive():
             print(f"[effort_replay] {self.timing_summary()}", file=sys.stderr, flush=True)
 
 
