@@ -297,8 +297,9 @@ class ControlLoop:
         if self.state.error is not None:
             self._maybe_auto_recover(now_ns)
             return _ZERO6, None
-        measured = (self.state.position_base_m
-                    if self.config.streamer.drift_policy == "measured" else None)
+        streamer_config = self.config.streamer
+        measured = (self.state.position_base_m if streamer_config.drift_policy == "measured"
+                    or streamer_config.lag_compensation else None)
         try:
             if self._joint_mapper is not None:
                 if self._ticks % self._map_every == 0:

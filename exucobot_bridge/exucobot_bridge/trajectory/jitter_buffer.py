@@ -69,6 +69,10 @@ class JitterBuffer:
             return InsertResult.ACCEPTED_DROPPED_OLDEST
         return InsertResult.ACCEPTED
 
+    def upcoming(self) -> tuple[ReferenceSample, ...]:
+        """The buffered samples in playout order (oldest first), without removing them."""
+        return tuple(self._samples)
+
     def peek(self) -> ReferenceSample | None:
         """Oldest buffered sample without removing it."""
         return self._samples[0] if self._samples else None

@@ -50,6 +50,7 @@ from exucobot_bridge.trajectory.follower import (
     distance_m,
 )
 from exucobot_bridge.trajectory.jitter_buffer import InsertResult, JitterBuffer
+from exucobot_bridge.trajectory.lag_identification import LagEstimator
 from exucobot_bridge.trajectory.limit_guard import LimitGuard
 from exucobot_bridge.trajectory.limit_profiles import LimitProfile
 from exucobot_bridge.trajectory.quintic import Segment, cubic_segment, quintic_segment
@@ -173,6 +174,8 @@ class Streamer:
         self._follow_position = list(start)  # the follower's: the commands' integral less the
         # drift correction's (drift_policy 'measured'), so that the two do not undo each other
         self._resync_follower = True  # the follower plans on from the command next tick
+        self._lag = LagEstimator(c.default_lag_s, tick_s=c.tick_s)
+        self._lead_s = 0.0  # lag_compensation: how far ahead of the playout time it plays, s
         omega = math.tau * c.pursuit_bandwidth_hz  # critically damped: kp = ω², kd = 2ω
         self._pursuit_gains = (omega * omega, 2.0 * omega)
         self._last_late_ns = -_LATE_WINDOW_NS  # 'pursue': the last late tick
@@ -319,6 +322,7 @@ class Streamer:
         state = self._state
         if self._guard_widened and state is not RAMPING_DOWN:
             self._guard_widened = not self._guard.narrow_translation_acceleration()
+        self._update_lead()
         vx, vy, vz = self._wish_into(self._ref, state)
         following = self._follow and (state is PLAYING or state is HOLDING)
         if following:
@@ -333,6 +337,8 @@ class Streamer:
                 vx, vy, vz = tracker.wish(now_ns, self._last_command_state(), self._ref)
             else:
                 tracker.stop(now_ns)  # a hold, ramp or stop takes over from here
+        if measured_position_base_m is not None:
+            self._lag.update(self._cmd_position, self._guard.command, measured_position_base_m)
         vx, vy, vz = self._with_drift_correction(state, measured_position_base_m, vx, vy, vz)
         clamped = self._limit_and_integrate(vx, vy, vz)
         if clamped and tracker is not None and state is PLAYING and not tracker.active:
@@ -692,8 +698,33 @@ class Streamer:
 
     def _reference_into(self, out: list[float]) -> None:
         """The reference at the present segment time (its derivatives are not scaled by the
-        skew factor: within ±skew_bound the guard would see the factor's steps as jerk)."""
-        self._segment.evaluate_into(self._segment_t_s, out)
+        skew factor: within ±skew_bound the guard would see the factor's steps as jerk);
+        with lag_compensation, while playing, `_lead_s` further along the buffered samples."""
+        lead = self._lead_s
+        if lead <= 0.0 or self._state is not PLAYING:
+            self._segment.evaluate_into(self._segment_t_s, out)
+            return
+        t = self._segment_t_s + lead
+        segment = self._segment
+        if t > segment.duration_s:  # beyond this segment: along the samples buffered next
+            start = self._end_state
+            for sample in self._buffer.upcoming():
+                t -= segment.duration_s
+                segment = self._make(start, _state_of(sample), sample.duration_s)
+                start = _state_of(sample)
+                if t <= segment.duration_s:
+                    break
+            t = min(t, segment.duration_s)  # no further than the last buffered sample
+        segment.evaluate_into(t, out)
+
+    def _update_lead(self) -> None:
+        """lag_compensation: lead by the robot's identified lag, at most what the target fill
+        keeps buffered beyond the segment being played ((target − 1) sample periods), so
+        that the lead stays constant as the fill runs its sawtooth."""
+        if not self.config.lag_compensation:
+            return
+        buffered = max(0.0, (self._target_fill - 1) * self._mean_duration_s)
+        self._lead_s = min(self._lag.lag_s, buffered)
 
     def _wish_state(self) -> list[float]:
         """What this tick wished (reference plus blend), 9 floats."""
@@ -854,6 +885,8 @@ class Streamer:
                                else self._tracker.episodes),
             last_tracking_episode=(self._last_episode if self._tracker is None
                                    else self._tracker.last_episode),
+            identified_lag_s=self._lag.lag_s,
+            lag_identified=self._lag.converged,
             last_stop_acceleration_m_s2=self._last_stop_budget,
             last_stop_planned_m_s2=self._last_stop_planned[0],
             last_stop_planned_jerk_m_s3=self._last_stop_planned[1],

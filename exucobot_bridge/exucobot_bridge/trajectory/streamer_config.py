@@ -76,6 +76,13 @@ class StreamerConfig:
         with how far and how long the command was off. benchmarks/bench_joint_limits.py and
         benchmarks/bench_follower.py compare them.
     range_window_s: 'follow': how long the reference's range is remembered, [0.01, 60] s.
+    lag_compensation: the robot's own lag τ is identified online from the commanded and the
+        measured position (trajectory/lag_identification.py; the loop then passes the
+        measured position in) and, while playing, the command plays the reference τ ahead
+        along the buffered samples -- at most (target fill − 1) sample periods, what the fill
+        keeps buffered -- so that the end effector, τ behind its command, is on the playout
+        time's reference. The identified τ (or `default_lag_s`, [0, 0.2] s, until the fit
+        converges) is in the statistics whether compensating or not.
     pursuit_bandwidth_hz: the pursuit's natural frequency, (0, 50] Hz: low, the command gives
         up the amplitude the limits cannot render; high, it chases it (and overshoots).
     admission_factor: samples are admitted with velocity and acceleration up to this many
@@ -90,6 +97,8 @@ class StreamerConfig:
     capacity: int = 16
     over_limit_policy: str = "pursue"
     range_window_s: float = 1.0
+    lag_compensation: bool = False
+    default_lag_s: float = 0.015
     pursuit_bandwidth_hz: float = 0.25
     admission_factor: float = 10.0
     tracking_fraction: float = 0.9
@@ -130,6 +139,10 @@ class StreamerConfig:
                self.over_limit_policy, "one of " + ", ".join(map(repr, OVER_LIMIT_POLICIES)))
         _check(0.01 <= self.range_window_s <= 60.0, "range_window_s", self.range_window_s,
                "[0.01, 60] s")
+        _check(isinstance(self.lag_compensation, bool), "lag_compensation",
+               self.lag_compensation, "true or false")
+        _check(0.0 <= self.default_lag_s <= 0.2, "default_lag_s", self.default_lag_s,
+               "[0, 0.2] s")
         _check(0.0 < self.pursuit_bandwidth_hz <= 50.0, "pursuit_bandwidth_hz",
                self.pursuit_bandwidth_hz, "(0, 50] Hz")
         _check(1.0 <= self.admission_factor <= 100.0, "admission_factor",
@@ -262,6 +275,11 @@ class StreamerStats:
     and the farthest any went, m: totals, so a reader at a lower rate can take differences."""
     time_off_reference_s: float = 0.0
     farthest_off_reference_m: float = 0.0
+    identified_lag_s: float = 0.0
+    """The robot's lag the streamer identified (trajectory/lag_identification.py), s, or
+    StreamerConfig.default_lag_s while `lag_identified` is False (no motion yet, or a fit
+    outside [0, 0.2] s)."""
+    lag_identified: bool = False
     last_stop_acceleration_m_s2: float = 0.0
     """The norm acceleration budget the last stop ramp braked with (the configuration's joint
     limits, `Streamer(stop_acceleration=)`), m/s²; 0.0: no stop yet, or it braked with the
@@ -282,8 +300,9 @@ class TickOutput:
     twist_base: (6,) command [vx, vy, vz (m/s), wx, wy, wz (rad/s)], feasible by the robot's
         backward-Euler judgement. The reference (for logging): position_base_m (3,),
         velocity_base_m_s, acceleration_base_m_s2, jerk_base_m_s3 (a catch-up blend
-        included); path_position_base_m (3,) the samples' path alone at the playout time (no
-        blend: where the model was); commanded_position_base_m is the integral of the
+        included); path_position_base_m (3,) the samples' path alone where the command plays
+        it (the playout time, plus the lead with lag_compensation; no blend: where the model
+        was); commanded_position_base_m is the integral of the
         commands. clamped: the guard changed the command this tick.
     """
 

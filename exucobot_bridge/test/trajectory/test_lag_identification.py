@@ -1,0 +1,91 @@
+"""The robot's lag identified online (trajectory/lag_identification.py) and led by
+(StreamerConfig.lag_compensation), in simulated time with the real loop and mock Panda, whose
+velocity follows the command through a first-order lag (MockPandaConfig.velocity_lag_s)."""
+
+from __future__ import annotations
+
+import math
+import sys
+from dataclasses import replace
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from exucobot_bridge.harness.scenario import Scenario
+from exucobot_bridge.harness.system_sim import run
+from exucobot_bridge.loop import loop_layout as L
+from exucobot_bridge.loop.control_loop import ControlLoop
+from exucobot_bridge.loop.loop_config import LoopConfig
+from exucobot_bridge.loop.loop_layout import LoopChannels
+from exucobot_bridge.robot.mock_panda import MockPanda, MockPandaConfig
+from exucobot_bridge.trajectory.lag_identification import LagEstimator
+from exucobot_bridge.trajectory.reference_sample import ReferenceSample
+from exucobot_bridge.trajectory.streamer_config import StreamerConfig
+
+sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "harness"))
+from test_system_sim import delays_ms  # noqa: E402  (the delay measure of the harness tests)
+
+
+def play_multisine(lag_s: float, ticks: int, amplitude_m: float = 1.0):
+    """A 3-axis multi-sine (3, 2, 1 cm at 0.5, 0.65, 0.35 Hz) at 200 Hz through the loop."""
+    config = LoopConfig(backend="mock", realtime=False,
+                        streamer=StreamerConfig(lag_compensation=True),
+                        mock=MockPandaConfig(velocity_lag_s=lag_s))
+    channels = LoopChannels(memoryview(bytearray(L.regions().total)))
+    loop = ControlLoop(config, MockPanda(config.mock), channels)
+    p0 = loop.state.position_base_m.copy()
+    amplitudes = np.array([0.03, 0.02, 0.01]) * amplitude_m
+    omegas = 2 * math.pi * np.array([0.5, 0.65, 0.35])
+    for tick in range(ticks):
+        if tick % 5 == 0:
+            t = (tick + 5) * 1e-3
+            p = p0 + amplitudes * np.sin(omegas * t)
+            v = amplitudes * omegas * np.cos(omegas * t)
+            a = -amplitudes * omegas**2 * np.sin(omegas * t)
+            channels.ring.push(ReferenceSample.from_arrays(tick // 5 + 1, t, 0.005, 0, p, v, a))
+        loop.tick()
+    return loop.streamer.stats
+
+
+@pytest.mark.parametrize("lag_s", [0.015, 0.03])
+def test_the_identified_lag_is_the_mocks_within_10_percent(lag_s: float):
+    stats = play_multisine(lag_s, 4000)
+    assert stats.lag_identified
+    assert stats.identified_lag_s == pytest.approx(lag_s, rel=0.10)
+
+
+def test_without_motion_the_identification_says_so_and_the_default_stands():
+    stats = play_multisine(0.03, 3000, amplitude_m=0.0)
+    assert not stats.lag_identified
+    assert stats.identified_lag_s == StreamerConfig().default_lag_s
+
+
+def test_an_estimator_fed_a_known_lag_fits_it_and_refuses_an_implausible_one():
+    estimator = LagEstimator(default_lag_s=0.02)
+    for k in range(5000):  # p_cmd − p_meas = 12 ms × v, plus a static 1 mm offset
+        v = 0.1 * math.sin(k * 1e-3 * 3.0)
+        estimator.update([0.012 * v + 1e-3, 0.0, 0.0], [v, 0.0, 0.0], [0.0, 0.0, 0.0])
+    assert estimator.converged and estimator.lag_s == pytest.approx(0.012, rel=1e-3)
+    backwards = LagEstimator(default_lag_s=0.02)
+    for k in range(5000):  # the robot ahead of its command: no lag to lead by
+        v = 0.1 * math.sin(k * 1e-3 * 3.0)
+        backwards.update([-0.012 * v, 0.0, 0.0], [v, 0.0, 0.0], [0.0, 0.0, 0.0])
+    assert not backwards.converged and backwards.lag_s == 0.02
+
+
+def test_leading_by_the_lag_takes_the_lead_off_the_pendulums_delay():
+    """The pushed pendulum at 200 Hz, fill 3: the lead is what the fill keeps buffered beyond
+    the segment being played, (3 − 1) × 5 ms = 10 ms (the identified 14.5 ms is longer), so
+    the reference plays 10 ms earlier and the end effector follows 10 ms sooner (±1.5 ms),
+    with no clamp and the same RMS."""
+    plain = run(Scenario(duration_s=4.5))
+    base = Scenario(duration_s=4.5)
+    streamer = replace(base.loop.streamer, lag_compensation=True)
+    led = run(replace(base, loop=replace(base.loop, streamer=streamer)))
+    lead_ms = (StreamerConfig().target_fill - 1) * 5.0
+    for series in ("reference_base_m", "measured_base_m"):
+        gained = float(np.median(delays_ms(plain, series)) - np.median(delays_ms(led, series)))
+        assert gained == pytest.approx(lead_ms, abs=1.5), (series, gained)
+    assert led.counters["clamps"] == 0 and led.fault == "" and led.counters["underruns"] == 0
+    assert led.streamer_stats is not None and led.streamer_stats.lag_identified
