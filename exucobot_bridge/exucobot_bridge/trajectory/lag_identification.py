@@ -15,6 +15,9 @@ from __future__ import annotations
 import math
 from collections.abc import Sequence
 
+import numpy as np
+from numpy.typing import NDArray
+
 from exucobot_bridge.errors import ConfigError
 
 
@@ -41,9 +44,9 @@ class LagEstimator:
         self._var = [0.0, 0.0, 0.0]
         self._weight = 0.0  # how much of the window the moments hold (0 -> 1)
 
-    def update(self, commanded_position_base_m: Sequence[float],
-               commanded_velocity_base_m_s: Sequence[float],
-               measured_position_base_m: Sequence[float]) -> None:
+    def update(self, commanded_position_base_m: Sequence[float] | NDArray[np.float64],
+               commanded_velocity_base_m_s: Sequence[float] | NDArray[np.float64],
+               measured_position_base_m: Sequence[float] | NDArray[np.float64]) -> None:
         """One tick: the commanded position and velocity and the measured position (m, m/s)
         of the same tick."""
         k = self._k

@@ -5,15 +5,14 @@ velocity follows the command through a first-order lag (MockPandaConfig.velocity
 from __future__ import annotations
 
 import math
-import sys
 from dataclasses import replace
-from pathlib import Path
 
 import numpy as np
 import pytest
 
+from exucobot_bridge.analysis.tracking import crossing_delays_s
 from exucobot_bridge.harness.scenario import Scenario
-from exucobot_bridge.harness.system_sim import run
+from exucobot_bridge.harness.system_sim import SystemRun, run
 from exucobot_bridge.loop import loop_layout as L
 from exucobot_bridge.loop.control_loop import ControlLoop
 from exucobot_bridge.loop.loop_config import LoopConfig
@@ -23,8 +22,15 @@ from exucobot_bridge.trajectory.lag_identification import LagEstimator
 from exucobot_bridge.trajectory.reference_sample import ReferenceSample
 from exucobot_bridge.trajectory.streamer_config import StreamerConfig
 
-sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "harness"))
-from test_system_sim import delays_ms  # noqa: E402  (the delay measure of the harness tests)
+
+def delays_ms(r: SystemRun, series: str) -> np.ndarray:
+    """Crossing delays of `series` (x) behind the sent UIP at 11 levels of its swing, ms (the
+    measure of test/harness/test_system_sim.py's delay test)."""
+    x0 = r.sample_position_base_m[0, 0]
+    sent = r.sample_position_base_m[:, 0] - x0
+    levels = np.linspace(-0.5, 0.5, 11) * np.abs(sent).max()
+    return 1e3 * crossing_delays_s(r.sample_sent_s, sent, r.t_s, getattr(r, series)[:, 0] - x0,
+                                   levels)
 
 
 def play_multisine(lag_s: float, ticks: int, amplitude_m: float = 1.0):
