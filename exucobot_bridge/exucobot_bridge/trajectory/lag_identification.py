@@ -5,9 +5,10 @@ mock Panda's model; a real robot's joint controllers and libfranka's filter beha
 first order) is behind the commanded position by e = p_cmd − p_meas = τ · v + c, v the
 commanded velocity (slowly varying) and c a static offset. `LagEstimator` fits τ (and c, per
 axis) by least squares over an exponentially weighted window of ticks: τ = Σ cov(e_i, v_i) /
-Σ var(v_i). It is converged once the window held motion enough to tell τ from noise
-(`min_speed_m_s` RMS); before that, and whenever the fit leaves [0, `max_lag_s`], it says so
-and `lag_s` is the stated default.
+Σ var(v_i). It is converged while the window holds motion enough to tell τ from noise
+(`min_speed_m_s` RMS) and the fit is within [0, `max_lag_s`]; until it first is, it says so
+(`identified` False) and `lag_s` is the stated default; after, at rest, the last converged
+fit stands.
 """
 
 from __future__ import annotations
@@ -43,6 +44,7 @@ class LagEstimator:
         self._cov = [0.0, 0.0, 0.0]
         self._var = [0.0, 0.0, 0.0]
         self._weight = 0.0  # how much of the window the moments hold (0 -> 1)
+        self._held_s: float | None = None  # the last converged fit
 
     def update(self, commanded_position_base_m: Sequence[float] | NDArray[np.float64],
                commanded_velocity_base_m_s: Sequence[float] | NDArray[np.float64],
@@ -81,6 +83,19 @@ class LagEstimator:
         return var >= self._min_var and 0.0 <= lag <= self.max_lag_s
 
     @property
+    def identified(self) -> bool:
+        """The fit has converged at least once (`lag_s` is then the robot's, not the
+        default)."""
+        self._hold()
+        return self._held_s is not None
+
+    @property
     def lag_s(self) -> float:
-        """The identified lag when converged, else the stated default, s."""
-        return self.fitted_lag_s if self.converged else self.default_lag_s
+        """The fit while converged; once motion stops, the last converged fit (the robot did
+        not change because it rests); never converged: the stated default, s."""
+        self._hold()
+        return self._held_s if self._held_s is not None else self.default_lag_s
+
+    def _hold(self) -> None:
+        if self.converged:
+            self._held_s = self.fitted_lag_s

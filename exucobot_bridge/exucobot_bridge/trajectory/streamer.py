@@ -100,6 +100,10 @@ another velocity), so that the guard rarely has to clamp what the follower plann
 
 _OFF_M = 1e-3
 """'follow': the command is off the reference (an episode starts) beyond this distance, m."""
+_LEAD_BANDWIDTH_HZ = 1.0
+"""lag_compensation: the lead follows the identified lag through a critically damped filter
+of this natural frequency, Hz (about a second to settle)."""
+
 _BACK_ON_M = 1e-4
 _REJOINED_M_S = 1e-3
 """'follow': back on it (the episode over) within _BACK_ON_M (m) and this much of its
@@ -176,6 +180,7 @@ class Streamer:
         self._resync_follower = True  # the follower plans on from the command next tick
         self._lag = LagEstimator(c.default_lag_s, tick_s=c.tick_s)
         self._lead_s = 0.0  # lag_compensation: how far ahead of the playout time it plays, s
+        self._lead_rate = 0.0  # and how fast that changes, s/s
         omega = math.tau * c.pursuit_bandwidth_hz  # critically damped: kp = ω², kd = 2ω
         self._pursuit_gains = (omega * omega, 2.0 * omega)
         self._last_late_ns = -_LATE_WINDOW_NS  # 'pursue': the last late tick
@@ -716,15 +721,28 @@ class Streamer:
                     break
             t = min(t, segment.duration_s)  # no further than the last buffered sample
         segment.evaluate_into(t, out)
+        # the reference played at t + lead(t) moves at v (1 + lead'): a lead that grows adds
+        # its rate times v, or the command's position would fall behind by v × the lead
+        scale = 1.0 + self._lead_rate
+        out[3], out[4], out[5] = out[3] * scale, out[4] * scale, out[5] * scale
 
     def _update_lead(self) -> None:
-        """lag_compensation: lead by the robot's identified lag, at most what the target fill
-        keeps buffered beyond the segment being played ((target − 1) sample periods), so
-        that the lead stays constant as the fill runs its sawtooth."""
+        """lag_compensation: lead by the robot's lag once it is identified, at most what the
+        target fill keeps buffered beyond the segment being played ((target − 1) sample
+        periods, so that the lead stays constant as the fill runs its sawtooth). The lead
+        follows that goal through a critically damped second-order filter
+        (`_LEAD_BANDWIDTH_HZ`): its rate, which adds the lead's rate times the reference's
+        velocity to the command, starts from zero, so leading never steps the command."""
         if not self.config.lag_compensation:
             return
+        lag = self._lag
         buffered = max(0.0, (self._target_fill - 1) * self._mean_duration_s)
-        self._lead_s = min(self._lag.lag_s, buffered)
+        goal = min(lag.lag_s, buffered) if lag.identified else 0.0
+        omega, dt = math.tau * _LEAD_BANDWIDTH_HZ, self.config.tick_s
+        rate = self._lead_rate + dt * (omega * omega * (goal - self._lead_s)
+                                       - 2.0 * omega * self._lead_rate)
+        self._lead_rate = rate
+        self._lead_s = min(max(self._lead_s + dt * rate, 0.0), buffered)
 
     def _wish_state(self) -> list[float]:
         """What this tick wished (reference plus blend), 9 floats."""
@@ -886,7 +904,8 @@ class Streamer:
             last_tracking_episode=(self._last_episode if self._tracker is None
                                    else self._tracker.last_episode),
             identified_lag_s=self._lag.lag_s,
-            lag_identified=self._lag.converged,
+            lead_s=self._lead_s,
+            lag_identified=self._lag.identified,
             last_stop_acceleration_m_s2=self._last_stop_budget,
             last_stop_planned_m_s2=self._last_stop_planned[0],
             last_stop_planned_jerk_m_s3=self._last_stop_planned[1],

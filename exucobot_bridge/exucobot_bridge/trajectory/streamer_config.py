@@ -78,7 +78,8 @@ class StreamerConfig:
     range_window_s: 'follow': how long the reference's range is remembered, [0.01, 60] s.
     lag_compensation: the robot's own lag τ is identified online from the commanded and the
         measured position (trajectory/lag_identification.py; the loop then passes the
-        measured position in) and, while playing, the command plays the reference τ ahead
+        measured position in) and, once identified, while playing, the command plays the
+        reference τ ahead (reached smoothly, in about a second)
         along the buffered samples -- at most (target fill − 1) sample periods, what the fill
         keeps buffered -- so that the end effector, τ behind its command, is on the playout
         time's reference. The identified τ (or `default_lag_s`, [0, 0.2] s, until the fit
@@ -280,6 +281,9 @@ class StreamerStats:
     StreamerConfig.default_lag_s while `lag_identified` is False (no motion yet, or a fit
     outside [0, 0.2] s)."""
     lag_identified: bool = False
+    lead_s: float = 0.0
+    """lag_compensation: how far ahead of the playout time the command plays, s (0 until the
+    lag is identified, then towards it within what the fill keeps buffered)."""
     last_stop_acceleration_m_s2: float = 0.0
     """The norm acceleration budget the last stop ramp braked with (the configuration's joint
     limits, `Streamer(stop_acceleration=)`), m/s²; 0.0: no stop yet, or it braked with the

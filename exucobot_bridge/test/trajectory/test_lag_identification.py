@@ -23,14 +23,15 @@ from exucobot_bridge.trajectory.reference_sample import ReferenceSample
 from exucobot_bridge.trajectory.streamer_config import StreamerConfig
 
 
-def delays_ms(r: SystemRun, series: str) -> np.ndarray:
-    """Crossing delays of `series` (x) behind the sent UIP at 11 levels of its swing, ms (the
-    measure of test/harness/test_system_sim.py's delay test)."""
+def delays_ms(r: SystemRun, series: str, after_s: float = 0.0) -> np.ndarray:
+    """Crossing delays of `series` (x) behind the sent UIP at 11 levels of its swing, from
+    `after_s` on, ms (the measure of test/harness/test_system_sim.py's delay test)."""
     x0 = r.sample_position_base_m[0, 0]
     sent = r.sample_position_base_m[:, 0] - x0
     levels = np.linspace(-0.5, 0.5, 11) * np.abs(sent).max()
-    return 1e3 * crossing_delays_s(r.sample_sent_s, sent, r.t_s, getattr(r, series)[:, 0] - x0,
-                                   levels)
+    on_sent, on = r.sample_sent_s >= after_s, r.t_s >= after_s
+    return 1e3 * crossing_delays_s(r.sample_sent_s[on_sent], sent[on_sent], r.t_s[on],
+                                   getattr(r, series)[on, 0] - x0, levels)
 
 
 def play_multisine(lag_s: float, ticks: int, amplitude_m: float = 1.0):
@@ -77,21 +78,27 @@ def test_an_estimator_fed_a_known_lag_fits_it_and_refuses_an_implausible_one():
     for k in range(5000):  # the robot ahead of its command: no lag to lead by
         v = 0.1 * math.sin(k * 1e-3 * 3.0)
         backwards.update([-0.012 * v, 0.0, 0.0], [v, 0.0, 0.0], [0.0, 0.0, 0.0])
-    assert not backwards.converged and backwards.lag_s == 0.02
+    assert not backwards.identified and backwards.lag_s == 0.02
+    for _ in range(20000):  # at rest after: not converged any more, the fit stands
+        estimator.update([1e-3, 0.0, 0.0], [0.0, 0.0, 0.0], [0.0, 0.0, 0.0])
+    assert not estimator.converged and estimator.lag_s == pytest.approx(0.012, rel=1e-3)
 
 
 def test_leading_by_the_lag_takes_the_lead_off_the_pendulums_delay():
-    """The pushed pendulum at 200 Hz, fill 3: the lead is what the fill keeps buffered beyond
-    the segment being played, (3 − 1) × 5 ms = 10 ms (the identified 14.5 ms is longer), so
-    the reference plays 10 ms earlier and the end effector follows 10 ms sooner (±1.5 ms),
-    with no clamp and the same RMS."""
-    plain = run(Scenario(duration_s=4.5))
-    base = Scenario(duration_s=4.5)
+    """The pushed pendulum at 200 Hz, fill 3: once the lag is identified (within the first
+    swing) the lead grows smoothly to what the fill keeps buffered beyond the segment being
+    played, (3 − 1) × 5 ms = 10 ms (the identified 14.5 ms is longer); from then on the
+    reference plays 10 ms earlier and the end effector follows 10 ms sooner (±1.5 ms), with
+    no clamp, no underrun."""
+    base = Scenario(duration_s=6.0)
+    plain = run(base)
     streamer = replace(base.loop.streamer, lag_compensation=True)
     led = run(replace(base, loop=replace(base.loop, streamer=streamer)))
     lead_ms = (StreamerConfig().target_fill - 1) * 5.0
+    assert led.streamer_stats is not None and led.streamer_stats.lag_identified
+    assert led.streamer_stats.lead_s * 1e3 == pytest.approx(lead_ms, abs=0.05)
     for series in ("reference_base_m", "measured_base_m"):
-        gained = float(np.median(delays_ms(plain, series)) - np.median(delays_ms(led, series)))
+        gained = float(np.median(delays_ms(plain, series, after_s=3.0))
+                       - np.median(delays_ms(led, series, after_s=3.0)))
         assert gained == pytest.approx(lead_ms, abs=1.5), (series, gained)
     assert led.counters["clamps"] == 0 and led.fault == "" and led.counters["underruns"] == 0
-    assert led.streamer_stats is not None and led.streamer_stats.lag_identified
