@@ -83,6 +83,11 @@ class LagEstimator:
         return var >= self._min_var and 0.0 <= lag <= self.max_lag_s
 
     @property
+    def fed(self) -> bool:
+        """`update` has been called: the measured motion is known to the estimator."""
+        return self._weight > 0.0
+
+    @property
     def identified(self) -> bool:
         """The fit has converged at least once (`lag_s` is then the robot's, not the
         default)."""

@@ -727,8 +727,8 @@ class Streamer:
         out[3], out[4], out[5] = out[3] * scale, out[4] * scale, out[5] * scale
 
     def _update_lead(self) -> None:
-        """lag_compensation: lead by the robot's lag once it is identified, at most what the
-        target fill keeps buffered beyond the segment being played ((target − 1) sample
+        """lag_compensation: lead by the robot's lag (the stated default until identified;
+        only when the measured position comes in), at most what the target fill keeps buffered beyond the segment being played ((target − 1) sample
         periods, so that the lead stays constant as the fill runs its sawtooth). The lead
         follows that goal through a critically damped second-order filter
         (`_LEAD_BANDWIDTH_HZ`): its rate, which adds the lead's rate times the reference's
@@ -737,7 +737,10 @@ class Streamer:
             return
         lag = self._lag
         buffered = max(0.0, (self._target_fill - 1) * self._mean_duration_s)
-        goal = min(lag.lag_s, buffered) if lag.identified else 0.0
+        # fed the measured position, it leads from the start by the stated default and moves
+        # to the identified lag (a robot like the mock: no change of the delay mid-motion);
+        # never fed (no measured position), it does not lead
+        goal = min(lag.lag_s, buffered) if lag.fed else 0.0
         omega, dt = math.tau * _LEAD_BANDWIDTH_HZ, self.config.tick_s
         rate = self._lead_rate + dt * (omega * omega * (goal - self._lead_s)
                                        - 2.0 * omega * self._lead_rate)

@@ -91,7 +91,8 @@ def test_leading_by_the_lag_takes_the_lead_off_the_pendulums_delay():
     reference plays 10 ms earlier and the end effector follows 10 ms sooner (±1.5 ms), with
     no clamp, no underrun."""
     base = Scenario(duration_s=6.0)
-    plain = run(base)
+    plain = run(replace(base, loop=replace(base.loop, streamer=replace(
+        base.loop.streamer, lag_compensation=False))))
     streamer = replace(base.loop.streamer, lag_compensation=True)
     led = run(replace(base, loop=replace(base.loop, streamer=streamer)))
     lead_ms = (StreamerConfig().target_fill - 1) * 5.0
