@@ -85,11 +85,11 @@ def test_an_estimator_fed_a_known_lag_fits_it_and_refuses_an_implausible_one():
 
 
 def test_leading_by_the_lag_takes_the_lead_off_the_pendulums_delay():
-    """The pushed pendulum at 200 Hz, fill 3: once the lag is identified (within the first
-    swing) the lead grows smoothly to what the fill keeps buffered beyond the segment being
-    played, (3 − 1) × 5 ms = 10 ms (the identified 14.5 ms is longer); from then on the
-    reference plays 10 ms earlier and the end effector follows 10 ms sooner (±1.5 ms), with
-    no clamp, no underrun."""
+    """The pushed pendulum at 200 Hz, fill 3: the lead grows smoothly (before the push) to
+    what the fill keeps buffered beyond the segment being played, (3 − 1) × 5 ms = 10 ms (the
+    default 15 ms and the identified 14.5 ms are longer); the reference plays 10 ms earlier
+    and the end effector follows 10 ms sooner (±1.5 ms, judged from 3 s on), with no clamp,
+    no underrun."""
     base = Scenario(duration_s=6.0)
     plain = run(replace(base, loop=replace(base.loop, streamer=replace(
         base.loop.streamer, lag_compensation=False))))
