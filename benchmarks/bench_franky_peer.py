@@ -49,6 +49,8 @@ from bench_common import failure_reason, machine_info, write_result  # noqa: E40
 
 Array = NDArray[np.float64]
 FRANKY, BRIDGE = "franky", "franka_bridge"
+BRIDGE_LED = "franka_bridge+lag_compensation"
+"""the bridge with streamer.lag_compensation:=true (the robot's lag identified and led by)"""
 RADIUS_M, CIRCLE_HZ, RAMP_S = 0.07, 0.3, 1.0
 LATE_SHARE, LATE_S, LATE_SEED = 0.10, 0.040, 28
 JUDGED_FROM_S = 2.0      # the start (ramp, the bridge's buffer filling) is not judged
@@ -244,7 +246,8 @@ def run_franky(stream: Stream, address: str, work: Path) -> PeerRun:
 BRIDGE_START_S = 180.0   # a starved machine only takes longer to start the bridge
 
 
-def run_bridge(stream: Stream, address: str, work: Path) -> PeerRun:
+def run_bridge(stream: Stream, address: str, work: Path,
+               extra: tuple[str, ...] = ()) -> PeerRun:
     from geometry_msgs.msg import PoseStamped
 
     from exucobot_bridge.harness.franky_sim_server import FrankySim
@@ -261,7 +264,7 @@ def run_bridge(stream: Stream, address: str, work: Path) -> PeerRun:
                             "-p", f"franka.robot_ip:={sim.address}",
                             "-p", "franka.realtime_config:=ignore",
                             "-p", "franka.simulated_user_wrench:=true",
-                            "-p", "streamer.drift_policy:=measured")
+                            "-p", "streamer.drift_policy:=measured", *extra)
         try:
             publisher = observer.node.create_publisher(ReferenceSampleMsg, "/exucobot/reference",
                                                        REFERENCE_QOS)
@@ -350,9 +353,12 @@ def row_table(name: str, result: dict[str, dict[str, object]]) -> list[list[str]
 
     met = (" (not judged: a session failed)" if "failed" in franky or "failed" in bridge else
            " (met)" if at_or_below("delay_ms") and at_or_below("rms_error_mm") else " (not met)")
-    return [[f"franky vs franka_bridge on franky-sim, {name}: delay; RMS / largest error",
+    rows = [[f"franky vs franka_bridge on franky-sim, {name}: delay; RMS / largest error",
              f"{said(FRANKY)}; {said(BRIDGE)}",
              f"bridge's delay and RMS ≤ franky's{met}"]]
+    if BRIDGE_LED in result:
+        rows.append([f"franka_bridge with lag_compensation, {name}", said(BRIDGE_LED), ""])
+    return rows
 
 
 def main() -> int:
@@ -360,7 +366,8 @@ def main() -> int:
     parser.add_argument("--duration", type=float, default=10.0, help="seconds per row")
     parser.add_argument("--rows", default="all",
                         help="comma-separated row indices (0-5) or 'all'")
-    parser.add_argument("--peers", default=f"{FRANKY},{BRIDGE}", help="which peers to run")
+    parser.add_argument("--peers", default=f"{FRANKY},{BRIDGE},{BRIDGE_LED}",
+                        help="which peers to run")
     parser.add_argument("--note", default="", help="what else used the machine (kept in the json)")
     args = parser.parse_args()
     franky_version = ensure_franky()
@@ -382,7 +389,11 @@ def main() -> int:
         stream = streams[index]
         print(f"-- {stream.name}", flush=True)
         row: dict[str, dict[str, object]] = {}
-        for peer, run in ((FRANKY, run_franky), (BRIDGE, run_bridge)):
+        peers: tuple[tuple[str, Callable[[Stream, str, Path], PeerRun]], ...] = (
+            (FRANKY, run_franky), (BRIDGE, run_bridge),
+            (BRIDGE_LED, lambda s, a, w: run_bridge(
+                s, a, w, ("-p", "streamer.lag_compensation:=true"))))
+        for peer, run in peers:
             if peer not in args.peers.split(","):
                 continue
             peer_work = work / f"row{index}_{peer}"

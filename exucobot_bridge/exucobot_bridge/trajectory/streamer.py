@@ -712,11 +712,16 @@ class Streamer:
         t = self._segment_t_s + lead
         segment = self._segment
         if t > segment.duration_s:  # beyond this segment: along the samples buffered next
-            start = self._end_state
+            start, sim_time_s = self._end_state, self._end_sim_time_s
             for sample in self._buffer.upcoming():
                 t -= segment.duration_s
-                segment = self._make(start, _state_of(sample), sample.duration_s)
-                start = _state_of(sample)
+                # a sample still missing (late, lost) is spanned by its simulation time, as
+                # the playout will span it if it does not come
+                span = sample.sim_time_s - sim_time_s
+                if not 0.0 < span <= self.config.max_duration_s:
+                    span = sample.duration_s
+                segment = self._make(start, _state_of(sample), span)
+                start, sim_time_s = _state_of(sample), sample.sim_time_s
                 if t <= segment.duration_s:
                     break
             t = min(t, segment.duration_s)  # no further than the last buffered sample
@@ -727,12 +732,13 @@ class Streamer:
         out[3], out[4], out[5] = out[3] * scale, out[4] * scale, out[5] * scale
 
     def _update_lead(self) -> None:
-        """lag_compensation: lead by the robot's lag (the stated default until identified;
-        only when the measured position comes in), at most what the target fill keeps buffered beyond the segment being played ((target − 1) sample
-        periods, so that the lead stays constant as the fill runs its sawtooth). The lead
-        follows that goal through a critically damped second-order filter
-        (`_LEAD_BANDWIDTH_HZ`): its rate, which adds the lead's rate times the reference's
-        velocity to the command, starts from zero, so leading never steps the command."""
+        """lag_compensation: lead by the robot's lag (the stated default until it is
+        identified; only while the measured position comes in), at most what the target fill
+        keeps buffered beyond the segment being played ((target − 1) sample periods, so that
+        the lead stays constant as the fill runs its sawtooth). The lead follows that goal
+        through a critically damped second-order filter (`_LEAD_BANDWIDTH_HZ`): its rate,
+        which adds the lead's rate times the reference's velocity to the command, starts
+        from zero, so leading never steps the command."""
         if not self.config.lag_compensation:
             return
         lag = self._lag

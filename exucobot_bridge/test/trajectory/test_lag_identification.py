@@ -19,8 +19,12 @@ from exucobot_bridge.loop.loop_config import LoopConfig
 from exucobot_bridge.loop.loop_layout import LoopChannels
 from exucobot_bridge.robot.mock_panda import MockPanda, MockPandaConfig
 from exucobot_bridge.trajectory.lag_identification import LagEstimator
+from exucobot_bridge.trajectory.limit_profiles import PANDA
 from exucobot_bridge.trajectory.reference_sample import ReferenceSample
+from exucobot_bridge.trajectory.streamer import Streamer
 from exucobot_bridge.trajectory.streamer_config import StreamerConfig
+
+CENTER_BASE_M = (0.45, 0.0, 0.4)
 
 
 def delays_ms(r: SystemRun, series: str, after_s: float = 0.0) -> np.ndarray:
@@ -103,3 +107,57 @@ def test_leading_by_the_lag_takes_the_lead_off_the_pendulums_delay():
                        - np.median(delays_ms(led, series, after_s=3.0)))
         assert gained == pytest.approx(lead_ms, abs=1.5), (series, gained)
     assert led.counters["clamps"] == 0 and led.fault == "" and led.counters["underruns"] == 0
+
+
+def _late_samples_run(compensate: bool) -> tuple[float, int]:
+    """A ±30 mm, 1.2 Hz swing at 200 Hz, every tenth sample 40 ms late (it overtakes
+    nothing: the buffer plays the others around the gap until it comes), to a robot whose
+    velocity follows the command through a 15 ms first-order lag. Returns the largest
+    distance along x between the robot and the swing delayed by the delay that fits best
+    over the last 3 s (m), and the guard's clamps."""
+    period, lag_s = 0.005, 0.015
+    config = StreamerConfig(lag_compensation=compensate)
+    streamer = Streamer(config, PANDA, CENTER_BASE_M)
+    robot = np.array(CENTER_BASE_M, dtype=float)
+    velocity, cmd = np.zeros(3), np.zeros(3)
+    due: list[tuple[int, ReferenceSample]] = []
+    for k in range(1, 1400):
+        t = k * period
+        p = np.array(CENTER_BASE_M) + np.array([0.03 * math.sin(2 * math.pi * 1.2 * t), 0, 0])
+        w = 2 * math.pi * 1.2
+        v = np.array([0.03 * w * math.cos(w * t), 0.0, 0.0])
+        a = np.array([-0.03 * w * w * math.sin(w * t), 0.0, 0.0])
+        late_ns = 40_000_000 if k % 10 == 0 else 0
+        due.append((round(t * 1e9) + late_ns, ReferenceSample.from_arrays(k, t, period, 0, p,
+                                                                          v, a)))
+    due.sort(key=lambda d: d[0])
+    i, trace = 0, []
+    for tick in range(7000):
+        now_ns = tick * 1_000_000
+        while i < len(due) and due[i][0] <= now_ns:
+            streamer.offer(due[i][1], now_ns)
+            i += 1
+        velocity += (cmd - velocity) * (1e-3 / lag_s)
+        robot += velocity * 1e-3
+        cmd = streamer.tick(now_ns, robot.copy()).twist_base[0:3].copy()
+        if now_ns > 3e9:
+            trace.append((now_ns * 1e-9, robot[0] - CENTER_BASE_M[0]))
+    t_s, x = np.array(trace).T
+    w = 2 * math.pi * 1.2
+    off = min(float(np.abs(x - 0.03 * np.sin(w * (t_s - d))).max())
+              for d in np.arange(0.0, 0.06, 0.0005))
+    return off, streamer.stats.clamps
+
+
+def test_leading_over_late_samples_spans_the_missing_one_as_the_playout_will():
+    """Looking ahead past a sample still missing, the lead spans it by simulation time (a
+    segment of the missing sample's duration to the one after it swung the reference 160 mm
+    off a 7 cm circle on franky-sim, 2407 clamps; here 0.48 mm off, 358 clamps): with every
+    tenth sample 40 ms late the robot stays on the swing as closely as without the lead
+    (within 0.05 mm; measured 0.21 against 0.20 mm). When the late sample comes, the path
+    ahead through it replaces the one across its gap: at most one clamp per late sample
+    (measured 43 for 139)."""
+    plain_off, plain_clamps = _late_samples_run(False)
+    led_off, led_clamps = _late_samples_run(True)
+    assert plain_clamps == 0 and led_clamps <= 1399 // 10, (plain_clamps, led_clamps)
+    assert led_off <= plain_off + 5e-5, (led_off, plain_off)
