@@ -29,6 +29,12 @@ float64 reference_arrival_gap_max
 float64 drift
 # commands changed by the limit guard [1]
 uint64 limit_clamps
+# times the command left a reference the robot's limits could not follow and came back onto
+# it (over-limit episodes over so far) [1]
+uint64 tracking_episodes
+# the farthest the commanded position went from the samples' path (the model's) in any
+# over-limit episode, the running one included [m]
+float64 farthest_off_reference
 # playout time scale applied by the clock-skew regulation [1] (1.0 = none)
 float64 skew_factor
 

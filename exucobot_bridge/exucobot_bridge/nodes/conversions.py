@@ -151,6 +151,8 @@ def status_msg(snap: LoopSnapshot, text: dict[str, str], frame_id: str,
     msg.last_reject_reason = text.get("last_reject_reason", "")
     msg.drift, msg.skew_factor = float(f["drift_m"]), float(f["skew_factor"])
     msg.limit_clamps = int(f["clamps"])
+    msg.tracking_episodes = int(f["episodes"])
+    msg.farthest_off_reference = float(f["farthest_m"])
     if periods is not None:
         msg.loop_period_mean, msg.loop_period_p99 = periods.mean_s, periods.p99_s
         msg.loop_period_max, msg.loop_overruns = periods.max_s, periods.overruns

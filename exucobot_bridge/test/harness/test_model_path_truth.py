@@ -21,21 +21,25 @@ import pytest
 from exucobot_bridge.analysis.model_path import path_distance
 from exucobot_bridge.harness.scenario import Scenario
 from exucobot_bridge.harness.system_sim import SystemRun, run
+from exucobot_bridge.loop import loop_layout as L
 from exucobot_bridge.loop.loop_config import ScriptedPush
+from exucobot_bridge.loop.loop_process import LoopSnapshot
+from exucobot_bridge.nodes.conversions import status_msg
 
 DOOR = str(Path(__file__).resolve().parents[3] / "examples" / "door.py")
 
 
-def door_run(policy: str) -> SystemRun:
+def door_run(policy: str, keep_messages: bool = False) -> SystemRun:
     scenario = Scenario(duration_s=6.0, model=DOOR, model_params={"mass_kg": 2.0},
                         push=ScriptedPush((0.0, 8.0, 0.0), 0.5, 0.1))
     streamer = replace(scenario.loop.streamer, over_limit_policy=policy)
-    return run(replace(scenario, loop=replace(scenario.loop, streamer=streamer)))
+    return run(replace(scenario, loop=replace(scenario.loop, streamer=streamer)),
+               keep_messages=keep_messages)
 
 
 @pytest.mark.parametrize("policy", ["pursue", "follow"])
 def test_the_logged_episode_offset_is_the_distance_from_the_models_path(policy: str):
-    result = door_run(policy)
+    result = door_run(policy, keep_messages=True)
     assert result.fault == "" and result.counters["rejected"] == 0
     # the delay is the transport's, the buffer's and the robot's lag: under 60 ms here (a
     # longer fitted one would only shift a follower that gives up amplitude onto its swing)
@@ -50,3 +54,11 @@ def test_the_logged_episode_offset_is_the_distance_from_the_models_path(policy: 
         assert distance.beyond_range_m <= 3e-3, distance
     else:  # the catch-up design's pursuit goes where the door never was
         assert distance.beyond_range_m > 0.05, distance
+    # /franka/status counts the episodes and carries the farthest, as the bridge publishes it
+    # (nodes/conversions.status_msg of the loop's record; the last one of the run)
+    _, record, last_error = [p for p in result.bridge_published
+                                 if p[0] == "/franka/status"][-1]
+    status = status_msg(LoopSnapshot(0, record, L.state_fields(record)),
+                        {"last_error": last_error}, "panda_link0")
+    assert status.farthest_off_reference == pytest.approx(said, rel=0.01)
+    assert status.tracking_episodes == stats.finished_tracking_episodes
