@@ -9,14 +9,18 @@ as closely as they allow: the plan gives up the amplitude the robot cannot rende
 chases it with a heuristic.
 
 Time-optimal pursuit alone overshoots where the reference turns faster than the robot can
-brake. The follower therefore keeps an invariant on each axis: from its state, braking at the
-limits stops within the reference's range so far, [lo, hi] (`ReferenceRange`). A step whose
-brake would leave the range is replaced by the step of a plan to rest at the range's end it
-would cross; if even that one leaves it, by the brake itself. The brake of a state that
-satisfies the invariant stays in the range, and so does each tick along it: by induction the
-command never leaves the range the reference covered (up to the tick's discretisation,
-`RANGE_TOLERANCE_M`). A state that starts outside it (a playout starting in motion, a guard
-that clamped the step) is braked back by the shortest stop.
+brake. The follower therefore keeps a rule on each axis: from its state, braking at the
+limits stops within the allowed range -- the reference's range over the window
+(`WindowedReferenceRange`, [lo, hi]) and where the reference itself would stop braking at
+the same limits (without that extension a command on a reference that moves outward could
+never stay on it). A step whose brake would leave the allowed range is replaced by the step
+of a plan to rest at the range's end it would cross; if even that one leaves it, by the brake
+itself. While the allowed range does not shrink, a state that keeps the rule keeps it along
+its brake, and the command stays within it (up to `RANGE_TOLERANCE_M`). The extension does
+shrink when the model turns harder than the robot can brake: then the command can go beyond
+the range by up to the difference (measured in benchmarks/bench_follower.py). A state that
+starts outside (a playout starting in motion, a guard that clamped the step) is braked back
+by the shortest stop.
 """
 
 from __future__ import annotations
@@ -144,11 +148,6 @@ class TimeOptimalFollower:
         """The limits the follower plans within at present."""
         v, a, j = self._limits
         return AxisLimits((v[0], v[1], v[2]), (a[0], a[1], a[2]), (j[0], j[1], j[2]))
-
-    @property
-    def state(self) -> list[float]:
-        """The follower's present state (p, v, a), base frame; its last step's result."""
-        return self._out
 
     def reset(self, current: Sequence[float]) -> None:
         """Plan on from `current` (p, v, a; the command the robot got) from the next step."""

@@ -94,9 +94,10 @@ the reference needs and its rejoin blends then started from far off (a loop late
 commanded 2.3 times the swing's peak speed)."""
 
 FOLLOWER_SHARE = 0.9
-"""Share of the joint map's per-axis bounds the follower plans within: the rest is left to
-what the map's per-axis view leaves out (several axes at once, the configuration term at
-another velocity), so that the guard rarely has to clamp what the follower planned."""
+"""'follow': share of the joint map's worst-direction norms whose inscribed box (÷ √3 per
+axis) the follower plans within: the rest is left to what the map leaves out (the
+configuration term at another velocity, the map's age), so that the guard rarely has to
+clamp what the follower planned."""
 
 _OFF_M = 1e-3
 """'follow': the command is off the reference (an episode starts) beyond this distance, m."""
@@ -376,12 +377,17 @@ class Streamer:
         p[0] += cmd[0] * held_s
         p[1] += cmd[1] * held_s
         p[2] += cmd[2] * held_s
-        v, f = self._wished_velocity(), self._follow_position
-        f[0] += v[0] * held_s
-        f[1] += v[1] * held_s
-        f[2] += v[2] * held_s
+        if self._follow:
+            v, f = self._wished_velocity(), self._follow_position
+            f[0] += v[0] * held_s
+            f[1] += v[1] * held_s
+            f[2] += v[2] * held_s
 
     def _integrate_follow_position(self) -> None:
+        """'follow': the follower's position, the integral of the wished velocities (no other
+        policy reads it: nothing to do for them at 1 kHz)."""
+        if not self._follow:
+            return
         v, f, tick_s = self._wished_velocity(), self._follow_position, self.config.tick_s
         f[0] += v[0] * tick_s
         f[1] += v[1] * tick_s
@@ -405,10 +411,9 @@ class Streamer:
 
     def _follow_episode(self, now_ns: int) -> None:
         """'follow': the command is off the reference while the commanded position is more
-        than `_OFF_M` from it; the episode ends once it is back within `_REJOINED_M` with the
-        reference's velocity (within `_REJOINED_M_S`). Its offset is the commanded
-        position's distance from the reference, the blend-free reference the recording
-        holds."""
+        than `_OFF_M` from the samples' path; the episode ends once it is back within
+        `_BACK_ON_M` with the reference's velocity (within `_REJOINED_M_S`). Its offset is
+        the commanded position's distance from that path."""
         off = distance_m(self._follow_position, self._path)
         if self._off_since_ns is None:
             if off <= _OFF_M:
@@ -652,7 +657,8 @@ class Streamer:
 
     def _start_playout(self) -> None:
         buffer = self._buffer
-        self._range.reset(self._follow_position)
+        if self._follow:
+            self._range.reset(self._follow_position)
         self._end_sequence = None
         self._state = PLAYING
         self._skew.reset(float(self._target_fill), playout_start=True)

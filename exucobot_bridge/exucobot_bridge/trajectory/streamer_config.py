@@ -71,8 +71,9 @@ class StreamerConfig:
         until back on it) or 'clamp' (play the clamped wish; the offset it leaves stays until
         a blend or the drift correction takes it), or 'follow' (trajectory/follower.py:
         every tick, while playing or holding, the time-optimal plan onto the reference within
-        a box inside the joint map's worst-direction norms, its brake never beyond the range
-        the reference covered over `range_window_s`; no blends). Each episode is counted
+        a box inside the joint map's worst-direction norms, its brake kept within the range
+        the reference covered over `range_window_s` and where the reference would stop; no
+        blends). Each episode is counted
         with how far and how long the command was off. benchmarks/bench_joint_limits.py and
         benchmarks/bench_follower.py compare them.
     range_window_s: 'follow': how long the reference's range is remembered, [0.01, 60] s.
